@@ -1,0 +1,3 @@
+# Google Benchmark programs; figures go to docs/benchmarks.md.
+add_executable(engine_bench engine_bench.cc)
+target_link_libraries(engine_bench PRIVATE tabula_games benchmark::benchmark)

@@ -1,0 +1,84 @@
+// `tabula play`: a game in the terminal against an agent. Bad input gets a message
+// and a new prompt; end of input ends the game quietly.
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "clients/cli/commands.h"
+#include "clients/cli/common.h"
+#include "engine/agent.h"
+
+namespace tabula::cli {
+namespace {
+
+std::string trim(const std::string& text) {
+  const auto first = text.find_first_not_of(" \t\r\n");
+  if (first == std::string::npos) return "";
+  const auto last = text.find_last_not_of(" \t\r\n");
+  return text.substr(first, last - first + 1);
+}
+
+}  // namespace
+
+void add_play_command(CLI::App& app) {
+  struct Options {
+    std::string game;
+    std::vector<std::string> params;
+    std::string vs = "minimax";
+    std::string side = "first";
+    std::uint64_t seed = 0;
+    AgentOptions agent;
+  };
+  auto options = std::make_shared<Options>();
+  options->agent.db_path = "data/tabula.db";
+  auto* command = app.add_subcommand("play", "Play a game in the terminal against an AI");
+  add_game_options(*command, options->game, options->params);
+  command->add_option("--vs", options->vs, "Opponent: random, minimax, or a game's own (see docs)");
+  command->add_option("--side", options->side, "Your seat: first, second or random")
+      ->check(CLI::IsMember({"first", "second", "random"}));
+  command->add_option("--seed", options->seed, "Seed for the opponent's random choices");
+  command->add_option("--db", options->agent.db_path, "Database with learned models");
+  command->add_option("--depth", options->agent.depth, "Search depth limit of a search opponent");
+  command->add_option("--movetime", options->agent.movetime, "Search time limit (seconds)");
+  command->callback([options] {
+    auto game = require_game(options->game, options->params);
+    auto agent = make_agent(*game, options->vs, options->agent);
+    if (!agent) throw UsageError(agent.error());
+    Rng rng(options->seed);
+    const int human = options->side == "first" ? 0 : options->side == "second" ? 1 : int(rng.below(2));
+    auto state = game->initial_state();
+    std::cout << "You play " << (human == 0 ? "first" : "second") << " against "
+              << (*agent)->name() << ". Type a move, or 'quit'.\n";
+    while (!game->is_terminal(*state)) {
+      std::cout << "\n" << game->render(*state);
+      const int mover = game->current_player(*state);
+      Move move = kNoMove;
+      if (mover == human || game->num_players() == 1) {
+        std::cout << "your move> " << std::flush;
+        std::string line;
+        if (!std::getline(std::cin, line)) {
+          std::cout << "\n";
+          return;
+        }
+        line = trim(line);
+        if (line.empty()) continue;
+        if (line == "quit" || line == "exit") return;
+        auto parsed = game->parse_move(*state, line);
+        if (!parsed) {
+          std::cout << parsed.error() << "\n";
+          continue;
+        }
+        move = *parsed;
+      } else {
+        move = (*agent)->choose_move(*state, rng);
+        std::cout << (*agent)->name() << " plays " << game->move_to_text(*state, move) << "\n";
+      }
+      game->apply(*state, move, rng);
+    }
+    std::cout << "\n" << game->render(*state);
+    const double outcome = game->result(*state, human);
+    std::cout << (outcome > 0 ? "You win.\n" : outcome < 0 ? "You lose.\n" : "Draw.\n");
+  });
+}
+
+}  // namespace tabula::cli

@@ -1,0 +1,25 @@
+#include "clients/cli/common.h"
+
+#include <unistd.h>
+
+#include "engine/registry.h"
+
+namespace tabula::cli {
+
+std::unique_ptr<DynGame> require_game(const std::string& name,
+                                      const std::vector<std::string>& params) {
+  auto parsed = parse_game_params(params);
+  if (!parsed) throw UsageError(parsed.error());
+  auto game = make_game(name, *parsed);
+  if (!game) throw UsageError(game.error());
+  return std::move(game).value();
+}
+
+void add_game_options(CLI::App& command, std::string& game, std::vector<std::string>& params) {
+  command.add_option("--game", game, "Game name (see `tabula games`)")->required();
+  command.add_option("--param", params, "Game parameter NAME=VALUE (repeatable)");
+}
+
+bool stdout_is_terminal() { return isatty(STDOUT_FILENO) == 1; }
+
+}  // namespace tabula::cli

@@ -1,0 +1,35 @@
+// Shared pieces of the `tabula` subcommands: error types mapped to exit codes
+// (0 success, 1 failure at run time, 2 bad usage) and game lookup by name.
+#pragma once
+
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "engine/dyn_game.h"
+
+namespace tabula::cli {
+
+// Bad usage: unknown game, bad flag value. Exit code 2.
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+// The command could not do its job: unreadable database, failed run. Exit code 1.
+struct RunError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// The registered game `name` with `--param` assignments, or a UsageError.
+std::unique_ptr<DynGame> require_game(const std::string& name,
+                                      const std::vector<std::string>& params = {});
+
+// Adds the `--game` option (required) and the repeatable `--param NAME=VALUE`.
+void add_game_options(CLI::App& command, std::string& game, std::vector<std::string>& params);
+
+// True when standard output is a terminal (progress bars, prompts).
+bool stdout_is_terminal();
+
+}  // namespace tabula::cli

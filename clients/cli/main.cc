@@ -1,0 +1,39 @@
+// `tabula`: the one command-line program. Subcommands live in cmd_*.cc.
+#include <cstdio>
+#include <iostream>
+
+#include "clients/cli/commands.h"
+#include "clients/cli/common.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"Tabula: board-game AI engine, self-play Q-learner and game server"};
+  app.require_subcommand(1);
+  app.set_help_all_flag("--help-all", "Show help for every subcommand");
+  tabula::cli::add_games_command(app);
+  tabula::cli::add_solve_command(app);
+  tabula::cli::add_play_command(app);
+  tabula::cli::add_perft_command(app);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "tabula: " << e.what() << " (see tabula --help)\n";
+    return 2;
+  } catch (const tabula::cli::UsageError& e) {
+    std::cerr << "tabula: " << e.what() << "\n";
+    return 2;
+  } catch (const tabula::cli::RunError& e) {
+    std::cerr << "tabula: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "tabula: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

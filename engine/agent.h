@@ -1,0 +1,38 @@
+// Agents: things that choose a move in a position. The terminal `play`, `eval`,
+// training opponents, the server's AI and tournament bots all go through this one
+// interface, created by name from a spec string:
+//   random      uniform over the legal moves
+//   minimax     a uniformly random optimal move (perfect play; small games only)
+// Later modules extend make_agent with their own specs (search, learned models).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <string_view>
+
+#include "engine/dyn_game.h"
+#include "engine/result.h"
+#include "engine/rng.h"
+
+namespace tabula {
+
+class Agent {
+ public:
+  virtual ~Agent() = default;
+  virtual std::string name() const = 0;
+  // A legal move in `state`, which is not terminal.
+  virtual Move choose_move(const DynState& state, Rng& rng) = 0;
+};
+
+struct AgentOptions {
+  std::string db_path;    // where learned models live
+  int depth = 0;          // search depth limit (0: the agent's default)
+  double movetime = 0.0;  // search time limit in seconds (0: the agent's default)
+};
+
+// The agent `spec` names for `game` (which must outlive it), or an error listing
+// the specs it accepts.
+Result<std::unique_ptr<Agent>> make_agent(const DynGame& game, std::string_view spec,
+                                          const AgentOptions& options = {});
+
+}  // namespace tabula

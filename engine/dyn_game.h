@@ -1,0 +1,85 @@
+// DynGame: the run-time, type-erased face of a Game, for tools that pick a game by
+// name (the CLI, the server, tournaments). Each registered game is wrapped once by
+// DynGameOf<G> (dyn_game_impl.h), which forwards to the concrete rules and
+// instantiates the templated algorithms (solver, perft, learner, ...) for G, so a
+// tool gets the fast inlined code through one virtual call per job.
+//
+// The rules operations have the contracts documented in engine/game.h.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "engine/game.h"
+#include "engine/result.h"
+#include "engine/rng.h"
+
+namespace tabula {
+
+// A state of some game; only the DynGame that made it can read it.
+class DynState {
+ public:
+  virtual ~DynState() = default;
+  virtual std::unique_ptr<DynState> clone() const = 0;
+};
+
+// What `tabula solve` reports.
+struct SolveSummary {
+  int value = 0;              // game-theoretic value of the start for the first player
+  std::int64_t positions = 0; // distinct positions (exact keys) solved
+  double seconds = 0;
+};
+
+// Perfect play for a solvable game, built once and queried per position.
+class DynSolver {
+ public:
+  virtual ~DynSolver() = default;
+  // Game-theoretic value of `state` for the player to move (+1 win, 0 draw, -1 loss).
+  virtual int value(const DynState& state) = 0;
+  // Every move that achieves value(state); empty iff the state is terminal.
+  virtual std::vector<Move> optimal_moves(const DynState& state) = 0;
+};
+
+class DynGame {
+ public:
+  virtual ~DynGame() = default;
+
+  // --- identity ---
+  virtual std::string_view name() const = 0;
+  virtual const GameParams& params() const = 0;
+  virtual int num_players() const = 0;
+  virtual int num_distinct_moves() const = 0;
+
+  // --- rules (contracts in engine/game.h) ---
+  virtual std::unique_ptr<DynState> initial_state() const = 0;
+  virtual std::unique_ptr<DynState> sample_initial_state(Rng& rng) const = 0;
+  virtual int current_player(const DynState& state) const = 0;
+  virtual bool is_terminal(const DynState& state) const = 0;
+  virtual std::vector<Move> legal_moves(const DynState& state) const = 0;
+  virtual double apply(DynState& state, Move move, Rng& rng) const = 0;
+  virtual double result(const DynState& state, int player) const = 0;
+  virtual std::string move_to_text(const DynState& state, Move move) const = 0;
+  virtual Result<Move> parse_move(const DynState& state, std::string_view text) const = 0;
+  virtual std::string to_text(const DynState& state) const = 0;
+  virtual Result<std::unique_ptr<DynState>> parse_state(std::string_view text) const = 0;
+  virtual std::string render(const DynState& state) const = 0;
+  virtual std::uint64_t hash(const DynState& state) const = 0;
+  virtual std::string key(const DynState& state) const = 0;
+  virtual Canonical canonical(const DynState& state) const = 0;
+  virtual Move to_canonical(Move move, int transform) const = 0;
+  virtual Move from_canonical(Move move, int transform) const = 0;
+
+  // --- algorithms, instantiated for the concrete game ---
+  // Solves every position reachable from the start (small games only; an error
+  // says why a game cannot be solved this way).
+  virtual Result<SolveSummary> solve() const = 0;
+  virtual Result<std::unique_ptr<DynSolver>> make_solver() const = 0;
+  // Leaf count of the move tree to `depth` (every distinct move counted); `bulk`
+  // counts the last ply's moves without making them.
+  virtual std::uint64_t perft(const DynState& state, int depth, bool bulk) const = 0;
+};
+
+}  // namespace tabula

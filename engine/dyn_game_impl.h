@@ -1,0 +1,145 @@
+// DynGameOf<G>: wraps a concrete Game as a DynGame. Included only by
+// games/registry.cc, where each game is registered, so the algorithm templates
+// are instantiated once per game.
+#pragma once
+
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <utility>
+
+#include "engine/dyn_game.h"
+#include "engine/game.h"
+#include "engine/solver.h"
+
+namespace tabula {
+
+template <Game G>
+class StateBox final : public DynState {
+ public:
+  explicit StateBox(typename G::State state) : state(std::move(state)) {}
+  std::unique_ptr<DynState> clone() const override { return std::make_unique<StateBox>(state); }
+  typename G::State state;
+};
+
+template <Game G>
+const typename G::State& unbox(const DynState& state) {
+  return static_cast<const StateBox<G>&>(state).state;
+}
+template <Game G>
+typename G::State& unbox(DynState& state) {
+  return static_cast<StateBox<G>&>(state).state;
+}
+
+template <Game G>
+class DynSolverOf final : public DynSolver {
+ public:
+  explicit DynSolverOf(std::shared_ptr<const G> game) : game_(std::move(game)), solver_(*game_) {}
+  // Solves everything reachable from `start`; an error if the game cannot be solved.
+  Result<double> check(const typename G::State& start) { return solver_.value(start); }
+  int value(const DynState& state) override {
+    auto v = solver_.value(unbox<G>(state));
+    assert(v.ok());  // make_solver() checked the game is solvable
+    return static_cast<int>(std::lround(*v));
+  }
+  std::vector<Move> optimal_moves(const DynState& state) override {
+    auto moves = solver_.optimal_moves(unbox<G>(state));
+    assert(moves.ok());
+    return std::move(moves).value();
+  }
+
+ private:
+  std::shared_ptr<const G> game_;
+  Solver<G> solver_;
+};
+
+template <Game G>
+class DynGameOf final : public DynGame {
+ public:
+  using State = typename G::State;
+
+  DynGameOf(G game, GameParams params)
+      : game_(std::make_shared<const G>(std::move(game))), params_(std::move(params)) {}
+
+  const G& game() const { return *game_; }
+
+  std::string_view name() const override { return G::kName; }
+  const GameParams& params() const override { return params_; }
+  int num_players() const override { return G::kNumPlayers; }
+  int num_distinct_moves() const override { return game_->num_distinct_moves(); }
+
+  std::unique_ptr<DynState> initial_state() const override { return box(game_->initial_state()); }
+  std::unique_ptr<DynState> sample_initial_state(Rng& rng) const override {
+    return box(start_state(*game_, rng));
+  }
+  int current_player(const DynState& s) const override {
+    return game_->current_player(unbox<G>(s));
+  }
+  bool is_terminal(const DynState& s) const override { return game_->is_terminal(unbox<G>(s)); }
+  std::vector<Move> legal_moves(const DynState& s) const override {
+    typename G::Moves moves;
+    game_->legal_moves(unbox<G>(s), moves);
+    return {moves.begin(), moves.end()};
+  }
+  double apply(DynState& s, Move move, Rng& rng) const override {
+    return game_->apply(unbox<G>(s), move, rng);
+  }
+  double result(const DynState& s, int player) const override {
+    return game_->result(unbox<G>(s), player);
+  }
+  std::string move_to_text(const DynState& s, Move move) const override {
+    return game_->move_to_text(unbox<G>(s), move);
+  }
+  Result<Move> parse_move(const DynState& s, std::string_view text) const override {
+    return game_->parse_move(unbox<G>(s), text);
+  }
+  std::string to_text(const DynState& s) const override { return game_->to_text(unbox<G>(s)); }
+  Result<std::unique_ptr<DynState>> parse_state(std::string_view text) const override {
+    auto state = game_->parse_state(text);
+    if (!state) return make_error(state.error());
+    return std::unique_ptr<DynState>(box(std::move(state).value()));
+  }
+  std::string render(const DynState& s) const override { return game_->render(unbox<G>(s)); }
+  std::uint64_t hash(const DynState& s) const override { return game_->hash(unbox<G>(s)); }
+  std::string key(const DynState& s) const override { return game_->key(unbox<G>(s)); }
+  Canonical canonical(const DynState& s) const override { return game_->canonical(unbox<G>(s)); }
+  Move to_canonical(Move move, int transform) const override {
+    return game_->to_canonical(move, transform);
+  }
+  Move from_canonical(Move move, int transform) const override {
+    return game_->from_canonical(move, transform);
+  }
+
+  Result<SolveSummary> solve() const override {
+    const auto start = std::chrono::steady_clock::now();
+    Solver<G> solver(*game_);
+    auto value = solver.value(game_->initial_state());
+    if (!value) return make_error(std::string(G::kName) + ": " + value.error());
+    SolveSummary summary;
+    summary.value = static_cast<int>(std::lround(*value));
+    summary.positions = solver.positions();
+    summary.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return summary;
+  }
+  Result<std::unique_ptr<DynSolver>> make_solver() const override {
+    auto solver = std::make_unique<DynSolverOf<G>>(game_);
+    if (auto check = solver->check(game_->initial_state()); !check) {
+      return make_error(std::string(G::kName) + ": " + check.error());
+    }
+    return std::unique_ptr<DynSolver>(std::move(solver));
+  }
+  std::uint64_t perft(const DynState& s, int depth, bool bulk) const override {
+    return tabula::perft(*game_, unbox<G>(s), depth, bulk);
+  }
+
+ private:
+  static std::unique_ptr<DynState> box(State state) {
+    return std::make_unique<StateBox<G>>(std::move(state));
+  }
+
+  std::shared_ptr<const G> game_;
+  GameParams params_;
+};
+
+}  // namespace tabula

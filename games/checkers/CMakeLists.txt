@@ -1,0 +1,1 @@
+# English draughts: see games/checkers/checkers.h (issue 4).

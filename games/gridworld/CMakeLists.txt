@@ -1,0 +1,1 @@
+# Robot football grid world: see games/gridworld/gridworld.h (issue 6).

@@ -1,0 +1,1 @@
+# The Boost.Beast game server (issue 5).
