@@ -1,10 +1,8 @@
-add_executable(tabula
-  main.cc
-  common.cc
-  cmd_games.cc
-  cmd_solve.cc
-  cmd_play.cc
-  cmd_perft.cc
-)
+# Each subcommand is one cmd_*.cc that registers itself (commands.h).
+file(GLOB command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cc)
+add_executable(tabula main.cc common.cc ${command_sources})
 target_link_libraries(tabula PRIVATE tabula_games CLI11::CLI11)
+if(TARGET tabula_server)
+  target_link_libraries(tabula PRIVATE tabula_server)
+endif()
 set_target_properties(tabula PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -14,4 +14,6 @@ void add_games_command(CLI::App& app) {
   });
 }
 
+TABULA_COMMAND(10, add_games_command);
+
 }  // namespace tabula::cli

@@ -54,4 +54,6 @@ void add_perft_command(CLI::App& app) {
   });
 }
 
+TABULA_COMMAND(40, add_perft_command);
+
 }  // namespace tabula::cli

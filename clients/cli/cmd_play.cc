@@ -81,4 +81,6 @@ void add_play_command(CLI::App& app) {
   });
 }
 
+TABULA_COMMAND(30, add_play_command);
+
 }  // namespace tabula::cli

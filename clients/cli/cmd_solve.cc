@@ -40,4 +40,6 @@ void add_solve_command(CLI::App& app) {
   });
 }
 
+TABULA_COMMAND(20, add_solve_command);
+
 }  // namespace tabula::cli

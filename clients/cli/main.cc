@@ -1,18 +1,26 @@
 // `tabula`: the one command-line program. Subcommands live in cmd_*.cc.
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 
 #include "clients/cli/commands.h"
 #include "clients/cli/common.h"
 
+namespace tabula::cli {
+std::vector<CommandRegistration>& command_registry() {
+  static std::vector<CommandRegistration> registry;
+  return registry;
+}
+}  // namespace tabula::cli
+
 int main(int argc, char** argv) {
   CLI::App app{"Tabula: board-game AI engine, self-play Q-learner and game server"};
   app.require_subcommand(1);
   app.set_help_all_flag("--help-all", "Show help for every subcommand");
-  tabula::cli::add_games_command(app);
-  tabula::cli::add_solve_command(app);
-  tabula::cli::add_play_command(app);
-  tabula::cli::add_perft_command(app);
+  auto registrations = tabula::cli::command_registry();
+  std::sort(registrations.begin(), registrations.end(),
+            [](const auto& a, const auto& b) { return a.order < b.order; });
+  for (const auto& registration : registrations) registration.add(app);
 
   try {
     app.parse(argc, argv);

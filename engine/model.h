@@ -1,0 +1,46 @@
+// A learned model as the players of games use it: the Q-values of a position's
+// moves, read from the SQLite store. The server's AI, `analyze`, `tabula eval`
+// and the terminal `play --vs MODEL` go through this.
+//
+// Contract (implemented by the learner/store layer, issue 3):
+//  - load() opens `db_path` read-only for play, finds `model` and checks it was
+//    trained on `game` (same name and parameters); errors name the file/model.
+//  - move_values(state) lists every legal move of a non-terminal state with its
+//    learned Q-value and visit count, in the state's own frame (moves mapped back
+//    through the canonical transform); moves never visited have q 0, visits 0.
+//  - knows(state) is true iff the table has an entry for the state's canonical key.
+//  - greedy_move(state) is the move with the highest Q (deterministic tie-break:
+//    the lowest move in the canonical frame).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "engine/dyn_game.h"
+#include "engine/result.h"
+
+namespace tabula {
+
+struct MoveValue {
+  Move move = kNoMove;
+  double q = 0.0;
+  std::int64_t visits = 0;
+};
+
+class LearnedModel {
+ public:
+  virtual ~LearnedModel() = default;
+  virtual const std::string& name() const = 0;
+  virtual std::vector<MoveValue> move_values(const DynState& state) const = 0;
+  virtual bool knows(const DynState& state) const = 0;
+  virtual Move greedy_move(const DynState& state) const = 0;
+};
+
+// `game` must outlive the model.
+Result<std::unique_ptr<LearnedModel>> load_model(const std::string& db_path,
+                                                 const std::string& model,
+                                                 const DynGame& game);
+
+}  // namespace tabula
