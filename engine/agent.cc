@@ -40,8 +40,8 @@ Result<std::unique_ptr<Agent>> make_agent(const DynGame& game, std::string_view 
     if (!solver) return make_error("minimax opponent unavailable: " + solver.error());
     return std::unique_ptr<Agent>(std::make_unique<MinimaxAgent>(std::move(solver).value()));
   }
-  return make_error("unknown opponent '" + std::string(spec) + "' for " +
-                    std::string(game.name()) + " (known: random, minimax)");
+  return make_error("unknown opponent '" + std::string(spec) + "' for " + std::string(game.name()) +
+                    " (known: random, minimax)");
 }
 
 }  // namespace tabula

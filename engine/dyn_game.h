@@ -28,8 +28,8 @@ class DynState {
 
 // What `tabula solve` reports.
 struct SolveSummary {
-  int value = 0;              // game-theoretic value of the start for the first player
-  std::int64_t positions = 0; // distinct positions (exact keys) solved
+  int value = 0;               // game-theoretic value of the start for the first player
+  std::int64_t positions = 0;  // distinct positions (exact keys) solved
   double seconds = 0;
 };
 

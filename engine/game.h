@@ -110,7 +110,7 @@ concept Game = requires(const G& game, typename G::State& state, const typename 
   { game.initial_state() } -> std::same_as<typename G::State>;
   { game.current_player(cstate) } -> std::convertible_to<int>;
   { game.is_terminal(cstate) } -> std::same_as<bool>;
-  { game.legal_moves(cstate, moves) };
+  {game.legal_moves(cstate, moves)};
   { game.apply(state, move, rng) } -> std::convertible_to<double>;
   { game.result(cstate, player) } -> std::convertible_to<double>;
   { game.move_to_text(cstate, move) } -> std::convertible_to<std::string>;
@@ -128,8 +128,9 @@ concept Game = requires(const G& game, typename G::State& state, const typename 
 // Optional: a game whose episodes start from a random state (a grid world with a
 // random start field) provides `State sample_initial_state(Rng&) const`.
 template <class G>
-concept HasRandomStart =
-    requires(const G& game, Rng& rng) { { game.sample_initial_state(rng) }; };
+concept HasRandomStart = requires(const G& game, Rng& rng) {
+  {game.sample_initial_state(rng)};
+};
 
 template <Game G>
 typename G::State start_state(const G& game, Rng& rng) {

@@ -40,7 +40,6 @@ class LearnedModel {
 
 // `game` must outlive the model.
 Result<std::unique_ptr<LearnedModel>> load_model(const std::string& db_path,
-                                                 const std::string& model,
-                                                 const DynGame& game);
+                                                 const std::string& model, const DynGame& game);
 
 }  // namespace tabula

@@ -17,12 +17,17 @@ void add_perft_command(CLI::App& app) {
     bool no_bulk = false;
   };
   auto options = std::make_shared<Options>();
-  auto* command = app.add_subcommand("perft", "Count the leaves of the move tree (move generator check)");
+  auto* command =
+      app.add_subcommand("perft", "Count the leaves of the move tree (move generator check)");
   add_game_options(*command, options->game, options->params);
-  command->add_option("--depth", options->depth, "Depth in plies")->required()->check(CLI::Range(0, 64));
-  command->add_option("--fen", options->fen, "Start position in the game's notation (default: the start)");
+  command->add_option("--depth", options->depth, "Depth in plies")
+      ->required()
+      ->check(CLI::Range(0, 64));
+  command->add_option("--fen", options->fen,
+                      "Start position in the game's notation (default: the start)");
   command->add_flag("--divide", options->divide, "Print the count under each first move");
-  command->add_flag("--no-bulk", options->no_bulk, "Make every last-ply move instead of counting them");
+  command->add_flag("--no-bulk", options->no_bulk,
+                    "Make every last-ply move instead of counting them");
   command->callback([options] {
     auto game = require_game(options->game, options->params);
     std::unique_ptr<DynState> root = game->initial_state();

@@ -45,10 +45,12 @@ void add_play_command(CLI::App& app) {
     auto agent = make_agent(*game, options->vs, options->agent);
     if (!agent) throw UsageError(agent.error());
     Rng rng(options->seed);
-    const int human = options->side == "first" ? 0 : options->side == "second" ? 1 : int(rng.below(2));
+    const int human = options->side == "first"    ? 0
+                      : options->side == "second" ? 1
+                                                  : int(rng.below(2));
     auto state = game->initial_state();
-    std::cout << "You play " << (human == 0 ? "first" : "second") << " against "
-              << (*agent)->name() << ". Type a move, or 'quit'.\n";
+    std::cout << "You play " << (human == 0 ? "first" : "second") << " against " << (*agent)->name()
+              << ". Type a move, or 'quit'.\n";
     while (!game->is_terminal(*state)) {
       std::cout << "\n" << game->render(*state);
       const int mover = game->current_player(*state);

@@ -16,7 +16,8 @@ void add_solve_command(CLI::App& app) {
     bool json = false;
   };
   auto options = std::make_shared<Options>();
-  auto* command = app.add_subcommand("solve", "Solve a small game exactly (negamax over every position)");
+  auto* command =
+      app.add_subcommand("solve", "Solve a small game exactly (negamax over every position)");
   add_game_options(*command, options->game, options->params);
   command->add_flag("--json", options->json, "Print one JSON object");
   command->callback([options] {
@@ -31,10 +32,11 @@ void add_solve_command(CLI::App& app) {
       std::cout << out.dump() << "\n";
       return;
     }
-    const char* verdict = summary->value > 0 ? "first player wins"
+    const char* verdict = summary->value > 0   ? "first player wins"
                           : summary->value < 0 ? "second player wins"
                                                : "draw";
-    std::cout << game->name() << ": value " << summary->value << " (" << verdict << ") with perfect play\n"
+    std::cout << game->name() << ": value " << summary->value << " (" << verdict
+              << ") with perfect play\n"
               << summary->positions << " positions solved in " << std::fixed << std::setprecision(3)
               << summary->seconds << " s\n";
   });

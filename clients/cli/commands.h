@@ -18,13 +18,15 @@ struct CommandRegistration {
 std::vector<CommandRegistration>& command_registry();
 
 struct CommandRegistrar {
-  CommandRegistrar(int order, void (*add)(CLI::App&)) { command_registry().push_back({order, add}); }
+  CommandRegistrar(int order, void (*add)(CLI::App&)) {
+    command_registry().push_back({order, add});
+  }
 };
 
 }  // namespace tabula::cli
 
 #define TABULA_COMMAND_CONCAT2(a, b) a##b
 #define TABULA_COMMAND_CONCAT(a, b) TABULA_COMMAND_CONCAT2(a, b)
-#define TABULA_COMMAND(order, add_function)                                  \
-  static const ::tabula::cli::CommandRegistrar TABULA_COMMAND_CONCAT(        \
+#define TABULA_COMMAND(order, add_function)                           \
+  static const ::tabula::cli::CommandRegistrar TABULA_COMMAND_CONCAT( \
       tabula_command_registrar_, __LINE__)(order, add_function)

@@ -20,6 +20,8 @@ void add_game_options(CLI::App& command, std::string& game, std::vector<std::str
   command.add_option("--param", params, "Game parameter NAME=VALUE (repeatable)");
 }
 
-bool stdout_is_terminal() { return isatty(STDOUT_FILENO) == 1; }
+bool stdout_is_terminal() {
+  return isatty(STDOUT_FILENO) == 1;
+}
 
 }  // namespace tabula::cli

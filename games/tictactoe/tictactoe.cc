@@ -62,7 +62,8 @@ Result<State> TicTacToe::parse_state(std::string_view text) const {
   }
   if (cell != kNumCells) return fail("needs 9 cells, got " + std::to_string(cell));
   const int xs = std::popcount(s.x), os = std::popcount(s.o);
-  if (xs != os && xs != os + 1) return fail("X moves first, so X has as many pieces as O or one more");
+  if (xs != os && xs != os + 1)
+    return fail("X moves first, so X has as many pieces as O or one more");
   const bool x_won = detail::has_line(s.x), o_won = detail::has_line(s.o);
   if (x_won && o_won) return fail("both players have three in a row");
   if (x_won && xs != os + 1) return fail("X has won, so O cannot have moved after");

@@ -76,10 +76,9 @@ constexpr auto make_mask_images() {
 }
 inline constexpr auto kMaskImage = make_mask_images();
 
-inline constexpr std::array<std::uint16_t, 8> kLines = {
-    0007, 0070, 0700,  // rows
-    0111, 0222, 0444,  // columns
-    0421, 0124};       // diagonals
+inline constexpr std::array<std::uint16_t, 8> kLines = {0007, 0070, 0700,  // rows
+                                                        0111, 0222, 0444,  // columns
+                                                        0421, 0124};       // diagonals
 
 constexpr bool has_line(std::uint16_t mask) {
   for (std::uint16_t line : kLines)
@@ -119,9 +118,7 @@ class TicTacToe {
   bool winner_exists(const State& s) const {
     return detail::has_line(s.x) || detail::has_line(s.o);
   }
-  bool is_terminal(const State& s) const {
-    return (s.x | s.o) == 0777 || winner_exists(s);
-  }
+  bool is_terminal(const State& s) const { return (s.x | s.o) == 0777 || winner_exists(s); }
   void legal_moves(const State& s, Moves& out) const {
     out.clear();
     if (is_terminal(s)) return;

@@ -111,7 +111,8 @@ TEST(TicTacToe, BadInputGetsClearErrors) {
   EXPECT_NE(game.parse_move(s, "9").error().find("cell number 0-8"), std::string::npos);
   EXPECT_NE(game.parse_move(s, "").error().find("bad move"), std::string::npos);
   EXPECT_NE(game.parse_move(s, "44").error().find("bad move"), std::string::npos);
-  EXPECT_NE(game.parse_state("XXX/O../...").error().find("bad tic-tac-toe position"), std::string::npos);
+  EXPECT_NE(game.parse_state("XXX/O../...").error().find("bad tic-tac-toe position"),
+            std::string::npos);
   EXPECT_FALSE(game.parse_state("XX./.../...").ok());    // X moved twice
   EXPECT_FALSE(game.parse_state("XXX/OOO/...").ok());    // both won
   EXPECT_FALSE(game.parse_state("XXX/OO./O..").ok());    // O moved after X won
