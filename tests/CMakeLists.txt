@@ -1,2 +1,9 @@
 # Cross-module tests: the conformance suite over every registered game.
 tabula_test(conformance_test SOURCES conformance_test.cc LIBS tabula_games)
+
+# Tests that drive the real `tabula` binary.
+add_library(tabula_test_process STATIC process.cc)
+target_include_directories(tabula_test_process PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_definitions(tabula_test_process PRIVATE TABULA_BINARY="$<TARGET_FILE:tabula>")
+tabula_test(cli_test SOURCES cli_test.cc LIBS tabula_test_process nlohmann_json::nlohmann_json)
+add_dependencies(cli_test tabula)
