@@ -2,6 +2,7 @@
 #include "engine/registry.h"
 
 #include "engine/dyn_game_impl.h"
+#include "games/gridworld/gridworld.h"
 #include "games/tictactoe/tictactoe.h"
 
 namespace tabula {
@@ -24,6 +25,8 @@ Result<std::unique_ptr<DynGame>> make(const GameParams& params) {
 const std::vector<Entry>& entries() {
   static const std::vector<Entry> kEntries = {
       {{"tictactoe", "Tic-tac-toe on a 3x3 board; X moves first"}, &make<tictactoe::TicTacToe>},
+      {{"gridworld", "Robot football: one robot learns to walk to the ball and kick"},
+       &make<gridworld::GridWorld>},
   };
   return kEntries;
 }
