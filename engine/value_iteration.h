@@ -22,6 +22,7 @@
 #include <concepts>
 #include <cstddef>
 #include <string>
+#include <type_traits>
 #include <unordered_map>
 #include <utility>
 #include <vector>
@@ -118,39 +119,42 @@ class ValueSolution {
   double last_change_ = 0.0;
 };
 
-// Value iteration over every state of `model`; an error if a transition leads to
-// a non-terminal state the model does not list, probabilities do not sum to 1, or
-// the values do not settle within max_sweeps.
-template <FiniteModel M>
-Result<ValueSolution<M>> value_iteration(const M& model, const ValueIterationOptions& options) {
-  using State = typename M::State;
-  ValueSolution<M> solution;
-  const std::vector<State> states = model.states();
-  for (const State& state : states)
-    solution.index_.emplace(model.key(state), solution.index_.size());
-  if (solution.index_.size() != states.size()) return make_error("model lists a state twice");
+namespace detail {
 
-  // The model flattened once: per state, per move, the outcomes with successor indices.
+// A model flattened once: per state (in states() order), per legal move, the
+// outcomes with successor indices, so sweeps do no hashing.
+struct FlatModel {
+  static constexpr std::size_t kEnd = static_cast<std::size_t>(-1);  // episode ends
   struct Outcome {
     double probability;
     double reward;
-    std::size_t next;  // index of the successor, or npos when the episode ends
+    std::size_t next;  // index of the successor, or kEnd
   };
-  constexpr std::size_t kEnd = static_cast<std::size_t>(-1);
-  std::vector<std::vector<std::pair<Move, std::vector<Outcome>>>> flat(states.size());
+  std::unordered_map<std::string, std::size_t> index;
+  std::vector<std::vector<std::pair<Move, std::vector<Outcome>>>> moves;
+};
+
+template <FiniteModel M>
+Result<FlatModel> flatten(const M& model) {
+  using State = typename M::State;
+  FlatModel flat;
+  const std::vector<State> states = model.states();
+  for (const State& state : states) flat.index.emplace(model.key(state), flat.index.size());
+  if (flat.index.size() != states.size()) return make_error("model lists a state twice");
+  flat.moves.resize(states.size());
   for (std::size_t i = 0; i < states.size(); ++i) {
     typename M::Moves moves;
     model.legal_moves(states[i], moves);
     if (moves.empty()) return make_error("model state with no legal move");
     for (Move move : moves) {
-      std::vector<Outcome> outcomes;
+      std::vector<FlatModel::Outcome> outcomes;
       double total = 0.0;
       for (const auto& t : model.transitions(states[i], move)) {
         total += t.probability;
-        std::size_t next = kEnd;
+        std::size_t next = FlatModel::kEnd;
         if (!t.terminal) {
-          const auto it = solution.index_.find(model.key(t.next));
-          if (it == solution.index_.end())
+          const auto it = flat.index.find(model.key(t.next));
+          if (it == flat.index.end())
             return make_error("a transition leads to a state the model does not list");
           next = it->second;
         }
@@ -158,25 +162,45 @@ Result<ValueSolution<M>> value_iteration(const M& model, const ValueIterationOpt
       }
       if (std::abs(total - 1.0) > 1e-9)
         return make_error("transition probabilities sum to " + std::to_string(total) + ", not 1");
-      flat[i].emplace_back(move, std::move(outcomes));
+      flat.moves[i].emplace_back(move, std::move(outcomes));
     }
   }
+  return flat;
+}
 
+// Expected reward plus discounted value of the successors.
+inline double backup(const std::vector<FlatModel::Outcome>& outcomes, double gamma,
+                     const std::vector<double>& value) {
+  double sum = 0.0;
+  for (const auto& o : outcomes)
+    sum += o.probability * (o.reward + (o.next == FlatModel::kEnd ? 0.0 : gamma * value[o.next]));
+  return sum;
+}
+
+}  // namespace detail
+
+// Value iteration over every state of `model`; an error if a transition leads to
+// a non-terminal state the model does not list, probabilities do not sum to 1, or
+// the values do not settle within max_sweeps.
+template <FiniteModel M>
+Result<ValueSolution<M>> value_iteration(const M& model, const ValueIterationOptions& options) {
+  auto flat = detail::flatten(model);
+  if (!flat) return make_error(flat.error());
+  const std::size_t num_states = flat->moves.size();
+  ValueSolution<M> solution;
+  solution.index_ = flat->index;
   const double gamma = options.gamma;
-  solution.v_.assign(states.size(), 0.0);
-  solution.q_.resize(states.size());
-  std::vector<double> next_v(states.size());
+  solution.v_.assign(num_states, 0.0);
+  solution.q_.resize(num_states);
+  std::vector<double> next_v(num_states);
   for (int sweep = 1; sweep <= options.max_sweeps; ++sweep) {
     double change = 0.0;
-    for (std::size_t i = 0; i < states.size(); ++i) {
+    for (std::size_t i = 0; i < num_states; ++i) {
       auto& q = solution.q_[i];
       q.clear();
       double best = -INFINITY;
-      for (const auto& [move, outcomes] : flat[i]) {
-        double value = 0.0;
-        for (const Outcome& o : outcomes)
-          value +=
-              o.probability * (o.reward + (o.next == kEnd ? 0.0 : gamma * solution.v_[o.next]));
+      for (const auto& [move, outcomes] : flat->moves[i]) {
+        const double value = detail::backup(outcomes, gamma, solution.v_);
         q.emplace_back(move, value);
         best = std::max(best, value);
       }
@@ -191,6 +215,56 @@ Result<ValueSolution<M>> value_iteration(const M& model, const ValueIterationOpt
   }
   return make_error("value iteration did not converge in " + std::to_string(options.max_sweeps) +
                     " sweeps (last change " + std::to_string(solution.last_change_) + ")");
+}
+
+// A fixed policy measured with the model: per state (in model.states() order) the
+// expected discounted return V^pi(s) and the expected number of actions until the
+// episode ends, +infinity where that exceeds `step_limit` (a policy that walks in
+// circles or kicks the air never ends). Iterative policy evaluation (Sutton &
+// Barto 2018, section 4.1), synchronous sweeps until both settle.
+struct PolicyEvaluation {
+  std::vector<double> value;
+  std::vector<double> steps;
+};
+
+template <FiniteModel M, class Policy>
+requires std::convertible_to<std::invoke_result_t<Policy, const typename M::State&>, Move>
+    Result<PolicyEvaluation> evaluate_policy(const M& model, Policy&& policy, double gamma,
+                                             int step_limit) {
+  auto flat = detail::flatten(model);
+  if (!flat) return make_error(flat.error());
+  const std::vector<typename M::State> states = model.states();
+  std::vector<const std::vector<detail::FlatModel::Outcome>*> chosen(states.size(), nullptr);
+  for (std::size_t i = 0; i < states.size(); ++i) {
+    const Move move = policy(states[i]);
+    for (const auto& [m, outcomes] : flat->moves[i])
+      if (m == move) chosen[i] = &outcomes;
+    if (chosen[i] == nullptr) return make_error("the policy chose an illegal move");
+  }
+  PolicyEvaluation result;
+  result.value.assign(states.size(), 0.0);
+  result.steps.assign(states.size(), 0.0);
+  std::vector<double> value(states.size()), steps(states.size());
+  constexpr double kSettled = 1e-10;
+  const int max_sweeps = 100 * step_limit + 100'000;
+  for (int sweep = 0; sweep < max_sweeps; ++sweep) {
+    bool settled = true;
+    for (std::size_t i = 0; i < states.size(); ++i) {
+      value[i] = detail::backup(*chosen[i], gamma, result.value);
+      double n = 1.0;  // this action, then the expected rest
+      for (const auto& o : *chosen[i])
+        if (o.next != detail::FlatModel::kEnd) n += o.probability * result.steps[o.next];
+      steps[i] = n;
+      settled = settled && std::abs(value[i] - result.value[i]) < kSettled &&
+                (n > step_limit || std::abs(n - result.steps[i]) < kSettled);
+    }
+    result.value.swap(value);
+    result.steps.swap(steps);
+    if (settled) break;
+  }
+  for (double& n : result.steps)
+    if (n > step_limit) n = INFINITY;
+  return result;
 }
 
 }  // namespace tabula

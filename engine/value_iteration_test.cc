@@ -16,6 +16,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace tabula {
 namespace {
 
@@ -79,6 +81,30 @@ TEST(ValueIteration, UndiscountedEpisodicModel) {
   ASSERT_TRUE(solution.ok()) << solution.error();
   EXPECT_NEAR(solution->value(model, 0), 2.0, 1e-8);
   EXPECT_NEAR(solution->value(model, 1), 1.0, 1e-12);
+}
+
+// Policies measured with the model: always safe takes 2 actions from state 0;
+// risky at 0 ends with probability 1/2 per try, so 1 + 1/2 + 1/4 + ... = 2
+// actions in expectation, worth V = 1 + 0.45 V = 20/11 at gamma 0.9; waiting in
+// state 1 forever never ends.
+TEST(ValueIteration, PolicyEvaluationGivesReturnsAndExpectedSteps) {
+  TinyModel model;
+  auto safe = evaluate_policy(
+      model, [](int) { return TinyModel::kSafe; }, 0.9, 1000);
+  ASSERT_TRUE(safe.ok()) << safe.error();
+  EXPECT_NEAR(safe->value[0], 0.9, 1e-9);
+  EXPECT_NEAR(safe->value[1], 1.0, 1e-9);
+  EXPECT_NEAR(safe->steps[0], 2.0, 1e-9);
+  EXPECT_NEAR(safe->steps[1], 1.0, 1e-9);
+  auto risky = evaluate_policy(
+      model, [](int s) { return s == 0 ? TinyModel::kRisky : TinyModel::kSafe; }, 0.9, 1000);
+  EXPECT_NEAR(risky->value[0], 20.0 / 11.0, 1e-9);
+  EXPECT_NEAR(risky->steps[0], 2.0, 1e-9);
+  auto wait = evaluate_policy(
+      model, [](int s) { return s == 0 ? TinyModel::kSafe : TinyModel::kWait; }, 0.9, 1000);
+  EXPECT_EQ(wait->value[1], 0.0);
+  EXPECT_TRUE(std::isinf(wait->steps[0]));
+  EXPECT_TRUE(std::isinf(wait->steps[1]));
 }
 
 TEST(ValueIteration, BadModelsAreErrors) {
