@@ -13,21 +13,12 @@
 #include <map>
 
 #include "engine/value_iteration.h"
+#include "games/gridworld/gridworld_test_util.h"
 
 namespace tabula::gridworld {
 namespace {
 
-GridWorld make(const GameParams& params = {}) {
-  auto game = GridWorld::create(params);
-  EXPECT_TRUE(game.ok()) << game.error();
-  return std::move(game).value();
-}
-
-State at(const GridWorld& game, const char* text) {
-  auto state = game.parse_state(text);
-  EXPECT_TRUE(state.ok()) << state.error();
-  return *state;
-}
+using namespace ::tabula::gridworld::test_util;
 
 //      1  2  3  4  5  6  7  8
 //  A   .  .  .  .  .  .  .  .
@@ -199,25 +190,6 @@ TEST(GridWorld, NoSymmetriesAndDistinctKeys) {
       EXPECT_EQ(game.canonical(s).transform, 0);
     }
   }
-}
-
-// Shortest-path distance (in steps) from every field to the ball, avoiding cliffs.
-std::vector<int> distances_to_ball(const GridWorld& game) {
-  std::vector<int> distance(game.num_cells(), -1);
-  std::deque<int> queue{game.ball()};
-  distance[game.ball()] = 0;
-  while (!queue.empty()) {
-    const int cell = queue.front();
-    queue.pop_front();
-    for (Move m : {kUp, kDown, kLeft, kRight}) {
-      const int next = game.neighbour(cell, m);
-      if (distance[next] < 0 && !game.is_cliff(next)) {
-        distance[next] = distance[cell] + 1;
-        queue.push_back(next);
-      }
-    }
-  }
-  return distance;
 }
 
 TEST(ValueIteration, DeterministicFieldIsTenTimesGammaToTheDistance) {
