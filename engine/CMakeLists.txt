@@ -2,8 +2,21 @@
 add_library(tabula_engine STATIC
   agent.cc
   registry.cc
+  qtable.cc
+  store.cc
+  training.cc
+  model.cc
+  evaluate.cc
 )
 target_include_directories(tabula_engine PUBLIC ${PROJECT_SOURCE_DIR})
+
+# data/schema.sql embedded as a raw string (engine/schema_sql.h) for the store.
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/data/schema.sql)
+file(READ ${PROJECT_SOURCE_DIR}/data/schema.sql TABULA_SCHEMA_SQL)
+file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/generated/engine/schema_sql.h
+  CONTENT "// Generated from data/schema.sql by engine/CMakeLists.txt.\n#pragma once\nnamespace tabula {\ninline constexpr const char* kSchemaSql = R\"tabula_schema(@TABULA_SCHEMA_SQL@)tabula_schema\";\n}\n"
+  @ONLY)
+target_include_directories(tabula_engine PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(tabula_engine PUBLIC Threads::Threads SQLite::SQLite3 nlohmann_json::nlohmann_json)
 
 tabula_test(value_iteration_test SOURCES value_iteration_test.cc LIBS tabula_engine)

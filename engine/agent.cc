@@ -1,5 +1,7 @@
 #include "engine/agent.h"
 
+#include "engine/model.h"
+
 namespace tabula {
 namespace {
 
@@ -29,19 +31,36 @@ class MinimaxAgent final : public Agent {
   std::unique_ptr<DynSolver> solver_;
 };
 
+// The greedy policy of a learned model (deterministic: ties go to the lowest
+// canonical move).
+class ModelAgent final : public Agent {
+ public:
+  explicit ModelAgent(std::unique_ptr<LearnedModel> model) : model_(std::move(model)) {}
+  std::string name() const override { return model_->name(); }
+  Move choose_move(const DynState& state, Rng&) override { return model_->greedy_move(state); }
+
+ private:
+  std::unique_ptr<LearnedModel> model_;
+};
+
 }  // namespace
 
 Result<std::unique_ptr<Agent>> make_agent(const DynGame& game, std::string_view spec,
                                           const AgentOptions& options) {
-  (void)options;
   if (spec == "random") return std::unique_ptr<Agent>(std::make_unique<RandomAgent>(game));
   if (spec == "minimax") {
     auto solver = game.make_solver();
     if (!solver) return make_error("minimax opponent unavailable: " + solver.error());
     return std::unique_ptr<Agent>(std::make_unique<MinimaxAgent>(std::move(solver).value()));
   }
+  // Anything else names a learned model in options.db_path ("model:NAME" or NAME).
+  const bool prefixed = spec.substr(0, 6) == "model:";
+  const std::string db = options.db_path.empty() ? "data/tabula.db" : options.db_path;
+  auto model = load_model(db, std::string(prefixed ? spec.substr(6) : spec), game);
+  if (model) return std::unique_ptr<Agent>(std::make_unique<ModelAgent>(std::move(model).value()));
+  if (prefixed) return make_error(model.error());
   return make_error("unknown opponent '" + std::string(spec) + "' for " + std::string(game.name()) +
-                    " (known: random, minimax)");
+                    " (known: random, minimax, or a model: " + model.error() + ")");
 }
 
 }  // namespace tabula

@@ -16,6 +16,7 @@
 #include "engine/game.h"
 #include "engine/result.h"
 #include "engine/rng.h"
+#include "engine/trainer.h"
 
 namespace tabula {
 
@@ -80,6 +81,9 @@ class DynGame {
   // Leaf count of the move tree to `depth` (every distinct move counted); `bulk`
   // counts the last ply's moves without making them.
   virtual std::uint64_t perft(const DynState& state, int depth, bool bulk) const = 0;
+  // A Q-learner for this game (engine/training_impl.h), or an error if `config`
+  // does not fit it (an opponent in a one-player game, minimax on an unsolvable one).
+  virtual Result<std::unique_ptr<DynTrainer>> make_trainer(const TrainerConfig& config) const = 0;
 };
 
 }  // namespace tabula

@@ -11,6 +11,7 @@
 #include "engine/dyn_game.h"
 #include "engine/game.h"
 #include "engine/solver.h"
+#include "engine/training_impl.h"
 
 namespace tabula {
 
@@ -131,6 +132,19 @@ class DynGameOf final : public DynGame {
   }
   std::uint64_t perft(const DynState& s, int depth, bool bulk) const override {
     return tabula::perft(*game_, unbox<G>(s), depth, bulk);
+  }
+  Result<std::unique_ptr<DynTrainer>> make_trainer(const TrainerConfig& config) const override {
+    if (config.opponent != OpponentKind::kSelf && G::kNumPlayers != 2) {
+      return make_error(std::string(G::kName) + " has one player: train it without --opponent");
+    }
+    if (config.opponent == OpponentKind::kMinimax) {
+      Solver<G> solver(*game_);
+      if (auto check = solver.value(game_->initial_state()); !check) {
+        return make_error("minimax opponent unavailable: " + std::string(G::kName) + ": " +
+                          check.error());
+      }
+    }
+    return std::unique_ptr<DynTrainer>(std::make_unique<TrainerOf<G>>(game_, config));
   }
 
  private:

@@ -1,0 +1,89 @@
+// LearnedModel over a Q-table loaded whole from the store.
+//
+// Loaded fully, not lazily: reading a model once costs one scan (about 0.2 s per
+// million entries, docs/benchmarks.md "Q-learner") and then every query is a hash
+// probe (well under a microsecond), while a lazy read is a SQLite query per
+// position (~10 us) and keeps the file open for the model's lifetime. Tabula's
+// tables are small enough to hold (tic-tac-toe: 2,270 entries), and the server
+// queries the same positions over and over.
+#include "engine/model.h"
+
+#include "engine/qtable.h"
+#include "engine/store.h"
+#include "engine/training.h"
+
+namespace tabula {
+namespace {
+
+class TableModel final : public LearnedModel {
+ public:
+  TableModel(std::string name, const DynGame& game, QTable table)
+      : name_(std::move(name)), game_(game), table_(std::move(table)) {}
+
+  const std::string& name() const override { return name_; }
+
+  std::vector<MoveValue> move_values(const DynState& state) const override {
+    std::vector<MoveValue> values;
+    if (game_.is_terminal(state)) return values;
+    const Canonical c = game_.canonical(state);
+    const int r = table_.find(c.bytes, c.hash);
+    for (Move move : game_.legal_moves(state)) {
+      MoveValue value{move, 0.0, 0};
+      if (r != QTable::kNotFound) {
+        const Move canonical_move = game_.to_canonical(move, c.transform);
+        for (const QEntry& e : table_.row(r)) {
+          if (e.move == canonical_move) value = {move, e.q, e.visits};
+        }
+      }
+      values.push_back(value);
+    }
+    return values;
+  }
+
+  bool knows(const DynState& state) const override {
+    const Canonical c = game_.canonical(state);
+    return table_.find(c.bytes, c.hash) != QTable::kNotFound;
+  }
+
+  // Same rule as greedy_move() in qlearner.h, through the DynGame face.
+  Move greedy_move(const DynState& state) const override {
+    const Canonical c = game_.canonical(state);
+    const int r = table_.find(c.bytes, c.hash);
+    if (r != QTable::kNotFound) {
+      return game_.from_canonical(table_.row(r)[greedy_index(table_.row(r))].move, c.transform);
+    }
+    Move best = kNoMove, best_canonical = kNoMove;
+    for (Move move : game_.legal_moves(state)) {
+      const Move canonical_move = game_.to_canonical(move, c.transform);
+      if (best == kNoMove || canonical_move < best_canonical) {
+        best = move;
+        best_canonical = canonical_move;
+      }
+    }
+    return best;
+  }
+
+ private:
+  std::string name_;
+  const DynGame& game_;
+  QTable table_;
+};
+
+}  // namespace
+
+Result<std::unique_ptr<LearnedModel>> load_model(const std::string& db_path,
+                                                 const std::string& model, const DynGame& game) {
+  auto store = Store::open(db_path, sql::Database::Access::kRead);
+  if (!store) return make_error(store.error());
+  auto found = (*store)->find_model(model);
+  if (!found) return make_error(found.error());
+  if (!*found) return make_error(db_path + ": no model named '" + model + "' (see tabula models)");
+  if (auto same = check_model_game(**found, game, db_path); !same) return make_error(same.error());
+  QTable table;
+  if (auto loaded = (*store)->load_table((*found)->id, table); !loaded) {
+    return make_error(loaded.error());
+  }
+  return std::unique_ptr<LearnedModel>(std::make_unique<TableModel>(model, game, std::move(table)));
+}
+
+}  // namespace tabula

@@ -1,0 +1,85 @@
+// Training a model: the run-time API behind `tabula train` and the server's first
+// start. train_model() opens (or creates) the store, creates the model or resumes
+// it from its last checkpoint, runs the learner round by round and checkpoints
+// every `checkpoint_every` episodes, at the end, and when `stop` is set (the
+// CLI's SIGINT/SIGTERM handler). A run killed outright loses at most the episodes
+// since the last checkpoint, and the file stays consistent (one transaction per
+// checkpoint, WAL).
+//
+// `episodes` is the model's total: a rerun of an interrupted command finishes it;
+// a larger number trains an existing model further. The epsilon schedule spans
+// that total, and the rounds are aligned to episode numbers, so a run interrupted
+// at a checkpoint and resumed equals the uninterrupted run bit for bit.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include "engine/dyn_game.h"
+#include "engine/result.h"
+#include "engine/store.h"
+#include "engine/trainer.h"
+
+namespace tabula {
+
+// Every `tabula train` flag.
+struct TrainOptions {
+  std::string db_path = "data/tabula.db";
+  std::string model;
+  std::int64_t episodes = 50'000;  // the model's total after the run
+  std::string opponent = "self";   // self, random, minimax, or a model name ("model:NAME")
+  LearnerParams learner;
+  std::uint64_t seed = 1;
+  int threads = 1;
+  std::int64_t checkpoint_every = 10'000;
+  const std::atomic<bool>* stop = nullptr;  // checkpoint and return early when set
+};
+
+// A checkpoint or a progress tick.
+struct TrainProgress {
+  std::int64_t episodes = 0;  // the model's total so far
+  std::int64_t target = 0;
+  std::int64_t run_episodes = 0;
+  double seconds = 0;              // since the run began
+  double episodes_per_second = 0;  // over the run
+  std::int64_t states = 0, entries = 0;
+  double epsilon = 0;       // of the latest episode
+  double mean_plies = 0;    // since the previous checkpoint
+  double mean_outcome = 0;  // player 0's (or the learner's) mean reward, same window
+  bool checkpoint = false;  // true: just saved
+};
+using TrainProgressFn = std::function<void(const TrainProgress&)>;
+
+struct TrainReport {
+  std::string model;
+  std::string db_path;
+  bool resumed = false;      // the model existed
+  bool interrupted = false;  // stopped by `stop`
+  std::int64_t episodes_before = 0, episodes = 0;
+  std::int64_t states = 0, entries = 0;
+  double seconds = 0;
+  double episodes_per_second = 0;
+};
+
+// The first problem with `options` (bad ranges, empty model name), if any.
+std::optional<std::string> check_train_options(const TrainOptions& options);
+
+Result<TrainReport> train_model(const DynGame& game, const TrainOptions& options,
+                                const TrainProgressFn& progress = {});
+
+// Whether `db_path` holds model `name` (false if the file does not exist; an
+// error if it cannot be read).
+Result<bool> model_exists(const std::string& db_path, const std::string& name);
+
+// Whether `model` (from `db`) was trained on `game` with the same parameters;
+// the error says what differs.
+Result<bool> check_model_game(const ModelInfo& model, const DynGame& game, const std::string& db);
+
+// The learner settings as stored in models.hyperparams, and back (export/import).
+std::string hyperparams_json(const TrainOptions& options);
+// GameParams as the JSON object stored in models.game_params.
+std::string game_params_json(const GameParams& params);
+
+}  // namespace tabula
