@@ -2,6 +2,7 @@
 #include "engine/registry.h"
 
 #include "engine/dyn_game_impl.h"
+#include "games/checkers/checkers.h"
 #include "games/gridworld/gridworld.h"
 #include "games/tictactoe/tictactoe.h"
 
@@ -27,6 +28,8 @@ const std::vector<Entry>& entries() {
       {{"tictactoe", "Tic-tac-toe on a 3x3 board; X moves first"}, &make<tictactoe::TicTacToe>},
       {{"gridworld", "Robot football: one robot learns to walk to the ball and kick"},
        &make<gridworld::GridWorld>},
+      {{"checkers", "English draughts (American checkers); Black moves first"},
+       &make<checkers::Checkers>},
   };
   return kEntries;
 }

@@ -1,1 +1,5 @@
 # English draughts: see games/checkers/checkers.h (issue 4).
+add_library(tabula_checkers STATIC checkers.cc movegen.cc notation.cc)
+target_link_libraries(tabula_checkers PUBLIC tabula_engine)
+
+tabula_test(checkers_movegen_test SOURCES movegen_test.cc LIBS tabula_checkers)

@@ -1,0 +1,122 @@
+// English draughts (American checkers) as a Tabula game.
+//
+// Rules and numbering: board.h and movegen.h (bitboards, 1-32 PDN squares,
+// Black moves first), notation: notation.h (PDN moves and FEN), move integers:
+// move_code.h (start square + direction sequence; a pure function of the path).
+// Black is player 0, White player 1. A player with no legal move loses.
+//
+// Draw rules (ACF/WCDF), each switchable off with a GameParam:
+//   forty_move  (default 1)  80 plies (40 moves each) with no capture and no man
+//                            move end the game drawn;
+//   repetition  (default 1)  the third occurrence of a position with the same side
+//                            to move ends the game drawn.
+// A move that leaves the opponent without a legal move wins even when it also
+// completes a repetition or the 80th reversible ply.
+//
+// What the state carries for them, and the keys: a capture or a man move can
+// never be undone, so only the positions since the last one can recur and the
+// 40-move count restarts with it. The state holds that count and (repetition on)
+// those reversible king moves, one byte each; together with the board they fix
+// the game's future, so key() is the 12 bytes of the three masks, one byte of
+// side to move + count, and the history bytes (13 bytes, no allocation, except
+// while kings shuffle). The position text is the FEN, followed by
+// `;COUNT MOVE MOVE ...` when the count or history is not empty, e.g.
+// `W:WK28:BK5;2 1-5 32-28`.
+//
+// Symmetry: only the colour flip with the 180-degree rotation preserves the rules.
+// canonical() folds it so the side to move is always Black (transform 1 flips),
+// and maps moves by square s <-> 33 - s.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+#include "engine/game.h"
+#include "games/checkers/board.h"
+#include "games/checkers/move_code.h"
+#include "games/checkers/movegen.h"
+
+namespace tabula::checkers {
+
+enum Outcome : std::uint8_t {
+  kOngoing = 0,
+  kDrawn = 1,
+  kLost = 2
+};  // kLost: the side to move lost
+
+inline constexpr int kFortyMovePlies = 80;
+
+struct State {
+  Board board = kStartBoard;
+  std::uint8_t reversible = 0;      // plies since the last capture or man move (forty_move on)
+  std::uint8_t outcome = kOngoing;  // derived from the rest, kept so is_terminal is cheap
+  std::string
+      history;  // repetition on: those plies' king moves, oldest first, 4 * from + direction
+  friend bool operator==(const State&, const State&) = default;
+};
+
+struct Rules {
+  bool forty_move = true;
+  bool repetition = true;
+};
+
+class Checkers {
+ public:
+  using State = checkers::State;
+  using Moves = MoveList<kMaxMoves>;
+  static constexpr std::string_view kName = "checkers";
+  static constexpr int kNumPlayers = 2;
+
+  // Parameters: forty_move=0|1, repetition=0|1.
+  static Result<Checkers> create(const GameParams& params);
+  Checkers() = default;
+  explicit Checkers(Rules rules) : rules_(rules) {}
+  const Rules& rules() const { return rules_; }
+
+  int num_distinct_moves() const { return kNumMoveCodes; }
+  State initial_state() const { return {}; }
+  int current_player(const State& s) const { return s.board.side; }
+  bool is_terminal(const State& s) const { return s.outcome != kOngoing; }
+  void legal_moves(const State& s, Moves& out) const;
+  double apply(State& s, Move move, Rng& rng) const;
+  double result(const State& s, int player) const;
+
+  std::string move_to_text(const State& s, Move move) const;
+  Result<Move> parse_move(const State& s, std::string_view text) const;
+  std::string to_text(const State& s) const;
+  Result<State> parse_state(std::string_view text) const;
+  std::string render(const State& s) const;
+
+  std::uint64_t hash(const State& s) const;
+  std::string key(const State& s) const;
+  Canonical canonical(const State& s) const;
+  Move to_canonical(Move move, int transform) const { return transform ? flip_code(move) : move; }
+  Move from_canonical(Move move, int transform) const { return transform ? flip_code(move) : move; }
+
+  // Material and advancement from the view of the side to move, in men: a man
+  // is 1, a king 1.5, and a man gains 0.05 per row advanced (the classic terms
+  // of Samuel's 1959 evaluation, without its learned weights).
+  double evaluate(const State& s) const;
+
+  // Native perft over the board rules (draw rules do not cut the tree, as in the
+  // published tables); 0 for depth > 0 from a finished game.
+  std::uint64_t perft(const State& s, int depth, bool bulk) const {
+    if (depth > 0 && is_terminal(s)) return 0;
+    return checkers::perft(s.board, depth, bulk);
+  }
+
+  // The native move a legal code names in `s`.
+  NativeMove native_move(const State& s, Move move) const;
+  // Plays a legal native move (the one place a move is applied).
+  double play(State& s, const NativeMove& move) const;
+
+ private:
+  Outcome outcome_of(const State& s) const;
+
+  Rules rules_;
+};
+
+static_assert(Game<Checkers>);
+
+}  // namespace tabula::checkers
