@@ -3,3 +3,6 @@ add_library(tabula_checkers STATIC checkers.cc movegen.cc notation.cc)
 target_link_libraries(tabula_checkers PUBLIC tabula_engine)
 
 tabula_test(checkers_movegen_test SOURCES movegen_test.cc LIBS tabula_checkers)
+tabula_test(checkers_test SOURCES checkers_test.cc LIBS tabula_checkers GTest::gmock)
+tabula_test(checkers_notation_test SOURCES notation_test.cc LIBS tabula_checkers GTest::gmock)
+tabula_test(checkers_perft_slow_test SOURCES perft_slow_test.cc LIBS tabula_checkers LABELS slow)

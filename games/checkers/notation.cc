@@ -82,6 +82,7 @@ Result<NativeMove> parse_move_text(const Board& board, std::string_view raw) {
   };
   // Squares separated by 'x' or '-'.
   std::vector<int> squares;
+  std::string separators;
   std::size_t at = 0;
   while (true) {
     std::size_t used = 0;
@@ -97,9 +98,14 @@ Result<NativeMove> parse_move_text(const Board& board, std::string_view raw) {
     if (separator != 'x' && separator != 'X' && separator != '-') {
       return fail(std::string("unexpected '") + separator + "' (write 11-15, 22x15 or 26x17x10)");
     }
+    separators += separator == '-' ? '-' : 'x';
     ++at;
   }
   if (squares.size() < 2) return fail("a move names at least two squares, like 11-15");
+  if (separators.find('-') != std::string::npos && squares.size() > 2) {
+    return fail("a simple move goes one square, like 11-15; a capture is written 26x17x10");
+  }
+  const bool capture = separators[0] == 'x';
 
   MoveBuffer moves;
   generate_moves(board, moves);
@@ -115,8 +121,15 @@ Result<NativeMove> parse_move_text(const Board& board, std::string_view raw) {
       k += path[p] == squares[k];
     if (k + 1 == squares.size()) partial.push_back(i);
   }
-  if (exact.size() == 1) return moves.moves[exact[0]];
-  if (partial.size() == 1) return moves.moves[partial[0]];
+  const int found = exact.size() == 1 ? exact[0] : partial.size() == 1 ? partial[0] : -1;
+  if (found >= 0) {
+    const NativeMove& move = moves.moves[found];
+    if (capture != (move.jumps > 0)) {
+      return fail(move_text(move, false) + (capture ? " is not a capture" : " is a capture") +
+                  ": write " + move_text_in(board, move));
+    }
+    return move;
+  }
   if (partial.size() > 1) {
     return fail("ambiguous: it could be " + join_moves(moves, partial) + "; give the full path");
   }
