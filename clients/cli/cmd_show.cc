@@ -1,0 +1,102 @@
+// `tabula show --game gridworld --model NAME`: the learned Q-table as the
+// lesson draws it, the field once per action with each field's Q-value, then
+// the greedy arrows. `--optimal` shows value iteration's Q* instead (the plan
+// made with the model, for comparison). Without --param the model's own game
+// parameters are used.
+#include <iostream>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "clients/cli/commands.h"
+#include "clients/cli/common.h"
+#include "engine/model.h"
+#include "engine/store.h"
+#include "engine/trainer.h"
+#include "games/gridworld/report.h"
+
+namespace tabula::cli {
+namespace {
+
+// The --param assignments the model was trained with, from the database.
+std::vector<std::string> stored_params(const std::string &db_path,
+                                       const std::string &model) {
+  auto store = Store::open(db_path, sql::Database::Access::kRead);
+  if (!store)
+    throw RunError(store.error());
+  auto info = (*store)->find_model(model);
+  if (!info)
+    throw RunError(info.error());
+  if (!*info)
+    throw RunError(db_path + ": no model named '" + model + "'");
+  std::vector<std::string> params;
+  const auto object =
+      nlohmann::json::parse((*info)->game_params, nullptr, false);
+  if (object.is_object())
+    for (const auto &[key, value] : object.items())
+      params.push_back(
+          key + "=" +
+          (value.is_string() ? value.get<std::string>() : value.dump()));
+  return params;
+}
+
+} // namespace
+
+void add_show_command(CLI::App &app) {
+  struct Options {
+    std::string game;
+    std::vector<std::string> params;
+    std::string model;
+    std::string db_path = "data/tabula.db";
+    bool optimal = false;
+    double gamma = LearnerParams{}.gamma;
+  };
+  auto options = std::make_shared<Options>();
+  auto *command =
+      app.add_subcommand("show", "Draw a grid-world Q-table: one field per "
+                                 "action with its Q-values, greedy arrows");
+  add_game_options(*command, options->game, options->params);
+  command->add_option("--model", options->model, "Learned model to draw");
+  command->add_option("--db", options->db_path, "Database with learned models");
+  command->add_flag("--optimal", options->optimal,
+                    "Draw value iteration's Q* instead of a learned model");
+  command->add_option("--gamma", options->gamma, "Discount for --optimal")
+      ->check(CLI::Range(0.0, 1.0));
+  command->callback([options] {
+    if (options->model.empty() == !options->optimal) {
+      throw UsageError("show needs --model NAME or --optimal (one of them)");
+    }
+    if (options->game != gridworld::GridWorld::kName) {
+      throw UsageError("show draws grid worlds only (--game gridworld), not '" +
+                       options->game + "'");
+    }
+    const std::vector<std::string> params =
+        options->params.empty() && !options->optimal
+            ? stored_params(options->db_path, options->model)
+            : options->params;
+    auto game = require_game(options->game, params);
+    auto grid_world = gridworld::gridworld_of(*game);
+    if (!grid_world)
+      throw UsageError(grid_world.error());
+    gridworld::QGrid grid;
+    if (options->optimal) {
+      auto solution = value_iteration(*grid_world, {.gamma = options->gamma});
+      if (!solution)
+        throw RunError(solution.error());
+      grid = gridworld::q_grid_from_solution(*grid_world, *solution);
+      std::cout << "Q* by value iteration, gamma " << options->gamma << "\n\n";
+    } else {
+      auto model = load_model(options->db_path, options->model, *game);
+      if (!model)
+        throw RunError(model.error());
+      grid = gridworld::q_grid_from_model(*grid_world, *game, **model);
+      std::cout << "model " << options->model << "\n\n";
+    }
+    std::cout << gridworld::render_q_tables(*grid_world, grid)
+              << gridworld::render_greedy_arrows(*grid_world, grid);
+  });
+}
+
+TABULA_COMMAND(45, add_show_command);
+
+} // namespace tabula::cli
