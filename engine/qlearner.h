@@ -77,6 +77,9 @@ class QLearner {
 
   QLearner(const G& game, QTable& table, LearnerParams params)
       : game_(game), table_(&table), params_(params) {
+    // A game with its own episode step limit (the grid world's max_steps) caps it.
+    if constexpr (requires { { game.default_max_steps() } -> std::convertible_to<int>; })
+      params_.max_steps = std::min(params_.max_steps, game.default_max_steps());
     for (std::size_t n = 1; n < step_sizes_.size(); ++n)
       step_sizes_[n] =
           params_.omega > 0 ? std::pow(static_cast<double>(n), -params_.omega) : params_.alpha;
