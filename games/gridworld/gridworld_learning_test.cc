@@ -8,7 +8,15 @@
 #include <deque>
 #include <set>
 
+#include <sqlite3.h>
+
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
 #include "engine/qlearner.h"
+#include "engine/registry.h"
+#include "engine/training.h"
 #include "engine/value_iteration.h"
 #include "games/gridworld/gridworld.h"
 #include "games/gridworld/gridworld_test_util.h"
@@ -161,6 +169,48 @@ TEST(GridWorldLearning, DefaultsConvergeToValueIterationOnTheDeterministicField)
   };
   const double early = mean_plies(0, 100), late = mean_plies(kEpisodes - 100, kEpisodes);
   EXPECT_GT(early, 5 * late) << early << " vs " << late;
+}
+
+// `tabula train` on the grid world: the metrics of every checkpoint, as stored in
+// training_runs (read here straight from the SQLite file), show the mean episode
+// length falling as the robot learns the way to the ball.
+TEST(GridWorldLearning, MeanEpisodeLengthFallsPerCheckpointInTrainingRuns) {
+  const std::string db =
+      (std::filesystem::path(::testing::TempDir()) / "gridworld_training_runs.db").string();
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
+  auto game = make_game("gridworld");
+  ASSERT_TRUE(game.ok()) << game.error();
+  TrainOptions options;
+  options.db_path = db;
+  options.model = "robot";
+  options.episodes = 8 * 1024;
+  options.checkpoint_every = 1024;
+  auto report = train_model(**game, options);
+  ASSERT_TRUE(report.ok()) << report.error();
+
+  sqlite3* handle = nullptr;
+  ASSERT_EQ(sqlite3_open_v2(db.c_str(), &handle, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+  sqlite3_stmt* statement = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(handle,
+                               "SELECT r.metrics FROM training_runs r JOIN models m ON "
+                               "m.id = r.model_id WHERE m.name = 'robot'",
+                               -1, &statement, nullptr),
+            SQLITE_OK);
+  ASSERT_EQ(sqlite3_step(statement), SQLITE_ROW);
+  const auto metrics =
+      nlohmann::json::parse(reinterpret_cast<const char*>(sqlite3_column_text(statement, 0)));
+  sqlite3_finalize(statement);
+  sqlite3_close(handle);
+
+  ASSERT_EQ(metrics.size(), 8u);
+  std::vector<double> lengths;
+  for (const auto& checkpoint : metrics) lengths.push_back(checkpoint["mean_episode_length"]);
+  for (std::size_t i = 1; i < lengths.size(); ++i)
+    EXPECT_LT(lengths[i], lengths[i - 1]) << "checkpoint " << i;
+  // From the random walk's hundreds of steps to a few more than the shortest path
+  // (4.5 steps from a random field, plus the kick, plus exploration).
+  EXPECT_GT(lengths.front(), 5 * lengths.back());
+  EXPECT_LT(lengths.back(), 10.0);
 }
 
 // With slip 0.2 the returns are random; a step size 1/n^omega that decays per
