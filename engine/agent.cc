@@ -53,6 +53,7 @@ Result<std::unique_ptr<Agent>> make_agent(const DynGame& game, std::string_view 
     if (!solver) return make_error("minimax opponent unavailable: " + solver.error());
     return std::unique_ptr<Agent>(std::make_unique<MinimaxAgent>(std::move(solver).value()));
   }
+  if (spec == "alphabeta") return game.make_search_agent(options);
   // Anything else names a learned model in options.db_path ("model:NAME" or NAME).
   const bool prefixed = spec.substr(0, 6) == "model:";
   const std::string db = options.db_path.empty() ? "data/tabula.db" : options.db_path;
@@ -60,7 +61,7 @@ Result<std::unique_ptr<Agent>> make_agent(const DynGame& game, std::string_view 
   if (model) return std::unique_ptr<Agent>(std::make_unique<ModelAgent>(std::move(model).value()));
   if (prefixed) return make_error(model.error());
   return make_error("unknown opponent '" + std::string(spec) + "' for " + std::string(game.name()) +
-                    " (known: random, minimax, or a model: " + model.error() + ")");
+                    " (known: random, minimax, alphabeta, or a model: " + model.error() + ")");
 }
 
 }  // namespace tabula

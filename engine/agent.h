@@ -3,6 +3,8 @@
 // interface, created by name from a spec string:
 //   random      uniform over the legal moves
 //   minimax     a uniformly random optimal move (perfect play; small games only)
+//   alphabeta   iterative-deepening alpha-beta (engine/search.h; games with an
+//               evaluation), limited by AgentOptions depth / movetime
 // Later modules extend make_agent with their own specs (search, learned models).
 #pragma once
 

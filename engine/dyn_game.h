@@ -20,6 +20,9 @@
 
 namespace tabula {
 
+class Agent;          // engine/agent.h
+struct AgentOptions;  // engine/agent.h
+
 // A state of some game; only the DynGame that made it can read it.
 class DynState {
  public:
@@ -84,6 +87,9 @@ class DynGame {
   // A Q-learner for this game (engine/training_impl.h), or an error if `config`
   // does not fit it (an opponent in a one-player game, minimax on an unsolvable one).
   virtual Result<std::unique_ptr<DynTrainer>> make_trainer(const TrainerConfig& config) const = 0;
+  // The `alphabeta` agent (engine/search.h) with options.depth / options.movetime,
+  // or an error for a game without an evaluation function.
+  virtual Result<std::unique_ptr<Agent>> make_search_agent(const AgentOptions& options) const = 0;
 };
 
 }  // namespace tabula

@@ -8,8 +8,10 @@
 #include <memory>
 #include <utility>
 
+#include "engine/agent.h"
 #include "engine/dyn_game.h"
 #include "engine/game.h"
+#include "engine/search.h"
 #include "engine/solver.h"
 #include "engine/training_impl.h"
 
@@ -52,6 +54,27 @@ class DynSolverOf final : public DynSolver {
  private:
   std::shared_ptr<const G> game_;
   Solver<G> solver_;
+};
+
+// The `alphabeta` agent: iterative deepening to options.depth (default: no
+// limit) within options.movetime seconds (default 1 s unless a depth is given).
+template <HasEvaluation G>
+class SearchAgentOf final : public Agent {
+ public:
+  SearchAgentOf(std::shared_ptr<const G> game, const AgentOptions& options)
+      : game_(std::move(game)), search_(*game_) {
+    limits_.depth = options.depth;
+    limits_.seconds = options.movetime > 0 ? options.movetime : options.depth > 0 ? 0.0 : 1.0;
+  }
+  std::string name() const override { return "alphabeta"; }
+  Move choose_move(const DynState& state, Rng&) override {
+    return search_.search(unbox<G>(state), limits_).best;
+  }
+
+ private:
+  std::shared_ptr<const G> game_;
+  AlphaBeta<G> search_;
+  SearchLimits limits_;
 };
 
 template <Game G>
@@ -145,6 +168,15 @@ class DynGameOf final : public DynGame {
       }
     }
     return std::unique_ptr<DynTrainer>(std::make_unique<TrainerOf<G>>(game_, config));
+  }
+  Result<std::unique_ptr<Agent>> make_search_agent(const AgentOptions& options) const override {
+    if constexpr (HasEvaluation<G>) {
+      return std::unique_ptr<Agent>(std::make_unique<SearchAgentOf<G>>(game_, options));
+    } else {
+      (void)options;
+      return make_error("alphabeta opponent unavailable: " + std::string(G::kName) +
+                        " has no evaluation function");
+    }
   }
 
  private:
