@@ -1,5 +1,5 @@
 # English draughts: see games/checkers/checkers.h (issue 4).
-add_library(tabula_checkers STATIC checkers.cc movegen.cc notation.cc)
+add_library(tabula_checkers STATIC checkers.cc movegen.cc notation.cc pdn.cc)
 target_link_libraries(tabula_checkers PUBLIC tabula_engine)
 
 tabula_test(checkers_movegen_test SOURCES movegen_test.cc LIBS tabula_checkers)
@@ -7,3 +7,6 @@ tabula_test(checkers_test SOURCES checkers_test.cc LIBS tabula_checkers GTest::g
 tabula_test(checkers_notation_test SOURCES notation_test.cc LIBS tabula_checkers GTest::gmock)
 tabula_test(checkers_perft_slow_test SOURCES perft_slow_test.cc LIBS tabula_checkers LABELS slow)
 tabula_test(checkers_search_test SOURCES search_test.cc LIBS tabula_checkers)
+tabula_test(checkers_pdn_test SOURCES pdn_test.cc LIBS tabula_checkers GTest::gmock)
+target_compile_definitions(checkers_pdn_test PRIVATE
+  TABULA_CHECKERS_TESTDATA="${CMAKE_CURRENT_SOURCE_DIR}/testdata")
