@@ -1,3 +1,5 @@
 # Google Benchmark programs; figures go to docs/benchmarks.md.
 add_executable(engine_bench engine_bench.cc)
 target_link_libraries(engine_bench PRIVATE tabula_games benchmark::benchmark)
+add_executable(checkers_bench checkers_bench.cc)
+target_link_libraries(checkers_bench PRIVATE tabula_checkers benchmark::benchmark)
