@@ -7,6 +7,7 @@ add_library(tabula_engine STATIC
   training.cc
   model.cc
   evaluate.cc
+  model_io.cc
 )
 target_include_directories(tabula_engine PUBLIC ${PROJECT_SOURCE_DIR})
 
@@ -20,3 +21,5 @@ target_include_directories(tabula_engine PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/gen
 target_link_libraries(tabula_engine PUBLIC Threads::Threads SQLite::SQLite3 nlohmann_json::nlohmann_json)
 
 tabula_test(value_iteration_test SOURCES value_iteration_test.cc LIBS tabula_engine)
+
+tabula_test(qlearner_test SOURCES qlearner_test.cc LIBS tabula_engine)

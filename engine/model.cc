@@ -75,12 +75,11 @@ Result<std::unique_ptr<LearnedModel>> load_model(const std::string& db_path,
                                                  const std::string& model, const DynGame& game) {
   auto store = Store::open(db_path, sql::Database::Access::kRead);
   if (!store) return make_error(store.error());
-  auto found = (*store)->find_model(model);
+  auto found = (*store)->require_model(model);
   if (!found) return make_error(found.error());
-  if (!*found) return make_error(db_path + ": no model named '" + model + "' (see tabula models)");
-  if (auto same = check_model_game(**found, game, db_path); !same) return make_error(same.error());
+  if (auto same = check_model_game(*found, game, db_path); !same) return make_error(same.error());
   QTable table;
-  if (auto loaded = (*store)->load_table((*found)->id, table); !loaded) {
+  if (auto loaded = (*store)->load_table(found->id, table); !loaded) {
     return make_error(loaded.error());
   }
   return std::unique_ptr<LearnedModel>(std::make_unique<TableModel>(model, game, std::move(table)));

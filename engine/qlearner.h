@@ -78,7 +78,9 @@ class QLearner {
   QLearner(const G& game, QTable& table, LearnerParams params)
       : game_(game), table_(&table), params_(params) {
     // A game with its own episode step limit (the grid world's max_steps) caps it.
-    if constexpr (requires { { game.default_max_steps() } -> std::convertible_to<int>; })
+    if constexpr (requires {
+                    { game.default_max_steps() } -> std::convertible_to<int>;
+                  })
       params_.max_steps = std::min(params_.max_steps, game.default_max_steps());
     for (std::size_t n = 1; n < step_sizes_.size(); ++n)
       step_sizes_[n] =
@@ -174,6 +176,8 @@ class QLearner {
       if (row[i].q == best && k-- == 0) return i;
   }
 
+  double weigh(double reward) const { return reward < 0 ? reward * params_.loss_weight : reward; }
+
   void update(int r, int i, double target) {
     QEntry& e = table_->row(r)[i];
     ++e.visits;
@@ -231,7 +235,7 @@ class QLearner {
       const double reward = game_.apply(s, m, rng);
       ++stats.plies;
       stats.outcome += mover == 0 ? reward : -reward;
-      Step step{r, i, reward, QTable::kNotFound, 1.0, greedy};
+      Step step{r, i, weigh(reward), QTable::kNotFound, 1.0, greedy};
       if (!game_.is_terminal(s)) {
         c = game_.canonical(s);
         step.next_row = row_for(s, c);
@@ -272,7 +276,7 @@ class QLearner {
       ++stats.plies;
       reward += opponent_moves(s, learner_seat, rng, stats);
       stats.outcome += reward;
-      Step step{r, i, reward, QTable::kNotFound, 1.0, greedy};
+      Step step{r, i, weigh(reward), QTable::kNotFound, 1.0, greedy};
       if (!game_.is_terminal(s)) {
         c = game_.canonical(s);
         step.next_row = row_for(s, c);

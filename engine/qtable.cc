@@ -65,8 +65,9 @@ void QTable::clear_dirty() {
 bool QTable::same_values(const QTable& other) const {
   if (num_rows() != other.num_rows() || entries_.size() != other.entries_.size()) return false;
   for (int r = 0; r < num_rows(); ++r) {
-    if (key_of(r) != other.key_of(r) || hash_of(r) != other.hash_of(r)) return false;
-    const auto a = row(r), b = other.row(r);
+    const int o = other.find(key_of(r), hash_of(r));
+    if (o == kNotFound) return false;
+    const auto a = row(r), b = other.row(o);
     if (!std::equal(a.begin(), a.end(), b.begin(), b.end())) return false;
   }
   return true;

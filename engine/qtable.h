@@ -81,7 +81,7 @@ class QTable {
   const std::vector<int>& dirty_rows() const { return dirty_; }
   void clear_dirty();
 
-  // Same rows in the same order with bit-identical entries (dirty flags ignored).
+  // The same states with identical entries, in any row order (dirty flags ignored).
   bool same_values(const QTable& other) const;
 
   void clear();

@@ -258,6 +258,37 @@ Result<std::optional<ModelInfo>> Store::find_model(std::string_view name) {
   return std::optional<ModelInfo>(read_model(**statement));
 }
 
+Result<ModelInfo> Store::require_model(std::string_view name) {
+  auto found = find_model(name);
+  if (!found) return make_error(found.error());
+  if (!*found) {
+    return make_error(path() + ": no model named '" + std::string(name) + "' (see tabula models)");
+  }
+  return **found;
+}
+
+Result<ModelInfo> Store::import_model(const ModelInfo& info, QTable& table) {
+  auto transaction = sql::Transaction::begin(*db_);
+  if (!transaction) return make_error(transaction.error());
+  auto found = find_model(info.name);
+  if (!found) return make_error(found.error());
+  if (*found) {
+    return make_error(path() + ": a model named '" + info.name +
+                      "' exists already (import under another --model name)");
+  }
+  auto made = create_model(info.name, info.game, info.game_params, info.hyperparams);
+  if (!made) return make_error(made.error());
+  Checkpoint checkpoint;
+  checkpoint.model_id = made->id;
+  checkpoint.episodes = info.episodes;
+  checkpoint.hyperparams = info.hyperparams;
+  table.mark_all_dirty();
+  if (auto saved = write_checkpoint(checkpoint, table); !saved) return make_error(saved.error());
+  if (auto committed = (*transaction)->commit(); !committed) return make_error(committed.error());
+  table.clear_dirty();
+  return require_model(info.name);
+}
+
 Result<std::vector<ModelInfo>> Store::list_models() {
   auto statement = sql::Statement::prepare(
       *db_, std::string("SELECT ") + kModelColumns + " FROM models ORDER BY name");
@@ -373,6 +404,13 @@ Result<std::int64_t> Store::begin_run(std::int64_t model_id, std::int64_t episod
 Result<Unit> Store::save_checkpoint(const Checkpoint& checkpoint, QTable& table) {
   auto transaction = sql::Transaction::begin(*db_);
   if (!transaction) return make_error(transaction.error());
+  if (auto written = write_checkpoint(checkpoint, table); !written) return written;
+  if (auto committed = (*transaction)->commit(); !committed) return make_error(committed.error());
+  table.clear_dirty();
+  return Unit{};
+}
+
+Result<Unit> Store::write_checkpoint(const Checkpoint& checkpoint, const QTable& table) {
   auto upsert = sql::Statement::prepare(
       *db_,
       "INSERT INTO q_values (model_id, state, move, q, visits, state_hash) VALUES (?, ?, ?, ?, ?, "
@@ -415,8 +453,6 @@ Result<Unit> Store::save_checkpoint(const Checkpoint& checkpoint, QTable& table)
     (*run)->bind(4, checkpoint.run_id);
     if (auto ran = (*run)->run(); !ran) return make_error(ran.error());
   }
-  if (auto committed = (*transaction)->commit(); !committed) return make_error(committed.error());
-  table.clear_dirty();
   return Unit{};
 }
 

@@ -133,9 +133,14 @@ class Store {
   sql::Database& database() { return *db_; }
 
   Result<std::optional<ModelInfo>> find_model(std::string_view name);
+  // The model, or an error naming the file and the missing model.
+  Result<ModelInfo> require_model(std::string_view name);
   Result<std::vector<ModelInfo>> list_models();
   Result<ModelInfo> create_model(const std::string& name, const std::string& game,
                                  const std::string& game_params, const std::string& hyperparams);
+
+  // A new model holding `table` (import); the model must not exist.
+  Result<ModelInfo> import_model(const ModelInfo& info, QTable& table);
 
   // Reads a model's whole Q-table into `table` (cleared first).
   Result<sql::Unit> load_table(std::int64_t model_id, QTable& table);
@@ -151,6 +156,8 @@ class Store {
  private:
   explicit Store(std::unique_ptr<sql::Database> db) : db_(std::move(db)) {}
   Result<sql::Unit> check_schema(sql::Database::Access access);
+  // save_checkpoint's writes, inside the caller's transaction.
+  Result<sql::Unit> write_checkpoint(const Checkpoint& checkpoint, const QTable& table);
   std::unique_ptr<sql::Database> db_;
 };
 

@@ -34,6 +34,12 @@ struct LearnerParams {
   EpsilonSchedule schedule = EpsilonSchedule::kLinear;
   double lambda = 0.0;    // > 0: Q(lambda) backup at the end of each episode
   int max_steps = 10000;  // learner moves per episode (ends one-player games that loop)
+  // Negative rewards count loss_weight times in the targets (risk aversion). The
+  // expected result is what Q-learning maximizes, and against a random opponent
+  // that accepts a few losses for more wins (tic-tac-toe as O: 93.3% wins, 0.55%
+  // losses); weighting losses makes the learner give up wins rather than risk
+  // one (tic-tac-toe with weight 10: no losses; README.md, "Training").
+  double loss_weight = 1.0;
 };
 
 // Exploration rate of episode `episode` of a run whose schedule spans `horizon`

@@ -85,6 +85,7 @@ std::string hyperparams_json(const TrainOptions& options) {
                         {"epsilon_schedule", schedule_name(p.schedule)},
                         {"lambda", p.lambda},
                         {"max_steps", p.max_steps},
+                        {"loss_weight", p.loss_weight},
                         {"opponent", options.opponent},
                         {"seed", options.seed},
                         {"threads", options.threads},
@@ -108,6 +109,7 @@ std::optional<std::string> check_train_options(const TrainOptions& o) {
   }
   if (!(p.lambda >= 0 && p.lambda <= 1)) return "--lambda must be in [0, 1]";
   if (p.max_steps < 1) return "--max-steps must be >= 1";
+  if (!(p.loss_weight >= 1)) return "--loss-weight must be >= 1";
   return std::nullopt;
 }
 

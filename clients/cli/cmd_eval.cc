@@ -1,0 +1,116 @@
+// `tabula eval`: the greedy policy of a learned model against an opponent in both
+// seats, against every reply sequence (--vs exhaustive), or measured against the
+// solver (--optimality).
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "clients/cli/commands.h"
+#include "clients/cli/common.h"
+#include "engine/agent.h"
+#include "engine/evaluate.h"
+
+namespace tabula::cli {
+namespace {
+
+nlohmann::json seat_json(const SeatRecord& seat) {
+  return {{"win", seat.win}, {"draw", seat.draw}, {"loss", seat.loss}};
+}
+
+void print_seat(const char* label, const SeatRecord& seat) {
+  const auto percent = [&](std::int64_t n) {
+    std::ostringstream out;
+    out << std::fixed << std::setprecision(1)
+        << (seat.total() ? 100.0 * static_cast<double>(n) / static_cast<double>(seat.total()) : 0.0)
+        << "%";
+    return out.str();
+  };
+  std::cout << "  " << label << ": win " << seat.win << " (" << percent(seat.win) << "), draw "
+            << seat.draw << " (" << percent(seat.draw) << "), loss " << seat.loss << " ("
+            << percent(seat.loss) << ")\n";
+}
+
+}  // namespace
+
+void add_eval_command(CLI::App& app) {
+  struct Options {
+    std::string game;
+    std::vector<std::string> params;
+    std::string model;
+    std::string vs = "random";
+    std::int64_t games = 10'000;
+    std::uint64_t seed = 1;
+    bool json = false;
+    bool optimality = false;
+    AgentOptions agent;
+  };
+  auto options = std::make_shared<Options>();
+  options->agent.db_path = "data/tabula.db";
+  auto* command = app.add_subcommand("eval", "Evaluate a learned model's greedy policy");
+  add_game_options(*command, options->game, options->params);
+  command->add_option("--model", options->model, "Model name")->required();
+  command->add_option("--vs", options->vs, "random, minimax, exhaustive, or a model name")
+      ->capture_default_str();
+  command->add_option("--games", options->games, "Games per seat")
+      ->check(CLI::Range(std::int64_t{1}, std::int64_t{100'000'000}))
+      ->capture_default_str();
+  command->add_option("--seed", options->seed, "Seed of the opponent's random choices")
+      ->capture_default_str();
+  command->add_option("--db", options->agent.db_path, "SQLite database file")
+      ->capture_default_str();
+  command->add_flag("--optimality", options->optimality,
+                    "Fraction of reachable positions where the greedy move is optimal (solver)");
+  command->add_flag("--json", options->json, "Print one JSON object");
+  command->callback([options] {
+    auto game = require_game(options->game, options->params);
+    auto policy = make_agent(*game, "model:" + options->model, options->agent);
+    if (!policy) throw RunError(policy.error());
+    if (options->optimality) {
+      auto measured = measure_optimality(*game, **policy);
+      if (!measured) throw RunError(measured.error());
+      if (options->json) {
+        std::cout << nlohmann::json{{"optimal_fraction", measured->fraction()},
+                                    {"positions", measured->positions}}
+                         .dump()
+                  << "\n";
+      } else {
+        std::cout << "model '" << options->model << "': the greedy move is optimal in "
+                  << measured->optimal << " of " << measured->positions
+                  << " reachable non-terminal positions (" << std::fixed << std::setprecision(2)
+                  << 100.0 * measured->fraction() << "%)\n";
+      }
+      return;
+    }
+    MatchResult result;
+    if (options->vs == "exhaustive") {
+      auto exhaustive = play_exhaustive(*game, **policy);
+      if (!exhaustive) throw RunError(exhaustive.error());
+      result = *exhaustive;
+    } else {
+      auto opponent = make_agent(*game, options->vs, options->agent);
+      if (!opponent) throw UsageError(opponent.error());
+      result = play_match(*game, **policy, **opponent, options->games, options->seed);
+      result.vs = options->vs;
+    }
+    if (options->json) {
+      nlohmann::json out = {{"vs", result.vs}, {"first", seat_json(result.first)}};
+      if (game->num_players() == 2) out["second"] = seat_json(result.second);
+      std::cout << out.dump() << "\n";
+      return;
+    }
+    std::cout << "model '" << options->model << "' vs " << result.vs
+              << (options->vs == "exhaustive"
+                      ? " (leaves of every reply sequence)"
+                      : " (" + std::to_string(options->games) + " games per seat)")
+              << ":\n";
+    print_seat("first ", result.first);
+    if (game->num_players() == 2) print_seat("second", result.second);
+  });
+}
+
+TABULA_COMMAND(50, add_eval_command);
+
+}  // namespace tabula::cli

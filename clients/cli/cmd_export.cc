@@ -1,0 +1,92 @@
+// `tabula export` and `tabula import`: a model's Q-table to a JSON or CSV file
+// and back (engine/model_io.h), exactly.
+#include <fstream>
+#include <iostream>
+#include <iterator>
+#include <memory>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "clients/cli/commands.h"
+#include "clients/cli/common.h"
+#include "engine/model_io.h"
+#include "engine/registry.h"
+#include "engine/store.h"
+
+namespace tabula::cli {
+
+void add_export_command(CLI::App& app) {
+  struct Options {
+    std::string db = "data/tabula.db";
+    std::string model;
+    std::string format = "json";
+    std::string output;
+  };
+  auto options = std::make_shared<Options>();
+  auto* command = app.add_subcommand("export", "Write a model's Q-table as JSON or CSV");
+  command->add_option("--model", options->model, "Model name")->required();
+  command->add_option("--format", options->format, "json or csv")
+      ->check(CLI::IsMember({"json", "csv"}))
+      ->capture_default_str();
+  command->add_option("--db", options->db, "SQLite database file")->capture_default_str();
+  command->add_option("--output,-o", options->output, "Output file (default: standard output)");
+  command->callback([options] {
+    auto store = Store::open(options->db, sql::Database::Access::kRead);
+    if (!store) throw RunError(store.error());
+    auto model = (*store)->require_model(options->model);
+    if (!model) throw RunError(model.error());
+    QTable table;
+    if (auto loaded = (*store)->load_table(model->id, table); !loaded)
+      throw RunError(loaded.error());
+    const std::string text = export_model(
+        *model, table, options->format == "csv" ? ModelFormat::kCsv : ModelFormat::kJson);
+    if (options->output.empty()) {
+      std::cout << text;
+      return;
+    }
+    std::ofstream out(options->output, std::ios::binary);
+    if (!(out << text) || !out.flush()) throw RunError(options->output + ": cannot write the file");
+  });
+}
+
+void add_import_command(CLI::App& app) {
+  struct Options {
+    std::string db = "data/tabula.db";
+    std::string file;
+    std::string model;
+  };
+  auto options = std::make_shared<Options>();
+  auto* command = app.add_subcommand("import", "Add a model from a `tabula export` file");
+  command->add_option("file", options->file, "The exported file (JSON or CSV)")->required();
+  command->add_option("--model", options->model, "Name for the model (default: its own)");
+  command->add_option("--db", options->db, "SQLite database file")->capture_default_str();
+  command->callback([options] {
+    std::ifstream in(options->file, std::ios::binary);
+    if (!in) throw RunError(options->file + ": cannot read the file");
+    const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    auto imported = import_model_text(text, options->file);
+    if (!imported) throw RunError(imported.error());
+    if (!options->model.empty()) imported->model.name = options->model;
+    // The game must exist here with the exported parameters.
+    GameParams params;
+    const auto object = nlohmann::json::parse(imported->model.game_params, nullptr, false);
+    for (const auto& [key, value] : object.items()) {
+      params[key] = value.is_string() ? value.get<std::string>() : value.dump();
+    }
+    if (auto game = make_game(imported->model.game, params); !game) {
+      throw RunError(options->file + ": " + game.error());
+    }
+    auto store = Store::open(options->db, sql::Database::Access::kWrite);
+    if (!store) throw RunError(store.error());
+    auto model = (*store)->import_model(imported->model, imported->table);
+    if (!model) throw RunError(model.error());
+    std::cout << "imported model '" << model->name << "' (" << model->game << "): " << model->states
+              << " states, " << model->entries << " entries into " << options->db << "\n";
+  });
+}
+
+TABULA_COMMAND(70, add_export_command);
+TABULA_COMMAND(71, add_import_command);
+
+}  // namespace tabula::cli

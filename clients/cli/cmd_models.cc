@@ -1,0 +1,60 @@
+// `tabula models`: the learned models in a database.
+#include <iomanip>
+#include <iostream>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "clients/cli/commands.h"
+#include "clients/cli/common.h"
+#include "engine/store.h"
+
+namespace tabula::cli {
+
+void add_models_command(CLI::App& app) {
+  struct Options {
+    std::string db = "data/tabula.db";
+    bool json = false;
+  };
+  auto options = std::make_shared<Options>();
+  auto* command = app.add_subcommand("models", "List the learned models in a database");
+  command->add_option("--db", options->db, "SQLite database file")->capture_default_str();
+  command->add_flag("--json", options->json, "Print one JSON array");
+  command->callback([options] {
+    auto store = Store::open(options->db, sql::Database::Access::kRead);
+    if (!store) throw RunError(store.error());
+    auto models = (*store)->list_models();
+    if (!models) throw RunError(models.error());
+    if (options->json) {
+      nlohmann::json out = nlohmann::json::array();
+      for (const ModelInfo& m : *models) {
+        out.push_back({{"name", m.name},
+                       {"game", m.game},
+                       {"game_params", nlohmann::json::parse(m.game_params, nullptr, false)},
+                       {"episodes", m.episodes},
+                       {"states", m.states},
+                       {"entries", m.entries},
+                       {"updated_at", m.updated_at}});
+      }
+      std::cout << out.dump() << "\n";
+      return;
+    }
+    if (models->empty()) {
+      std::cout << "no models in " << options->db << " (train one: tabula train --game ...)\n";
+      return;
+    }
+    std::cout << std::left << std::setw(20) << "model" << std::setw(14) << "game" << std::right
+              << std::setw(12) << "episodes" << std::setw(10) << "states" << std::setw(10)
+              << "entries"
+              << "  updated\n";
+    for (const ModelInfo& m : *models) {
+      std::cout << std::left << std::setw(20) << m.name << std::setw(14) << m.game << std::right
+                << std::setw(12) << m.episodes << std::setw(10) << m.states << std::setw(10)
+                << m.entries << "  " << m.updated_at << "\n";
+    }
+  });
+}
+
+TABULA_COMMAND(60, add_models_command);
+
+}  // namespace tabula::cli

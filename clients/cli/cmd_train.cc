@@ -1,0 +1,169 @@
+// `tabula train`: self-play (or fixed-opponent) Q-learning into a model in the
+// SQLite store. A progress bar on a terminal, one line per checkpoint otherwise.
+// SIGINT/SIGTERM stop the run at the end of the current round with a checkpoint,
+// so the same command later continues where it stopped.
+#include <csignal>
+#include <cstdio>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "clients/cli/commands.h"
+#include "clients/cli/common.h"
+#include "engine/training.h"
+
+namespace tabula::cli {
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+extern "C" void request_stop(int) {
+  g_stop.store(true);
+}
+
+// Installs the stop handlers for the lifetime of a run, then restores the defaults.
+class StopOnSignal {
+ public:
+  StopOnSignal() {
+    g_stop.store(false);
+    std::signal(SIGINT, request_stop);
+    std::signal(SIGTERM, request_stop);
+  }
+  ~StopOnSignal() {
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+  }
+};
+
+std::string human_rate(double per_second) {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(per_second >= 1e6 ? 2 : 0)
+      << (per_second >= 1e6 ? per_second / 1e6 : per_second) << (per_second >= 1e6 ? "M" : "");
+  return out.str();
+}
+
+void print_progress(const TrainProgress& p, bool terminal) {
+  if (!terminal) {
+    if (!p.checkpoint) return;
+    std::cout << "checkpoint: " << p.episodes << "/" << p.target << " episodes, "
+              << human_rate(p.episodes_per_second) << " episodes/s, " << p.states << " states, "
+              << p.entries << " entries, epsilon " << std::setprecision(3) << p.epsilon
+              << ", mean length " << std::setprecision(3) << p.mean_plies << std::endl;
+    return;
+  }
+  // Redraw at most ten times a second.
+  static double last_draw = -1;
+  if (!p.checkpoint && p.seconds - last_draw < 0.1) return;
+  last_draw = p.seconds;
+  constexpr int kWidth = 30;
+  const double done =
+      p.target > 0 ? static_cast<double>(p.episodes) / static_cast<double>(p.target) : 1;
+  const int filled = static_cast<int>(done * kWidth);
+  const double left = p.episodes_per_second > 0
+                          ? static_cast<double>(p.target - p.episodes) / p.episodes_per_second
+                          : 0;
+  std::cout << "\r[" << std::string(filled, '#') << std::string(kWidth - filled, '.') << "] "
+            << p.episodes << "/" << p.target << "  " << human_rate(p.episodes_per_second)
+            << " ep/s  " << p.entries << " entries  ETA " << std::fixed << std::setprecision(1)
+            << left << " s   " << std::defaultfloat << std::flush;
+}
+
+}  // namespace
+
+void add_train_command(CLI::App& app) {
+  struct Options {
+    std::string game;
+    std::vector<std::string> params;
+    TrainOptions train;
+    std::string schedule = "linear";
+    bool json = false;
+  };
+  auto options = std::make_shared<Options>();
+  TrainOptions& t = options->train;
+  auto* command = app.add_subcommand("train", "Train a model by Q-learning (self-play by default)");
+  add_game_options(*command, options->game, options->params);
+  command->add_option("--model", t.model, "Model name (created, or resumed if it exists)")
+      ->required();
+  command->add_option("--episodes", t.episodes, "The model's total episodes after this run")
+      ->capture_default_str();
+  command->add_option("--db", t.db_path, "SQLite database file")->capture_default_str();
+  command->add_option("--opponent", t.opponent, "self, random, minimax, or a model name")
+      ->capture_default_str();
+  command->add_option("--alpha", t.learner.alpha, "Constant step size")->capture_default_str();
+  command
+      ->add_option("--omega", t.learner.omega,
+                   "Step size 1/n(s,a)^omega instead of --alpha (0: off)")
+      ->capture_default_str();
+  command->add_option("--gamma", t.learner.gamma, "Discount")->capture_default_str();
+  command->add_option("--epsilon", t.learner.epsilon, "Exploration at the start")
+      ->capture_default_str();
+  command->add_option("--epsilon-min", t.learner.epsilon_min, "Exploration at the end")
+      ->capture_default_str();
+  command->add_option("--epsilon-schedule", options->schedule, "constant, linear or exponential")
+      ->check(CLI::IsMember({"constant", "linear", "exponential"}))
+      ->capture_default_str();
+  command->add_option("--lambda", t.learner.lambda, "Q(lambda) backup at episode end (0: off)")
+      ->capture_default_str();
+  command->add_option("--max-steps", t.learner.max_steps, "Learner moves per episode at most")
+      ->capture_default_str();
+  command
+      ->add_option("--loss-weight", t.learner.loss_weight,
+                   "Negative rewards count this many times (risk aversion)")
+      ->capture_default_str();
+  command->add_option("--seed", t.seed, "Random seed (fixes the run bit for bit)")
+      ->capture_default_str();
+  command->add_option("--threads", t.threads, "Worker threads (merged each round)")
+      ->capture_default_str();
+  command->add_option("--checkpoint-every", t.checkpoint_every, "Save every N episodes")
+      ->capture_default_str();
+  command->add_flag("--json", options->json, "Print the summary as one JSON object");
+  command->callback([options] {
+    TrainOptions train = options->train;
+    train.learner.schedule = options->schedule == "constant"      ? EpsilonSchedule::kConstant
+                             : options->schedule == "exponential" ? EpsilonSchedule::kExponential
+                                                                  : EpsilonSchedule::kLinear;
+    if (auto problem = check_train_options(train)) throw UsageError(*problem);
+    auto game = require_game(options->game, options->params);
+    const bool terminal = !options->json && stdout_is_terminal();
+    StopOnSignal stop_on_signal;
+    train.stop = &g_stop;
+    auto report = train_model(*game, train, [&](const TrainProgress& p) {
+      if (!options->json) print_progress(p, terminal);
+    });
+    if (terminal) std::cout << "\n";
+    if (!report) throw RunError(report.error());
+    if (options->json) {
+      std::cout << nlohmann::json{{"model", report->model},
+                                  {"db", report->db_path},
+                                  {"resumed", report->resumed},
+                                  {"interrupted", report->interrupted},
+                                  {"episodes_before", report->episodes_before},
+                                  {"episodes", report->episodes},
+                                  {"states", report->states},
+                                  {"entries", report->entries},
+                                  {"seconds", report->seconds},
+                                  {"episodes_per_second", report->episodes_per_second}}
+                       .dump()
+                << "\n";
+    } else {
+      std::cout << (report->interrupted ? "interrupted: " : "trained ") << "model '"
+                << report->model << "' (" << game->name()
+                << "): " << report->episodes - report->episodes_before << " episodes this run"
+                << (report->resumed
+                        ? " (resumed at " + std::to_string(report->episodes_before) + ")"
+                        : "")
+                << ", " << report->episodes << " in all; " << report->states << " states, "
+                << report->entries << " entries; " << std::fixed << std::setprecision(2)
+                << report->seconds << " s, " << human_rate(report->episodes_per_second)
+                << " episodes/s; saved in " << report->db_path << "\n";
+    }
+    if (report->interrupted) throw RunError("training interrupted; the same command resumes it");
+  });
+}
+
+TABULA_COMMAND(40, add_train_command);
+
+}  // namespace tabula::cli
