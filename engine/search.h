@@ -66,6 +66,7 @@ class AlphaBeta {
     nodes_ = 0;
     stopped_ = false;
     for (int depth = 1; depth <= max_depth; ++depth) {
+      may_stop_ = depth > 1;  // depth 1 always finishes, so there is a move to play
       Move best = kNoMove;
       const double score = negamax(root, depth, -kInfinity, kInfinity, 0, &best);
       if (stopped_) break;  // an unfinished iteration is not trusted
@@ -100,7 +101,7 @@ class AlphaBeta {
   }
 
   double negamax(const State& s, int depth, double alpha, double beta, int ply, Move* best_out) {
-    if ((++nodes_ & 1023) == 0 && has_deadline_ && ply > 0 && Clock::now() >= deadline_) {
+    if ((++nodes_ & 1023) == 0 && has_deadline_ && may_stop_ && Clock::now() >= deadline_) {
       stopped_ = true;
     }
     if (stopped_) return 0.0;
@@ -162,6 +163,7 @@ class AlphaBeta {
   std::size_t mask_;
   Rng rng_{0};  // deterministic games ignore it
   bool has_deadline_ = false;
+  bool may_stop_ = false;
   Clock::time_point deadline_{};
   std::uint64_t nodes_ = 0;
   bool stopped_ = false;

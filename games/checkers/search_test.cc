@@ -71,6 +71,19 @@ TEST(CheckersSearch, TakesTheWinningLoop) {
   EXPECT_DOUBLE_EQ(result.score, Search::kWinScore);
 }
 
+TEST(CheckersSearch, TimeLimitStopsTheDeepening) {
+  // No depth limit: only the clock ends the search (64 plies would take ages).
+  const Checkers game;
+  Search search(game, 16);
+  const State s = game.initial_state();
+  const SearchResult result = search.search(s, {0, 0.05});
+  Checkers::Moves moves;
+  game.legal_moves(s, moves);
+  EXPECT_NE(std::find(moves.begin(), moves.end(), result.best), moves.end());
+  EXPECT_GE(result.depth, 2);
+  EXPECT_LT(result.depth, Search::kMaxDepth);
+}
+
 TEST(CheckersSearch, BeatsTheRandomPlayer) {
   const Checkers game;
   Search search(game, 18);
