@@ -1,1 +1,35 @@
-# The Boost.Beast game server (issue 5).
+# The Boost.Beast game server (issue 5). Beast is slow to compile: it is kept to
+# listener.cc, session.cc, http.cc and server.cc; the rest (lobby, protocol,
+# store, AI) builds and tests without it.
+find_package(OpenSSL REQUIRED)  # libcrypto's SHA-256 for stored resume tokens
+
+add_library(tabula_server_core STATIC
+  ai.cc
+  game_store.cc
+  lobby.cc
+  log.cc
+  protocol.cc
+  static_files.cc
+  tokens.cc
+)
+target_link_libraries(tabula_server_core PUBLIC tabula_games SQLite::SQLite3
+  nlohmann_json::nlohmann_json PRIVATE OpenSSL::Crypto)
+
+add_library(tabula_server STATIC
+  http.cc
+  listener.cc
+  server.cc
+  session.cc
+)
+target_link_libraries(tabula_server PUBLIC tabula_server_core Boost::headers Threads::Threads)
+target_compile_definitions(tabula_server PRIVATE TABULA_WEB_ROOT="${PROJECT_SOURCE_DIR}/clients/web")
+# PUBLIC: every translation unit of a program must see Beast the same way.
+target_compile_definitions(tabula_server PUBLIC BOOST_ASIO_NO_DEPRECATED BOOST_BEAST_USE_STD_STRING_VIEW)
+
+tabula_test(server_core_test SOURCES protocol_test.cc static_files_test.cc game_store_test.cc
+  rate_limit_test.cc LIBS tabula_server_core)
+
+# End-to-end: the real server on loopback, driven by a Beast client.
+add_library(tabula_server_test_client STATIC test_client.cc)
+target_link_libraries(tabula_server_test_client PUBLIC tabula_server)
+tabula_test(server_test SOURCES server_test.cc LIBS tabula_server_test_client)

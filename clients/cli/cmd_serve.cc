@@ -1,0 +1,97 @@
+// `tabula serve`: the game server (server/server.h) on one port, HTTP and
+// WebSocket protocol v1. Runs until SIGINT/SIGTERM, then shuts down gracefully
+// and exits 0.
+#include <filesystem>
+#include <iostream>
+#include <memory>
+
+#include "clients/cli/commands.h"
+#include "clients/cli/common.h"
+#include "engine/registry.h"
+#include "engine/training.h"
+#include "server/ai.h"
+#include "server/server.h"
+
+namespace tabula::cli {
+namespace {
+
+// The main job serves a ready AI: with no tic-tac-toe model in the database,
+// one is trained first (the learner's defaults reach perfect play in seconds).
+void train_default_model(const std::string& db_path) {
+  const std::string name = server::default_model_name("tictactoe");
+  auto exists = model_exists(db_path, name);
+  if (!exists) throw RunError(exists.error());
+  if (*exists) return;
+  auto game = make_game("tictactoe");
+  if (!game) throw RunError(game.error());
+  TrainOptions options;
+  options.db_path = db_path;
+  options.model = name;
+  std::cout << "No tic-tac-toe model in " << db_path << ": training '" << name << "' ("
+            << options.episodes << " self-play episodes)..." << std::endl;
+  auto report = train_model(**game, options);
+  if (!report) throw RunError(report.error());
+  std::cout << "Trained '" << name << "': " << report->states << " states in " << report->seconds
+            << " s." << std::endl;
+}
+
+}  // namespace
+
+void add_serve_command(CLI::App& app) {
+  auto options = std::make_shared<server::ServerOptions>();
+  auto* command = app.add_subcommand("serve", "Serve games over HTTP and WebSocket (protocol v1)");
+  command->add_option("--host", options->host, "Address to bind (loopback by default)")
+      ->capture_default_str();
+  command->add_option("--port", options->port, "TCP port (0: any free port)")
+      ->capture_default_str();
+  command->add_option("--db", options->db_path, "SQLite database: models, games, players")
+      ->capture_default_str();
+  command->add_option("--threads", options->threads, "I/O threads (0: one per core)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  command->add_option("--web-root", options->web_root, "Folder of the web client")
+      ->check(CLI::ExistingDirectory);
+  command->add_option("--max-frame-bytes", options->max_frame_bytes, "Largest WebSocket message")
+      ->check(CLI::Range(std::size_t{256}, std::size_t{64} << 20))
+      ->capture_default_str();
+  command
+      ->add_option("--max-rate", options->max_messages_per_second,
+                   "Messages per second per connection (and the burst allowed)")
+      ->check(CLI::Range(1.0, 1e6))
+      ->capture_default_str();
+  command->add_option("--max-connections", options->max_connections, "Open connections at once")
+      ->check(CLI::Range(1, 1'000'000))
+      ->capture_default_str();
+  command
+      ->add_option("--max-games", options->max_games_per_connection,
+                   "Ongoing games one player may sit in")
+      ->check(CLI::Range(1, 100'000))
+      ->capture_default_str();
+  command
+      ->add_option("--ai-movetime", options->ai_movetime,
+                   "Seconds per move of the search AI (where there is no learned entry)")
+      ->check(CLI::Range(0.001, 60.0))
+      ->capture_default_str();
+  auto train = std::make_shared<bool>(true);
+  command->add_flag("!--no-train", *train,
+                    "Do not train a tic-tac-toe model when the database has none");
+  command->callback([options, train] {
+    if (!options->db_path.empty()) {
+      const auto folder = std::filesystem::path(options->db_path).parent_path();
+      std::error_code ignored;
+      if (!folder.empty()) std::filesystem::create_directories(folder, ignored);
+      if (*train) train_default_model(options->db_path);
+    }
+    server::Server server(*options);
+    auto started = server.start();
+    if (!started) throw RunError(started.error());
+    std::cout << "Tabula is serving: open http://" << options->host << ":" << started->port
+              << "/ in a browser (WebSocket: ws://" << options->host << ":" << started->port
+              << "/ws). Ctrl-C stops." << std::endl;
+    server.run_until_signal();
+  });
+}
+
+TABULA_COMMAND(80, add_serve_command);
+
+}  // namespace tabula::cli

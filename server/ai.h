@@ -1,0 +1,66 @@
+// The server's AI player for one game: the learned Q-table when the database has
+// a model for the game (greedy move, "source":"q_table"), and where the table has
+// no entry for a position, or there is no model at all, a search baseline
+// ("source":"search"): perfect play (minimax) for tic-tac-toe, alpha-beta with a
+// bounded move time for larger games. One Ai serves every game of its kind, so
+// the model is loaded and the solver built once; calls are serialised by its own
+// mutex (the agents and the solver keep caches that are not thread-safe).
+#pragma once
+
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "engine/agent.h"
+#include "engine/dyn_game.h"
+#include "engine/model.h"
+#include "engine/result.h"
+#include "engine/rng.h"
+#include "server/protocol.h"
+
+namespace tabula::server {
+
+struct AiOptions {
+  std::string db_path;           // where learned models live ("" = none)
+  double search_movetime = 0.2;  // seconds per move of the alpha-beta fallback
+};
+
+struct AiChoice {
+  Move move = kNoMove;
+  protocol::AiInfo info;
+};
+
+class Ai {
+ public:
+  // The AI for `game` (which must outlive it). `model` names a learned model;
+  // "" takes the game's default model when it exists and plays by search
+  // otherwise; a named model that cannot be loaded is an error.
+  static Result<std::shared_ptr<Ai>> create(const DynGame& game, const std::string& model,
+                                            const AiOptions& options);
+
+  // A move for the non-terminal `state`.
+  AiChoice choose(const DynState& state, Rng& rng);
+
+  // The value of every legal move of the non-terminal `state`: the model's Q-values
+  // and visits, or without a model the solver's exact values (tic-tac-toe);
+  // an error when the game has neither.
+  Result<protocol::Analysis> analyze(const DynState& state);
+
+  // The model's name, "" when the AI plays by search only.
+  std::string model_name() const;
+
+ private:
+  Ai(const DynGame& game) : game_(game) {}
+
+  const DynGame& game_;
+  std::mutex mutex_;
+  std::unique_ptr<LearnedModel> model_;
+  std::unique_ptr<Agent> fallback_;
+  std::string fallback_name_;
+  std::unique_ptr<DynSolver> solver_;  // for analyze without a model (small games)
+};
+
+// Name of the model `tabula serve` trains and serves for `game` by default.
+std::string default_model_name(std::string_view game);
+
+}  // namespace tabula::server

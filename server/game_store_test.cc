@@ -1,0 +1,98 @@
+// The game store against a real SQLite file: what is written as games are played
+// is what a restarted server reads back.
+#include "server/game_store.h"
+
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+#include <unistd.h>
+
+#include <filesystem>
+
+namespace tabula::server {
+namespace {
+
+namespace fs = std::filesystem;
+
+class GameStoreTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    path_ =
+        (fs::temp_directory_path() / ("tabula_store_" + std::to_string(getpid()) + ".db")).string();
+    Remove();
+  }
+  void TearDown() override { Remove(); }
+  void Remove() {
+    for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(path_ + suffix);
+  }
+  std::string path_;
+};
+
+TEST_F(GameStoreTest, OngoingGamesAndPlayersSurviveAReopen) {
+  {
+    auto store = GameStore::open(path_);
+    ASSERT_TRUE(store.ok()) << store.error();
+    (*store)->save_player({"p1", "alice", "hash-a"});
+    (*store)->save_player({"p2", "bob", "hash-b"});
+    StoredGame open;
+    open.id = "g1";
+    open.game = "tictactoe";
+    open.seats = {"p1", ""};
+    (*store)->save_game(open);
+    (*store)->set_seat("g1", 1, "p2");
+    (*store)->add_move("g1", 0, "4");
+    (*store)->add_move("g1", 1, "0");
+    StoredGame done;
+    done.id = "g2";
+    done.game = "tictactoe";
+    done.seats = {"p1", kAiSeat};
+    done.moves = {"0", "4"};
+    (*store)->save_game(done);
+    (*store)->finish_game("g2", "win", 1, "resign");
+    // The destructor writes everything queued.
+  }
+  auto store = GameStore::open(path_);
+  ASSERT_TRUE(store.ok()) << store.error();
+  auto players = (*store)->load_players();
+  ASSERT_TRUE(players.ok()) << players.error();
+  ASSERT_EQ(players->size(), 2u);
+  auto games = (*store)->load_unfinished_games();
+  ASSERT_TRUE(games.ok()) << games.error();
+  ASSERT_EQ(games->size(), 1u);
+  const StoredGame& game = games->front();
+  EXPECT_EQ(game.id, "g1");
+  EXPECT_EQ(game.seats[0], "p1");
+  EXPECT_EQ(game.seats[1], "p2");
+  EXPECT_EQ(game.moves, (std::vector<std::string>{"4", "0"}));
+  EXPECT_EQ((*store)->write_failures(), 0);
+}
+
+TEST_F(GameStoreTest, FlushMakesWritesVisibleToAnotherConnection) {
+  auto store = GameStore::open(path_);
+  ASSERT_TRUE(store.ok());
+  StoredGame game;
+  game.id = "g9";
+  game.game = "tictactoe";
+  game.seats = {"p1", kAiSeat};
+  (*store)->save_game(game);
+  for (int ply = 0; ply < 5; ++ply) (*store)->add_move("g9", ply, std::to_string(ply));
+  (*store)->flush();
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path_.c_str(), &db), SQLITE_OK);
+  sqlite3_stmt* stmt = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(db, "SELECT COUNT(*) FROM game_moves WHERE game_id='g9'", -1, &stmt,
+                               nullptr),
+            SQLITE_OK);
+  ASSERT_EQ(sqlite3_step(stmt), SQLITE_ROW);
+  EXPECT_EQ(sqlite3_column_int(stmt, 0), 5);
+  sqlite3_finalize(stmt);
+  sqlite3_close(db);
+}
+
+TEST_F(GameStoreTest, AnUnopenableFileIsAnErrorNamingIt) {
+  auto store = GameStore::open("/nonexistent-dir/x.db");
+  ASSERT_FALSE(store.ok());
+  EXPECT_NE(store.error().find("/nonexistent-dir/x.db"), std::string::npos) << store.error();
+}
+
+}  // namespace
+}  // namespace tabula::server

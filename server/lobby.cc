@@ -1,0 +1,605 @@
+#include "server/lobby.h"
+
+#include <algorithm>
+#include <array>
+
+#include "engine/registry.h"
+#include "server/game_store.h"
+#include "server/log.h"
+#include "server/tokens.h"
+
+namespace tabula::server {
+
+using protocol::ErrorCode;
+
+struct Lobby::Player {
+  std::string id;
+  std::string name;
+  std::string token_hash;
+  std::weak_ptr<Client> client;  // the connection that speaks for the player now
+  int active_games = 0;
+};
+
+struct Lobby::Game {
+  std::mutex mutex;
+  std::string id;
+  const DynGame* rules = nullptr;
+  std::unique_ptr<DynState> state;
+  std::vector<std::string> moves;
+  std::array<std::string, 2> seats;  // "" open, kAiSeat, or a player id
+  std::shared_ptr<Ai> ai;
+  std::string model;
+  std::string status = "ongoing";
+  int winner = -1;
+  std::string reason;
+  std::vector<std::weak_ptr<Client>> watchers;
+  std::optional<protocol::AiInfo> last_ai;
+  Rng rng;
+
+  bool over() const { return status != "ongoing"; }
+  int seat_of(const std::string& player_id) const {
+    for (int seat = 0; seat < 2; ++seat)
+      if (seats[seat] == player_id) return seat;
+    return -1;
+  }
+  bool has_open_seat() const { return seats[0].empty() || seats[1].empty(); }
+};
+
+namespace {
+
+std::shared_ptr<const std::string> frame(std::string text) {
+  return std::make_shared<const std::string>(std::move(text));
+}
+
+void reply(const std::shared_ptr<Client>& client, std::string text) {
+  client->send(frame(std::move(text)));
+}
+
+void fail(const std::shared_ptr<Client>& client, ErrorCode code, const std::string& message,
+          const protocol::RequestId& id) {
+  reply(client, protocol::error(code, message, id));
+}
+
+Rng seeded_rng() {
+  const std::string hex = random_hex(8);
+  return Rng(std::stoull(hex, nullptr, 16));
+}
+
+}  // namespace
+
+Lobby::Lobby(LobbyOptions options, GameStore* store) : options_(std::move(options)), store_(store) {
+  for (const GameInfo& info : registered_games()) {
+    auto game = make_game(info.name);
+    if (!game || (*game)->num_players() != 2) continue;  // the server hosts two-player games
+    playable_.push_back(info.name);
+    rules_.emplace(info.name, std::move(game).value());
+  }
+}
+
+Lobby::~Lobby() = default;
+
+const DynGame* Lobby::rules(const std::string& name) const {
+  const auto it = rules_.find(name);
+  return it == rules_.end() ? nullptr : it->second.get();
+}
+
+Result<std::shared_ptr<Ai>> Lobby::ai_for(const DynGame& game, const std::string& model) {
+  std::lock_guard lock(ai_mutex_);
+  const auto key = std::make_pair(std::string(game.name()), model);
+  if (const auto it = ais_.find(key); it != ais_.end()) return it->second;
+  auto ai = Ai::create(game, model, options_.ai);
+  if (!ai) return ai;
+  ais_[key] = *ai;
+  return ai;
+}
+
+std::shared_ptr<Lobby::Game> Lobby::find_game(const std::string& game_id) {
+  std::lock_guard lock(mutex_);
+  const auto it = games_.find(game_id);
+  return it == games_.end() ? nullptr : it->second;
+}
+
+std::shared_ptr<Lobby::Game> Lobby::require_game(const std::shared_ptr<Client>& client,
+                                                 const std::string& game_id, const char* request,
+                                                 const protocol::RequestId& id) {
+  auto game = find_game(game_id);
+  if (!game) {
+    fail(client, ErrorCode::kNotFound, std::string(request) + ": no game \"" + game_id + "\"", id);
+  }
+  return game;
+}
+
+std::shared_ptr<Lobby::Player> Lobby::find_player(const std::string& player_id) {
+  std::lock_guard lock(mutex_);
+  const auto it = players_.find(player_id);
+  return it == players_.end() ? nullptr : it->second;
+}
+
+Result<int> Lobby::restore() {
+  if (!store_) return 0;
+  auto players = store_->load_players();
+  if (!players) return make_error(players.error());
+  auto games = store_->load_unfinished_games();
+  if (!games) return make_error(games.error());
+  {
+    std::lock_guard lock(mutex_);
+    for (const StoredPlayer& stored : *players) {
+      auto player = std::make_shared<Player>();
+      player->id = stored.id;
+      player->name = stored.name;
+      player->token_hash = stored.token_hash;
+      players_by_token_[stored.token_hash] = stored.id;
+      players_[stored.id] = std::move(player);
+    }
+  }
+  int restored = 0;
+  for (const StoredGame& stored : *games) {
+    const DynGame* game_rules = rules(stored.game);
+    if (!game_rules) {
+      log_line("restore: game " + stored.id + ": unknown game '" + stored.game + "', skipped");
+      continue;
+    }
+    auto game = std::make_shared<Game>();
+    game->id = stored.id;
+    game->rules = game_rules;
+    game->state = game_rules->initial_state();
+    game->seats = stored.seats;
+    game->model = stored.model;
+    game->rng = seeded_rng();
+    bool replayed = true;
+    for (const std::string& text : stored.moves) {
+      auto parsed = game_rules->parse_move(*game->state, text);
+      if (!parsed) {
+        log_line("restore: game " + stored.id + ": " + parsed.error() + ", skipped");
+        replayed = false;
+        break;
+      }
+      game_rules->apply(*game->state, *parsed, game->rng);
+      game->moves.push_back(text);
+    }
+    if (!replayed) continue;
+    if (game->seat_of(kAiSeat) >= 0) {
+      auto ai = ai_for(*game_rules, stored.model);
+      if (!ai) {
+        log_line("restore: game " + stored.id + ": " + ai.error() + ", skipped");
+        continue;
+      }
+      game->ai = *ai;
+    }
+    {
+      std::lock_guard lock(mutex_);
+      for (const std::string& seat : game->seats) {
+        if (const auto it = players_.find(seat); it != players_.end()) ++it->second->active_games;
+      }
+      games_[game->id] = game;
+    }
+    std::lock_guard game_lock(game->mutex);
+    if (game_rules->is_terminal(*game->state)) {
+      // The last move was written but not the result: finish it now.
+      const double first = game_rules->result(*game->state, 0);
+      finish(*game, first == 0 ? "draw" : "win", first > 0 ? 0 : first < 0 ? 1 : -1, "");
+    } else {
+      play_ai_moves(*game);  // the server stopped between a move and the AI's reply
+    }
+    ++restored;
+  }
+  return restored;
+}
+
+void Lobby::handle(const std::shared_ptr<Client>& client, const protocol::Request& request) {
+  std::visit(
+      [&](const auto& body) {
+        using T = std::decay_t<decltype(body)>;
+        if constexpr (std::is_same_v<T, protocol::Hello>) {
+          hello(client, body, request.id);
+        } else if constexpr (std::is_same_v<T, protocol::NewGame>) {
+          new_game(client, body, request.id);
+        } else if constexpr (std::is_same_v<T, protocol::MoveRequest>) {
+          move(client, body, request.id);
+        } else if constexpr (std::is_same_v<T, protocol::Resign>) {
+          resign(client, body, request.id);
+        } else if constexpr (std::is_same_v<T, protocol::Watch>) {
+          watch(client, body, request.id);
+        } else if constexpr (std::is_same_v<T, protocol::Join>) {
+          join(client, body, request.id);
+        } else if constexpr (std::is_same_v<T, protocol::ListGames>) {
+          reply(client, protocol::game_list(list_games(), request.id));
+        } else if constexpr (std::is_same_v<T, protocol::Analyze>) {
+          analyze(client, body, request.id);
+        }
+      },
+      request.body);
+}
+
+void Lobby::hello(const std::shared_ptr<Client>& client, const protocol::Hello& hello,
+                  const protocol::RequestId& id) {
+  std::shared_ptr<Player> player;
+  std::string token;
+  std::vector<std::shared_ptr<Game>> resumed;
+  if (hello.token) {
+    const std::string hash = sha256_hex(*hello.token);
+    std::lock_guard lock(mutex_);
+    const auto it = players_by_token_.find(hash);
+    if (it == players_by_token_.end()) {
+      fail(client, ErrorCode::kUnauthorized, "hello: unknown resume token", id);
+      return;
+    }
+    player = players_.at(it->second);
+    player->client = client;
+    token = *hello.token;
+    for (const auto& [game_id, game] : games_) resumed.push_back(game);  // filtered below
+  } else {
+    player = std::make_shared<Player>();
+    player->id = "p" + random_hex(8);
+    player->name = hello.name;
+    token = new_token();
+    player->token_hash = sha256_hex(token);
+    player->client = client;
+    std::lock_guard lock(mutex_);
+    players_by_token_[player->token_hash] = player->id;
+    players_[player->id] = player;
+  }
+  if (store_ && !hello.token) store_->save_player({player->id, player->name, player->token_hash});
+  client->player_id = player->id;
+  log_line("player " + player->id + " (" + player->name + ") " +
+           (hello.token ? "resumed" : "joined"));
+  reply(client, protocol::welcome(player->id, player->name, token, playable_, id));
+  // A resumed player gets each of its unfinished games again, seat and state.
+  for (const auto& game : resumed) {
+    std::lock_guard game_lock(game->mutex);
+    if (game->over() || game->seat_of(player->id) < 0) continue;
+    reply(client, protocol::game_started(view(*game), game->seat_of(player->id), true, {}));
+  }
+}
+
+void Lobby::new_game(const std::shared_ptr<Client>& client, const protocol::NewGame& request,
+                     const protocol::RequestId& id) {
+  auto player = find_player(client->player_id);
+  if (!player) {
+    fail(client, ErrorCode::kUnauthorized, "new_game: say hello first", id);
+    return;
+  }
+  const DynGame* game_rules = rules(request.game);
+  if (!game_rules) {
+    std::string known;
+    for (const auto& name : playable_) known += (known.empty() ? "" : ", ") + name;
+    fail(client, ErrorCode::kUnknownGame,
+         "new_game: unknown game \"" + request.game + "\" (the server hosts: " + known + ")", id);
+    return;
+  }
+  auto game = std::make_shared<Game>();
+  game->rng = seeded_rng();
+  const int you = request.side == "first"    ? 0
+                  : request.side == "second" ? 1
+                                             : int(game->rng.below(2));
+  if (request.opponent == "ai") {
+    auto ai = ai_for(*game_rules, request.model);
+    if (!ai) {
+      fail(client, ErrorCode::kNotFound, "new_game: " + ai.error(), id);
+      return;
+    }
+    game->ai = *ai;
+    game->model = request.model;
+    game->seats[1 - you] = kAiSeat;
+  }
+  game->id = "g" + random_hex(8);
+  game->rules = game_rules;
+  game->state = game_rules->initial_state();
+  game->seats[you] = player->id;
+  std::lock_guard game_lock(game->mutex);  // before the game is visible to others
+  {
+    std::lock_guard lock(mutex_);
+    if (player->active_games >= options_.max_games_per_player) {
+      fail(client, ErrorCode::kTooManyGames,
+           "new_game: you already play " + std::to_string(player->active_games) +
+               " games (the limit); finish or resign one",
+           id);
+      return;
+    }
+    ++player->active_games;
+    games_[game->id] = game;
+  }
+  if (store_) {
+    StoredGame stored;
+    stored.id = game->id;
+    stored.game = request.game;
+    stored.model = game->model;
+    stored.seats = game->seats;
+    store_->save_game(stored);
+  }
+  log_line("game " + game->id + " " + request.game + " started: " + seat_name(game->seats[0]) +
+           " vs " + seat_name(game->seats[1]));
+  // The AI opens before the reply, so game_started shows the position to answer.
+  play_ai_moves(*game);
+  reply(client, protocol::game_started(view(*game), you, false, id));
+}
+
+void Lobby::move(const std::shared_ptr<Client>& client, const protocol::MoveRequest& request,
+                 const protocol::RequestId& id) {
+  if (client->player_id.empty()) {
+    fail(client, ErrorCode::kUnauthorized, "move: say hello first", id);
+    return;
+  }
+  auto game = require_game(client, request.game_id, "move", id);
+  if (!game) return;
+  std::lock_guard game_lock(game->mutex);
+  const int seat = game->seat_of(client->player_id);
+  if (seat < 0) {
+    fail(client, ErrorCode::kUnauthorized,
+         "move: you are not a player in game " + game->id + " (spectators cannot move)", id);
+    return;
+  }
+  if (game->over()) {
+    fail(client, ErrorCode::kGameOver, "move: game " + game->id + " is over (" + game->status + ")",
+         id);
+    return;
+  }
+  if (game->has_open_seat()) {
+    fail(client, ErrorCode::kNotYourTurn,
+         "move: game " + game->id + " is waiting for an opponent to join", id);
+    return;
+  }
+  if (game->rules->current_player(*game->state) != seat) {
+    fail(client, ErrorCode::kNotYourTurn, "move: it is your opponent's turn in game " + game->id,
+         id);
+    return;
+  }
+  auto parsed = game->rules->parse_move(*game->state, request.move);
+  if (!parsed) {
+    fail(client, ErrorCode::kIllegalMove, "move: " + parsed.error(), id);
+    return;
+  }
+  apply_move(*game, *parsed);
+  game->last_ai.reset();
+  broadcast(*game, client.get(), id);
+  play_ai_moves(*game);
+}
+
+void Lobby::resign(const std::shared_ptr<Client>& client, const protocol::Resign& request,
+                   const protocol::RequestId& id) {
+  auto game = require_game(client, request.game_id, "resign", id);
+  if (!game) return;
+  std::lock_guard game_lock(game->mutex);
+  const int seat = client->player_id.empty() ? -1 : game->seat_of(client->player_id);
+  if (seat < 0) {
+    fail(client, ErrorCode::kUnauthorized, "resign: you are not a player in game " + game->id, id);
+    return;
+  }
+  if (game->over()) {
+    fail(client, ErrorCode::kGameOver, "resign: game " + game->id + " is over", id);
+    return;
+  }
+  game->last_ai.reset();
+  finish(*game, "win", 1 - seat, "resign");
+  broadcast(*game, client.get(), id);
+}
+
+void Lobby::watch(const std::shared_ptr<Client>& client, const protocol::Watch& request,
+                  const protocol::RequestId& id) {
+  auto game = require_game(client, request.game_id, "watch", id);
+  if (!game) return;
+  std::lock_guard game_lock(game->mutex);
+  auto& watchers = game->watchers;
+  std::erase_if(watchers, [](const auto& weak) { return weak.expired(); });
+  const bool watching = std::any_of(watchers.begin(), watchers.end(),
+                                    [&](const auto& weak) { return weak.lock() == client; });
+  if (!watching) watchers.push_back(client);
+  reply(client, protocol::state(view(*game), id));
+}
+
+void Lobby::join(const std::shared_ptr<Client>& client, const protocol::Join& request,
+                 const protocol::RequestId& id) {
+  auto player = find_player(client->player_id);
+  if (!player) {
+    fail(client, ErrorCode::kUnauthorized, "join: say hello first", id);
+    return;
+  }
+  auto game = require_game(client, request.game_id, "join", id);
+  if (!game) return;
+  std::lock_guard game_lock(game->mutex);
+  if (game->over()) {
+    fail(client, ErrorCode::kGameOver, "join: game " + game->id + " is over", id);
+    return;
+  }
+  if (game->seat_of(player->id) >= 0) {
+    fail(client, ErrorCode::kGameFull, "join: you already sit in game " + game->id, id);
+    return;
+  }
+  const int seat = game->seats[0].empty() ? 0 : game->seats[1].empty() ? 1 : -1;
+  if (seat < 0) {
+    fail(client, ErrorCode::kGameFull, "join: game " + game->id + " has no open seat", id);
+    return;
+  }
+  {
+    std::lock_guard lock(mutex_);
+    if (player->active_games >= options_.max_games_per_player) {
+      fail(client, ErrorCode::kTooManyGames,
+           "join: you already play " + std::to_string(player->active_games) + " games (the limit)",
+           id);
+      return;
+    }
+    ++player->active_games;
+  }
+  game->seats[seat] = player->id;
+  if (store_) store_->set_seat(game->id, seat, player->id);
+  log_line("game " + game->id + ": " + player->id + " (" + player->name + ") joined");
+  reply(client, protocol::game_started(view(*game), seat, false, id));
+  broadcast(*game, nullptr, {}, client.get());
+}
+
+void Lobby::analyze(const std::shared_ptr<Client>& client, const protocol::Analyze& request,
+                    const protocol::RequestId& id) {
+  const DynGame* game_rules = rules(request.game);
+  if (!game_rules) {
+    fail(client, ErrorCode::kUnknownGame, "analyze: unknown game \"" + request.game + "\"", id);
+    return;
+  }
+  std::unique_ptr<DynState> state;
+  if (request.position.empty()) {
+    state = game_rules->initial_state();
+  } else {
+    auto parsed = game_rules->parse_state(request.position);
+    if (!parsed) {
+      fail(client, ErrorCode::kBadPosition, "analyze: " + parsed.error(), id);
+      return;
+    }
+    state = std::move(parsed).value();
+  }
+  if (game_rules->is_terminal(*state)) {
+    fail(client, ErrorCode::kGameOver,
+         "analyze: the game is over in " + game_rules->to_text(*state), id);
+    return;
+  }
+  auto ai = ai_for(*game_rules, request.model);
+  if (!ai) {
+    fail(client, ErrorCode::kNotFound, "analyze: " + ai.error(), id);
+    return;
+  }
+  auto result = (*ai)->analyze(*state);
+  if (!result) {
+    fail(client, ErrorCode::kNotFound, "analyze: " + result.error(), id);
+    return;
+  }
+  reply(client, protocol::analysis(*result, id));
+}
+
+std::vector<protocol::GameSummary> Lobby::list_games() {
+  std::vector<std::shared_ptr<Game>> games;
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& [game_id, game] : games_) games.push_back(game);
+  }
+  std::vector<protocol::GameSummary> summaries;
+  for (const auto& game : games) {
+    std::lock_guard game_lock(game->mutex);
+    if (game->over()) continue;
+    const auto state = view(*game);
+    summaries.push_back({game->id, state.game, game->has_open_seat() ? "open" : "ongoing",
+                         state.players, static_cast<int>(game->moves.size())});
+  }
+  std::sort(summaries.begin(), summaries.end(),
+            [](const auto& a, const auto& b) { return a.game_id < b.game_id; });
+  return summaries;
+}
+
+LobbyStats Lobby::stats() {
+  std::lock_guard lock(mutex_);
+  LobbyStats stats;
+  stats.players = static_cast<std::int64_t>(players_.size());
+  stats.games = static_cast<std::int64_t>(games_.size());
+  stats.ongoing = stats.games - static_cast<std::int64_t>(finished_.size());
+  return stats;
+}
+
+std::string Lobby::seat_name(const std::string& seat) {
+  if (seat.empty()) return "(open)";
+  if (seat == kAiSeat) return "AI";
+  std::lock_guard lock(mutex_);
+  const auto it = players_.find(seat);
+  return it == players_.end() ? seat : it->second->name;
+}
+
+protocol::StateView Lobby::view(const Game& game) {
+  protocol::StateView view;
+  const DynGame& rules = *game.rules;
+  view.game_id = game.id;
+  view.game = std::string(rules.name());
+  view.position = rules.to_text(*game.state);
+  view.moves = game.moves;
+  view.status = game.status;
+  view.winner = game.winner;
+  view.reason = game.reason;
+  if (!game.over()) {
+    view.to_move = rules.current_player(*game.state);
+    for (Move move : rules.legal_moves(*game.state)) {
+      view.legal_moves.push_back(rules.move_to_text(*game.state, move));
+    }
+  }
+  for (const std::string& seat : game.seats) {
+    view.players.push_back(seat.empty() ? protocol::SeatView{} : seat_name(seat));
+  }
+  view.ai = game.last_ai;
+  return view;
+}
+
+std::string Lobby::apply_move(Game& game, Move move) {
+  std::string text = game.rules->move_to_text(*game.state, move);
+  game.rules->apply(*game.state, move, game.rng);
+  game.moves.push_back(text);
+  if (store_) store_->add_move(game.id, static_cast<int>(game.moves.size()) - 1, text);
+  if (game.rules->is_terminal(*game.state)) {
+    const double first = game.rules->result(*game.state, 0);
+    finish(game, first == 0 ? "draw" : "win", first > 0 ? 0 : first < 0 ? 1 : -1, "");
+  }
+  return text;
+}
+
+void Lobby::play_ai_moves(Game& game) {
+  while (!game.over() && game.ai &&
+         game.seats[game.rules->current_player(*game.state)] == kAiSeat) {
+    AiChoice choice = game.ai->choose(*game.state, game.rng);
+    game.last_ai = choice.info;
+    apply_move(game, choice.move);
+    broadcast(game);
+  }
+}
+
+void Lobby::finish(Game& game, const std::string& status, int winner, const std::string& reason) {
+  game.status = status;
+  game.winner = winner;
+  game.reason = reason;
+  if (store_) store_->finish_game(game.id, status, winner, reason);
+  log_line("game " + game.id + " over: " +
+           (status == "draw" ? std::string("draw")
+                             : seat_name(game.seats[winner]) + " wins" +
+                                   (reason.empty() ? "" : " (" + reason + ")")) +
+           " after " + std::to_string(game.moves.size()) + " moves");
+  std::lock_guard lock(mutex_);
+  for (const std::string& seat : game.seats) {
+    if (const auto it = players_.find(seat); it != players_.end()) --it->second->active_games;
+  }
+  finished_.push_back(game.id);
+  while (static_cast<int>(finished_.size()) > options_.finished_games_kept) {
+    games_.erase(finished_.front());
+    finished_.pop_front();
+  }
+}
+
+void Lobby::broadcast(Game& game, Client* requester, const protocol::RequestId& id,
+                      const Client* skip) {
+  const protocol::StateView state = view(game);
+  const auto shared = frame(protocol::state(state, {}));
+  std::vector<std::shared_ptr<Client>> recipients;
+  {
+    std::lock_guard lock(mutex_);
+    for (const std::string& seat : game.seats) {
+      if (const auto it = players_.find(seat); it != players_.end()) {
+        if (auto client = it->second->client.lock()) recipients.push_back(std::move(client));
+      }
+    }
+  }
+  std::erase_if(game.watchers, [](const auto& weak) { return weak.expired(); });
+  for (const auto& weak : game.watchers) {
+    if (auto client = weak.lock()) recipients.push_back(std::move(client));
+  }
+  std::sort(recipients.begin(), recipients.end());
+  recipients.erase(std::unique(recipients.begin(), recipients.end()), recipients.end());
+  bool requester_served = false;
+  for (const auto& client : recipients) {
+    if (client.get() == skip) continue;
+    if (client.get() == requester && !id.empty()) {
+      client->send(frame(protocol::state(state, id)));
+      requester_served = true;
+    } else {
+      client->send(shared);
+      requester_served = requester_served || client.get() == requester;
+    }
+  }
+  // The requester always gets its direct reply, even from a connection that no
+  // longer speaks for its player (an older connection after a resume).
+  if (requester && !requester_served) {
+    requester->send(frame(protocol::state(state, id)));
+  }
+}
+
+}  // namespace tabula::server

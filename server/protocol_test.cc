@@ -1,0 +1,125 @@
+// Protocol v1 codec: every request parses into its typed form, every bad frame
+// becomes the documented error code, and replies carry the request's id.
+#include "server/protocol.h"
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+namespace tabula::server::protocol {
+namespace {
+
+using nlohmann::json;
+
+ErrorReply parse_error(std::string_view frame) {
+  auto parsed = parse_request(frame);
+  EXPECT_TRUE(std::holds_alternative<ErrorReply>(parsed)) << frame;
+  return std::holds_alternative<ErrorReply>(parsed) ? std::get<ErrorReply>(parsed)
+                                                    : ErrorReply{ErrorCode::kBadJson, "", ""};
+}
+
+Request parse_ok(std::string_view frame) {
+  auto parsed = parse_request(frame);
+  EXPECT_TRUE(std::holds_alternative<Request>(parsed))
+      << frame << ": "
+      << (std::holds_alternative<ErrorReply>(parsed) ? std::get<ErrorReply>(parsed).message : "");
+  return std::holds_alternative<Request>(parsed) ? std::get<Request>(parsed) : Request{};
+}
+
+TEST(Protocol, ParsesEveryRequestType) {
+  auto hello = parse_ok(R"({"type":"hello","protocol":1,"name":"alice","id":7})");
+  EXPECT_EQ(hello.id, "7");
+  EXPECT_EQ(std::get<Hello>(hello.body).name, "alice");
+  EXPECT_FALSE(std::get<Hello>(hello.body).token.has_value());
+  EXPECT_EQ(*std::get<Hello>(parse_ok(R"({"type":"hello","protocol":1,"token":"ab"})").body).token,
+            "ab");
+  auto game = std::get<NewGame>(
+      parse_ok(R"({"type":"new_game","game":"tictactoe","opponent":"human","side":"second"})")
+          .body);
+  EXPECT_EQ(game.game, "tictactoe");
+  EXPECT_EQ(game.opponent, "human");
+  EXPECT_EQ(game.side, "second");
+  auto defaults = std::get<NewGame>(parse_ok(R"({"type":"new_game","game":"tictactoe"})").body);
+  EXPECT_EQ(defaults.opponent, "ai");
+  EXPECT_EQ(defaults.side, "first");
+  auto move = std::get<MoveRequest>(
+      parse_ok(R"({"type":"move","game_id":"g1","move":"4","id":"m-1"})").body);
+  EXPECT_EQ(move.game_id, "g1");
+  EXPECT_EQ(move.move, "4");
+  EXPECT_EQ(parse_ok(R"({"type":"move","game_id":"g1","move":"4","id":"m-1"})").id, "\"m-1\"");
+  EXPECT_EQ(std::get<Resign>(parse_ok(R"({"type":"resign","game_id":"g2"})").body).game_id, "g2");
+  EXPECT_EQ(std::get<Watch>(parse_ok(R"({"type":"watch","game_id":"g3"})").body).game_id, "g3");
+  EXPECT_EQ(std::get<Join>(parse_ok(R"({"type":"join","game_id":"g4"})").body).game_id, "g4");
+  EXPECT_TRUE(std::holds_alternative<ListGames>(parse_ok(R"({"type":"list_games"})").body));
+  auto analyze = std::get<Analyze>(
+      parse_ok(R"({"type":"analyze","game":"tictactoe","position":"X../.../...","model":"m"})")
+          .body);
+  EXPECT_EQ(analyze.position, "X../.../...");
+  EXPECT_EQ(analyze.model, "m");
+}
+
+TEST(Protocol, BadFramesGetTheirErrorCodes) {
+  EXPECT_EQ(parse_error("{not json").code, ErrorCode::kBadJson);
+  EXPECT_EQ(parse_error("").code, ErrorCode::kBadJson);
+  EXPECT_EQ(parse_error("[1,2]").code, ErrorCode::kBadMessage);
+  EXPECT_EQ(parse_error(R"({"id":1})").code, ErrorCode::kBadMessage);
+  EXPECT_EQ(parse_error(R"({"type":5})").code, ErrorCode::kBadMessage);
+  EXPECT_EQ(parse_error(R"({"type":"fly"})").code, ErrorCode::kUnknownType);
+  EXPECT_EQ(parse_error(R"({"type":"move","game_id":"g1"})").code, ErrorCode::kBadMessage);
+  EXPECT_EQ(parse_error(R"({"type":"move","game_id":"g1","move":4})").code, ErrorCode::kBadMessage);
+  EXPECT_EQ(parse_error(R"({"type":"hello","protocol":2})").code, ErrorCode::kBadMessage);
+  EXPECT_EQ(parse_error(R"({"type":"hello"})").code, ErrorCode::kBadMessage);
+  EXPECT_EQ(parse_error(R"({"type":"new_game","game":"tictactoe","side":"middle"})").code,
+            ErrorCode::kBadMessage);
+  EXPECT_EQ(parse_error(R"({"type":"list_games","id":[1]})").code, ErrorCode::kBadMessage);
+  // The id of a bad request is still echoed, so a client can match the error.
+  const auto error = parse_error(R"({"type":"move","id":12})");
+  EXPECT_EQ(error.id, "12");
+  EXPECT_NE(error.message.find("game_id"), std::string::npos) << error.message;
+  const auto reply = json::parse(protocol::error(error));
+  EXPECT_EQ(reply["type"], "error");
+  EXPECT_EQ(reply["code"], "bad_message");
+  EXPECT_EQ(reply["id"], 12);
+}
+
+TEST(Protocol, StateCarriesEveryDocumentedField) {
+  StateView view;
+  view.game_id = "g1";
+  view.game = "tictactoe";
+  view.position = "X../.O./...";
+  view.to_move = 0;
+  view.legal_moves = {"1", "2"};
+  view.moves = {"0", "4"};
+  view.players = {std::string("alice"), std::nullopt};
+  view.ai = AiInfo{"q_table", "tictactoe"};
+  const auto message = json::parse(state(view, "\"x\""));
+  EXPECT_EQ(message["type"], "state");
+  EXPECT_EQ(message["id"], "x");
+  EXPECT_EQ(message["position"], "X../.O./...");
+  EXPECT_EQ(message["to_move"], 0);
+  EXPECT_EQ(message["legal_moves"], json({"1", "2"}));
+  EXPECT_EQ(message["moves"], json({"0", "4"}));
+  EXPECT_EQ(message["status"], "ongoing");
+  EXPECT_TRUE(message["winner"].is_null());
+  EXPECT_TRUE(message["reason"].is_null());
+  EXPECT_TRUE(message["players"][1].is_null());
+  EXPECT_EQ(message["ai"]["source"], "q_table");
+  EXPECT_FALSE(json::parse(state(view, "")).contains("id"));
+}
+
+TEST(Protocol, ErrorCodeNamesAreTheContract) {
+  EXPECT_EQ(code_name(ErrorCode::kBadJson), "bad_json");
+  EXPECT_EQ(code_name(ErrorCode::kBadMessage), "bad_message");
+  EXPECT_EQ(code_name(ErrorCode::kUnknownType), "unknown_type");
+  EXPECT_EQ(code_name(ErrorCode::kUnknownGame), "unknown_game");
+  EXPECT_EQ(code_name(ErrorCode::kNotFound), "not_found");
+  EXPECT_EQ(code_name(ErrorCode::kIllegalMove), "illegal_move");
+  EXPECT_EQ(code_name(ErrorCode::kNotYourTurn), "not_your_turn");
+  EXPECT_EQ(code_name(ErrorCode::kGameOver), "game_over");
+  EXPECT_EQ(code_name(ErrorCode::kUnauthorized), "unauthorized");
+  EXPECT_EQ(code_name(ErrorCode::kTooLarge), "too_large");
+  EXPECT_EQ(code_name(ErrorCode::kRateLimited), "rate_limited");
+}
+
+}  // namespace
+}  // namespace tabula::server::protocol

@@ -1,0 +1,134 @@
+#include "server/server.h"
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/address.hpp>
+#include <boost/asio/signal_set.hpp>
+#include <chrono>
+#include <future>
+#include <thread>
+#include <vector>
+
+#include "server/context.h"
+#include "server/game_store.h"
+#include "server/listener.h"
+#include "server/lobby.h"
+#include "server/log.h"
+
+namespace tabula::server {
+
+namespace net = boost::asio;
+
+std::string default_web_root() {
+  return TABULA_WEB_ROOT;
+}
+
+struct Server::Impl {
+  explicit Impl(ServerOptions opts) : options(std::move(opts)) {
+    if (options.web_root.empty()) options.web_root = default_web_root();
+    if (options.threads <= 0) {
+      options.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    }
+  }
+
+  ServerOptions options;
+  net::io_context io;
+  std::optional<net::executor_work_guard<net::io_context::executor_type>> work;
+  std::unique_ptr<GameStore> store;
+  std::unique_ptr<Lobby> lobby;
+  std::shared_ptr<ServerContext> context;
+  std::shared_ptr<Listener> listener;
+  std::vector<std::thread> threads;
+  unsigned short port = 0;
+  bool started = false, stopped = false;
+};
+
+Server::Server(ServerOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {}
+
+Server::~Server() {
+  stop();
+}
+
+unsigned short Server::port() const {
+  return impl_->port;
+}
+
+Result<StartInfo> Server::start() {
+  Impl& s = *impl_;
+  set_logging(s.options.log);
+  if (!s.options.db_path.empty()) {
+    auto store = GameStore::open(s.options.db_path);
+    if (!store) return make_error(store.error());
+    s.store = std::move(store).value();
+  }
+  LobbyOptions lobby_options;
+  lobby_options.max_games_per_player = s.options.max_games_per_connection;
+  lobby_options.ai.db_path = s.options.db_path;
+  lobby_options.ai.search_movetime = s.options.ai_movetime;
+  s.lobby = std::make_unique<Lobby>(lobby_options, s.store.get());
+  auto restored = s.lobby->restore();
+  if (!restored) return make_error(restored.error());
+
+  s.context = std::make_shared<ServerContext>();
+  s.context->options = s.options;
+  s.context->lobby = s.lobby.get();
+  boost::system::error_code ec;
+  const auto address = net::ip::make_address(s.options.host, ec);
+  if (ec) return make_error("bad --host '" + s.options.host + "': " + ec.message());
+  auto listener = Listener::bind(s.io, {address, s.options.port}, s.context);
+  if (!listener) return make_error(listener.error());
+  s.listener = std::move(listener).value();
+  s.port = s.listener->port();
+  s.listener->run();
+  s.work.emplace(s.io.get_executor());
+  for (int i = 0; i < s.options.threads; ++i) s.threads.emplace_back([&s] { s.io.run(); });
+  s.started = true;
+  log_line("serving on http://" + s.options.host + ":" + std::to_string(s.port) + "/ (" +
+           std::to_string(*restored) + " unfinished games restored)");
+  return StartInfo{s.port, *restored};
+}
+
+void Server::stop() {
+  Impl& s = *impl_;
+  if (!s.started || s.stopped) return;
+  s.stopped = true;
+  log_line("shutting down: closing connections");
+  s.context->stopping = true;
+  s.listener->stop();
+  std::vector<std::shared_ptr<Closable>> sessions;
+  {
+    std::lock_guard lock(s.context->mutex);
+    for (const auto& [key, weak] : s.context->sessions) {
+      if (auto session = weak.lock()) sessions.push_back(std::move(session));
+    }
+  }
+  for (const auto& session : sessions) session->shutdown();
+  sessions.clear();
+  {
+    std::unique_lock lock(s.context->mutex);
+    s.context->all_closed.wait_for(lock, std::chrono::duration<double>(s.options.shutdown_grace),
+                                   [&] { return s.context->connections == 0; });
+  }
+  s.work.reset();
+  s.io.stop();
+  for (auto& thread : s.threads) thread.join();
+  s.threads.clear();
+  if (s.store) {
+    s.store->flush();
+    if (s.store->write_failures() > 0) log_line("some game records could not be written");
+  }
+  log_line("stopped");
+}
+
+void Server::run_until_signal() {
+  std::promise<int> signalled;
+  net::signal_set signals(impl_->io, SIGINT, SIGTERM);
+  signals.async_wait([&](const boost::system::error_code& ec, int number) {
+    if (!ec) signalled.set_value(number);
+  });
+  const int number = signalled.get_future().get();
+  log_line(std::string("received ") + (number == SIGINT ? "SIGINT" : "SIGTERM"));
+  signals.cancel();
+  stop();
+}
+
+}  // namespace tabula::server

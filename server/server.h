@@ -1,0 +1,65 @@
+// The game server: one port for HTTP (the web client's files, /healthz,
+// /api/games) and WebSocket upgrades on /ws speaking protocol v1
+// (docs/protocol.md). This header is the server's whole public face and is
+// free of Boost, so the CLI and tests compile without Beast.
+//
+// Lifecycle: start() binds, restores unfinished games from the database and runs
+// the I/O threads; stop() is the graceful shutdown (stop accepting, a close frame
+// "service restart" to every client, write every queued record, join threads),
+// bounded by `shutdown_grace`.
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <string>
+
+#include "engine/result.h"
+
+namespace tabula::server {
+
+struct ServerOptions {
+  std::string host = "127.0.0.1";
+  unsigned short port = 8080;              // 0: any free port (see Server::port)
+  std::string db_path = "data/tabula.db";  // "": keep nothing (tests, benchmarks)
+  int threads = 0;                         // I/O threads; 0: one per core
+  std::string web_root;                    // "": the checked-in clients/web/
+  std::size_t max_frame_bytes = 64 * 1024;
+  double max_messages_per_second = 100;  // per connection, with a burst of as many
+  int max_connections = 2000;
+  int max_games_per_connection = 16;  // ongoing games one player may sit in
+  double ai_movetime = 0.2;           // seconds per move of the search fallback AI
+  double shutdown_grace = 3.0;        // seconds clients get to close
+  bool log = true;                    // one line per connection and game on stderr
+};
+
+struct StartInfo {
+  unsigned short port = 0;
+  int restored_games = 0;
+};
+
+class Server {
+ public:
+  explicit Server(ServerOptions options);
+  ~Server();  // stop()
+  Server(const Server&) = delete;
+  Server& operator=(const Server&) = delete;
+
+  // Binds and serves on background threads; an error names the address or the
+  // database that failed.
+  Result<StartInfo> start();
+  // The bound port (after start).
+  unsigned short port() const;
+  // Graceful shutdown; idempotent; must not be called from a server thread.
+  void stop();
+  // Blocks until SIGINT or SIGTERM, then stop().
+  void run_until_signal();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// The checked-in web client's folder (clients/web/ of the source tree).
+std::string default_web_root();
+
+}  // namespace tabula::server

@@ -1,0 +1,466 @@
+// End-to-end tests: the real server on a free loopback port, driven by a Beast
+// WebSocket client (server/test_client.h) the way any client would drive it.
+// Ground truth: tic-tac-toe's perfect play is a draw, so an AI that plays
+// perfectly (learned or minimax) never loses a game, whatever the human does.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <random>
+#include <thread>
+
+#include "server/server.h"
+#include "server/test_client.h"
+
+namespace tabula::server {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using testing::TestClient;
+
+std::string temp_db(const std::string& name) {
+  const auto path =
+      fs::temp_directory_path() / ("tabula_" + name + "_" + std::to_string(getpid()) + ".db");
+  for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(path.string() + suffix);
+  return path.string();
+}
+
+ServerOptions test_options(const std::string& db = "") {
+  ServerOptions options;
+  options.port = 0;
+  options.db_path = db;
+  options.threads = 2;
+  options.log = false;
+  options.max_messages_per_second = 10000;
+  options.shutdown_grace = 2;
+  return options;
+}
+
+std::unique_ptr<Server> start(const ServerOptions& options) {
+  auto server = std::make_unique<Server>(options);
+  auto started = server->start();
+  if (!started) throw std::runtime_error(started.error());
+  return server;
+}
+
+json hello(TestClient& client, const std::string& name) {
+  json welcome = client.request({{"type", "hello"}, {"protocol", 1}, {"name", name}});
+  EXPECT_EQ(welcome["type"], "welcome") << welcome;
+  return welcome;
+}
+
+// A random legal move of `state`.
+std::string random_move(const json& state, std::mt19937& rng) {
+  const auto& moves = state["legal_moves"];
+  return moves[std::uniform_int_distribution<std::size_t>(0, moves.size() - 1)(rng)];
+}
+
+// Plays random legal moves for seat `you` against the AI until the game ends;
+// every state must extend the previous one's move list by exactly one move.
+json play_out_against_ai(TestClient& client, json state, int you, std::mt19937& rng) {
+  while (state["status"] == "ongoing") {
+    EXPECT_EQ(state["to_move"], you) << state;
+    const auto before = state["moves"].size();
+    state = client.request(
+        {{"type", "move"}, {"game_id", state["game_id"]}, {"move", random_move(state, rng)}});
+    EXPECT_EQ(state["type"], "state") << state;
+    EXPECT_EQ(state["moves"].size(), before + 1);
+    if (state["status"] == "ongoing") {
+      state = client.receive_type("state");  // the AI's reply
+      EXPECT_EQ(state["moves"].size(), before + 2);
+      EXPECT_TRUE(state.contains("ai")) << state;
+      const std::string source = state["ai"]["source"];
+      EXPECT_TRUE(source == "q_table" || source == "search") << source;
+    }
+  }
+  return state;
+}
+
+TEST(Server, AiNeverLosesATicTacToeGame) {
+  auto server = start(test_options());
+  TestClient client(server->port());
+  const json welcome = hello(client, "alice");
+  EXPECT_EQ(welcome["protocol"], 1);
+  EXPECT_GE(welcome["token"].get<std::string>().size(), 32u);  // >= 128 bits in hex
+  EXPECT_NE(std::find(welcome["games"].begin(), welcome["games"].end(), "tictactoe"),
+            welcome["games"].end());
+  std::mt19937 rng(12345);
+  int draws = 0;
+  for (int game = 0; game < 30; ++game) {
+    const char* side = game % 3 == 0 ? "first" : game % 3 == 1 ? "second" : "random";
+    const json started = client.request(
+        {{"type", "new_game"}, {"game", "tictactoe"}, {"opponent", "ai"}, {"side", side}});
+    ASSERT_EQ(started["type"], "game_started") << started;
+    const int you = started["you"];
+    if (side == std::string("first")) {
+      EXPECT_EQ(you, 0);
+    }
+    if (side == std::string("second")) {
+      EXPECT_EQ(you, 1);
+      EXPECT_EQ(started["state"]["moves"].size(), 1u);  // the AI has opened
+    }
+    const json final_state = play_out_against_ai(client, started["state"], you, rng);
+    ASSERT_NE(final_state["status"], "ongoing");
+    if (final_state["status"] == "win") {
+      EXPECT_NE(final_state["winner"], you) << "the AI lost: " << final_state;
+    } else {
+      EXPECT_TRUE(final_state["winner"].is_null());
+      ++draws;
+    }
+    EXPECT_TRUE(final_state["legal_moves"].empty());
+  }
+  EXPECT_LT(draws, 30);  // random play loses some games to a perfect player
+}
+
+TEST(Server, HumanVersusHumanWithASpectatorWhoSeesEveryState) {
+  auto server = start(test_options());
+  TestClient alice(server->port()), bob(server->port()), carol(server->port());
+  hello(alice, "alice");
+  hello(bob, "bob");
+  const json started = alice.request(
+      {{"type", "new_game"}, {"game", "tictactoe"}, {"opponent", "human"}, {"side", "first"}});
+  ASSERT_EQ(started["type"], "game_started");
+  const std::string game_id = started["game_id"];
+  EXPECT_TRUE(started["state"]["players"][1].is_null());  // the open seat
+
+  const json list = bob.request({{"type", "list_games"}});
+  ASSERT_EQ(list["type"], "game_list");
+  bool listed_open = false;
+  for (const auto& game : list["games"]) {
+    listed_open = listed_open || (game["game_id"] == game_id && game["status"] == "open");
+  }
+  EXPECT_TRUE(listed_open) << list;
+
+  const json watching = carol.request({{"type", "watch"}, {"game_id", game_id}});
+  EXPECT_EQ(watching["type"], "state");
+  const json joined = bob.request({{"type", "join"}, {"game_id", game_id}});
+  ASSERT_EQ(joined["type"], "game_started") << joined;
+  EXPECT_EQ(joined["you"], 1);
+  EXPECT_EQ(alice.receive_type("state")["players"][1], "bob");
+  EXPECT_EQ(carol.receive_type("state")["players"][1], "bob");
+
+  // X takes the top row while O plays elsewhere: X wins on move 5.
+  const std::vector<std::string> moves = {"0", "3", "1", "4", "2"};
+  for (std::size_t i = 0; i < moves.size(); ++i) {
+    TestClient& mover = i % 2 == 0 ? alice : bob;
+    TestClient& other = i % 2 == 0 ? bob : alice;
+    const json state = mover.request({{"type", "move"}, {"game_id", game_id}, {"move", moves[i]}});
+    ASSERT_EQ(state["type"], "state") << state;
+    EXPECT_EQ(other.receive_type("state")["moves"], state["moves"]);
+    const json seen = carol.receive_type("state");
+    EXPECT_EQ(seen["moves"].size(), i + 1) << "the spectator missed a state";
+    EXPECT_EQ(seen["moves"], state["moves"]);
+  }
+  const json final_state = carol.request({{"type", "watch"}, {"game_id", game_id}});
+  EXPECT_EQ(final_state["status"], "win");
+  EXPECT_EQ(final_state["winner"], 0);
+  EXPECT_EQ(final_state["position"], "XXX/OO./...");
+}
+
+TEST(Server, ResumeWithTheTokenAfterADisconnect) {
+  auto server = start(test_options());
+  std::string token, player, game_id;
+  {
+    TestClient client(server->port());
+    const json welcome = hello(client, "alice");
+    token = welcome["token"];
+    player = welcome["player"];
+    const json started = client.request({{"type", "new_game"}, {"game", "tictactoe"}});
+    game_id = started["game_id"];
+    client.request({{"type", "move"}, {"game_id", game_id}, {"move", "4"}});
+    client.receive_type("state");  // the AI's reply
+  }                                // the connection drops without a close frame
+  TestClient client(server->port());
+  const json bad = client.request({{"type", "hello"}, {"protocol", 1}, {"token", "0000"}});
+  EXPECT_EQ(bad["code"], "unauthorized");
+  const json welcome = client.request({{"type", "hello"}, {"protocol", 1}, {"token", token}});
+  EXPECT_EQ(welcome["player"], player);
+  const json resumed = client.receive_type("game_started");
+  EXPECT_EQ(resumed["game_id"], game_id);
+  EXPECT_EQ(resumed["resumed"], true);
+  EXPECT_EQ(resumed["state"]["moves"].size(), 2u);
+  std::mt19937 rng(7);
+  const json final_state = play_out_against_ai(client, resumed["state"], resumed["you"], rng);
+  EXPECT_NE(final_state["status"], "ongoing");
+}
+
+TEST(Server, AGameSurvivesAServerRestart) {
+  const std::string db = temp_db("restart");
+  ServerOptions options = test_options(db);
+  std::string token, game_id;
+  json state;
+  {
+    auto server = start(options);
+    TestClient client(server->port());
+    token = hello(client, "alice")["token"];
+    const json started = client.request({{"type", "new_game"}, {"game", "tictactoe"}});
+    game_id = started["game_id"];
+    client.request({{"type", "move"}, {"game_id", game_id}, {"move", "0"}});
+    state = client.receive_type("state");
+    ASSERT_EQ(state["moves"].size(), 2u);
+    std::thread stopper([&] { server->stop(); });
+    const auto close = client.wait_close();
+    stopper.join();
+    EXPECT_EQ(close.code, 1012);  // service restart
+    EXPECT_EQ(close.reason, "service restart");
+  }
+  auto server = start(options);
+  TestClient client(server->port());
+  const json welcome = client.request({{"type", "hello"}, {"protocol", 1}, {"token", token}});
+  ASSERT_EQ(welcome["type"], "welcome") << welcome;
+  const json resumed = client.receive_type("game_started");
+  EXPECT_EQ(resumed["game_id"], game_id);
+  EXPECT_EQ(resumed["state"]["moves"], state["moves"]);
+  EXPECT_EQ(resumed["state"]["position"], state["position"]);
+  std::mt19937 rng(99);
+  const json final_state = play_out_against_ai(client, resumed["state"], resumed["you"], rng);
+  EXPECT_NE(final_state["status"], "ongoing");
+  server->stop();
+  // The finished game is no longer restored.
+  auto again = start(options);
+  TestClient late(again->port());
+  late.request({{"type", "hello"}, {"protocol", 1}, {"token", token}});
+  const json list = late.request({{"type", "list_games"}});
+  EXPECT_TRUE(list["games"].empty()) << list;
+}
+
+// Every error code, provoked; after each the same connection still plays.
+class ErrorCodes : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ServerOptions options = test_options();
+    options.max_games_per_connection = 2;
+    server_ = start(options);
+    client_ = std::make_unique<TestClient>(server_->port());
+  }
+
+  void expect_error(const json& request, const std::string& code) {
+    const json reply = client_->request(request);
+    EXPECT_EQ(reply["type"], "error") << request << " -> " << reply;
+    EXPECT_EQ(reply["code"], code) << request << " -> " << reply;
+    EXPECT_FALSE(reply.value("message", "").empty());
+    plays_a_legal_move();
+  }
+
+  // Resigns the current game if it is still on and starts a new one (you move first).
+  void fresh_game() {
+    if (!game_id_.empty() && state_["status"] == "ongoing") {
+      client_->request({{"type", "resign"}, {"game_id", game_id_}});
+    }
+    const json started = client_->request({{"type", "new_game"}, {"game", "tictactoe"}});
+    ASSERT_EQ(started["type"], "game_started") << started;
+    game_id_ = started["game_id"];
+    state_ = started["state"];
+  }
+
+  // Makes one legal move in the current game (a new one when it is over).
+  void plays_a_legal_move() {
+    if (!said_hello_) return;
+    if (game_id_.empty() || state_["status"] != "ongoing") {
+      const json started = client_->request({{"type", "new_game"}, {"game", "tictactoe"}});
+      ASSERT_EQ(started["type"], "game_started") << started;
+      game_id_ = started["game_id"];
+      state_ = started["state"];
+    }
+    const std::string move = state_["legal_moves"][0];
+    state_ = client_->request({{"type", "move"}, {"game_id", game_id_}, {"move", move}});
+    ASSERT_EQ(state_["type"], "state") << state_;
+    if (state_["status"] == "ongoing") state_ = client_->receive_type("state");
+  }
+
+  std::unique_ptr<Server> server_;
+  std::unique_ptr<TestClient> client_;
+  bool said_hello_ = false;
+  std::string game_id_;
+  json state_;
+};
+
+TEST_F(ErrorCodes, EachIsReportedAndTheConnectionStaysUsable) {
+  expect_error({{"type", "new_game"}, {"game", "tictactoe"}}, "unauthorized");  // no hello yet
+  hello(*client_, "eve");
+  said_hello_ = true;
+  plays_a_legal_move();
+
+  client_->send_text("{this is not json");
+  EXPECT_EQ(client_->receive()["code"], "bad_json");
+  plays_a_legal_move();
+  expect_error({{"type", "move"}, {"game_id", game_id_}}, "bad_message");  // no move
+  expect_error({{"type", "move"}, {"game_id", game_id_}, {"move", 4}}, "bad_message");
+  expect_error({{"type", "teleport"}}, "unknown_type");
+  expect_error({{"type", "new_game"}, {"game", "chess"}}, "unknown_game");
+  expect_error({{"type", "move"}, {"game_id", "g-nope"}, {"move", "4"}}, "not_found");
+  expect_error({{"type", "watch"}, {"game_id", "g-nope"}}, "not_found");
+  expect_error({{"type", "new_game"}, {"game", "tictactoe"}, {"model", "no-such-model"}},
+               "not_found");
+  expect_error({{"type", "analyze"}, {"game", "tictactoe"}, {"position", "XXXX"}}, "bad_position");
+  expect_error({{"type", "analyze"}, {"game", "tictactoe"}, {"position", "XXX/OO./..."}},
+               "game_over");
+
+  // Moves that the game refuses: a taken cell, a cell off the board, out of turn.
+  fresh_game();
+  state_ = client_->request({{"type", "move"}, {"game_id", game_id_}, {"move", "4"}});
+  state_ = client_->receive_type("state");
+  const std::string taken = "4";
+  expect_error({{"type", "move"}, {"game_id", game_id_}, {"move", taken}}, "illegal_move");
+  expect_error({{"type", "move"}, {"game_id", game_id_}, {"move", "9"}}, "illegal_move");
+
+  // not_your_turn: a human game whose second seat is open, then taken by another.
+  const json open = client_->request(
+      {{"type", "new_game"}, {"game", "tictactoe"}, {"opponent", "human"}, {"side", "second"}});
+  const std::string human_game = open["game_id"];
+  expect_error({{"type", "move"}, {"game_id", human_game}, {"move", "4"}}, "not_your_turn");
+  expect_error({{"type", "join"}, {"game_id", human_game}}, "game_full");  // own game
+  TestClient other(server_->port());
+  hello(other, "mallory");
+  EXPECT_EQ(other.request({{"type", "join"}, {"game_id", human_game}})["type"], "game_started");
+  expect_error({{"type", "move"}, {"game_id", human_game}, {"move", "4"}}, "not_your_turn");
+  // A spectator (or any non-player) cannot move.
+  const json refused = other.request({{"type", "move"}, {"game_id", game_id_}, {"move", "8"}});
+  EXPECT_EQ(refused["code"], "unauthorized") << refused;
+  TestClient third(server_->port());
+  hello(third, "trent");
+  EXPECT_EQ(third.request({{"type", "join"}, {"game_id", human_game}})["code"], "game_full");
+
+  // too_many_games: the limit is 2 ongoing games (the AI game and the human one).
+  if (state_["status"] != "ongoing") plays_a_legal_move();
+  expect_error({{"type", "new_game"}, {"game", "tictactoe"}}, "too_many_games");
+  // game_over: resign the human game, then move in it.
+  EXPECT_EQ(client_->request({{"type", "resign"}, {"game_id", human_game}})["status"], "win");
+  expect_error({{"type", "move"}, {"game_id", human_game}, {"move", "0"}}, "game_over");
+  expect_error({{"type", "resign"}, {"game_id", human_game}}, "game_over");
+}
+
+TEST(Limits, AFrameOverTheSizeLimitGetsTooLargeAndACloseFrame) {
+  ServerOptions options = test_options();
+  options.max_frame_bytes = 1024;
+  auto server = start(options);
+  TestClient client(server->port());
+  const std::string token = hello(client, "big")["token"];
+  // Just under the limit is served (an error for the unknown type, not a close).
+  json padded = {{"type", "noop"}, {"pad", std::string(900, 'x')}};
+  client.send(padded);
+  EXPECT_EQ(client.receive()["code"], "unknown_type");
+  client.send_text(json({{"type", "list_games"}, {"pad", std::string(5000, 'x')}}).dump());
+  const json error = client.receive();
+  EXPECT_EQ(error["code"], "too_large") << error;
+  EXPECT_EQ(client.wait_close().code, 1009);  // message too big
+  // The player is not lost: a new connection resumes it and plays.
+  TestClient again(server->port());
+  EXPECT_EQ(again.request({{"type", "hello"}, {"protocol", 1}, {"token", token}})["type"],
+            "welcome");
+  const json started = again.request({{"type", "new_game"}, {"game", "tictactoe"}});
+  EXPECT_EQ(again.request({{"type", "move"},
+                           {"game_id", started["game_id"]},
+                           {"move", started["state"]["legal_moves"][0]}})["type"],
+            "state");
+}
+
+TEST(Limits, RateLimitRefusesThenAFloodCloses) {
+  ServerOptions options = test_options();
+  options.max_messages_per_second = 20;
+  auto server = start(options);
+  {
+    TestClient client(server->port());
+    hello(client, "fast");
+    const json started = client.request({{"type", "new_game"}, {"game", "tictactoe"}});
+    // 25 requests at once: the burst of 20 (less the two above) is served, then refusals.
+    for (int i = 0; i < 25; ++i) client.send({{"type", "list_games"}});
+    int served = 0, limited = 0;
+    for (int i = 0; i < 25; ++i) {
+      const json reply = client.receive();
+      (reply["type"] == "game_list" ? served : limited) += 1;
+      if (reply["type"] == "error") {
+        EXPECT_EQ(reply["code"], "rate_limited");
+      }
+    }
+    EXPECT_GE(limited, 5);
+    EXPECT_GE(served, 15);
+    // After a pause the same connection plays again.
+    std::this_thread::sleep_for(std::chrono::milliseconds(1100));
+    EXPECT_EQ(client.request({{"type", "move"},
+                              {"game_id", started["game_id"]},
+                              {"move", started["state"]["legal_moves"][0]}})["type"],
+              "state");
+  }
+  TestClient flooder(server->port());
+  for (int i = 0; i < 100; ++i) flooder.send({{"type", "list_games"}});
+  EXPECT_EQ(flooder.wait_close().code, 1008);  // policy violation
+}
+
+TEST(Limits, ConnectionsBeyondTheLimitAreRefused) {
+  ServerOptions options = test_options();
+  options.max_connections = 3;
+  auto server = start(options);
+  std::vector<std::unique_ptr<TestClient>> clients;
+  for (int i = 0; i < 3; ++i) clients.push_back(std::make_unique<TestClient>(server->port()));
+  try {
+    TestClient fourth(server->port());
+    ADD_FAILURE() << "a fourth connection was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("503"), std::string::npos) << e.what();
+  }
+  hello(*clients[0], "still-served");
+  clients[2]->close();
+  clients.pop_back();
+  // The slot frees once the server has seen the close.
+  for (int attempt = 0;; ++attempt) {
+    try {
+      TestClient again(server->port());
+      hello(again, "later");
+      break;
+    } catch (const std::runtime_error&) {
+      ASSERT_LT(attempt, 50) << "the freed slot was never reused";
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  }
+}
+
+TEST(Limits, GamesPerConnection) {
+  ServerOptions options = test_options();
+  options.max_games_per_connection = 2;
+  auto server = start(options);
+  TestClient client(server->port());
+  hello(client, "busy");
+  const json first = client.request({{"type", "new_game"}, {"game", "tictactoe"}});
+  client.request({{"type", "new_game"}, {"game", "tictactoe"}, {"opponent", "human"}});
+  EXPECT_EQ(client.request({{"type", "new_game"}, {"game", "tictactoe"}})["code"],
+            "too_many_games");
+  client.request({{"type", "resign"}, {"game_id", first["game_id"]}});
+  EXPECT_EQ(client.request({{"type", "new_game"}, {"game", "tictactoe"}})["type"], "game_started");
+}
+
+TEST(Http, ServesTheWebClientHealthAndGames) {
+  auto server = start(test_options());
+  const auto index = testing::http_get(server->port(), "/");
+  EXPECT_EQ(index.status, 200);
+  EXPECT_EQ(index.content_type, "text/html; charset=utf-8");
+  EXPECT_NE(index.body.find("<html"), std::string::npos);
+  const auto script = testing::http_get(server->port(), "/js/app.js");
+  EXPECT_EQ(script.status, 200);
+  EXPECT_EQ(script.content_type, "text/javascript; charset=utf-8");
+  EXPECT_EQ(testing::http_get(server->port(), "/../server/server.cc").status, 400);
+  EXPECT_EQ(testing::http_get(server->port(), "/js/../../README.md").status, 400);
+  EXPECT_EQ(testing::http_get(server->port(), "/missing.html").status, 404);
+  const auto health = testing::http_get(server->port(), "/healthz");
+  EXPECT_EQ(health.status, 200);
+  EXPECT_EQ(json::parse(health.body)["status"], "ok");
+  const auto games = json::parse(testing::http_get(server->port(), "/api/games").body);
+  EXPECT_EQ(games["games"][0]["name"], "tictactoe");
+  EXPECT_TRUE(games["active"].is_array());
+}
+
+TEST(Analyze, GivesAValueForEveryLegalMove) {
+  auto server = start(test_options());
+  TestClient client(server->port());
+  // X to move can win at once in cell 2: its value is the best, +1.
+  const json analysis =
+      client.request({{"type", "analyze"}, {"game", "tictactoe"}, {"position", "XX./OO./..."}});
+  ASSERT_EQ(analysis["type"], "analysis") << analysis;
+  EXPECT_EQ(analysis["q"].size(), 5u);
+  EXPECT_EQ(analysis["best"], "2");
+  EXPECT_TRUE(analysis["visits"].is_object());
+}
+
+}  // namespace
+}  // namespace tabula::server

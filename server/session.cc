@@ -1,0 +1,306 @@
+#include "server/session.h"
+
+#include <boost/asio/dispatch.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+#include <deque>
+#include <optional>
+
+#include "server/http.h"
+#include "server/log.h"
+#include "server/protocol.h"
+#include "server/rate_limit.h"
+
+namespace tabula::server {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+namespace net = boost::asio;
+using tcp = net::ip::tcp;
+
+namespace {
+
+// Frames queued for a client that does not read: past this the client is
+// dropped rather than let its queue grow without bound.
+constexpr std::size_t kMaxQueuedFrames = 4096;
+constexpr std::size_t kMaxHttpBody = 8 * 1024;
+
+std::string peer_name(const tcp::socket& socket) {
+  beast::error_code ec;
+  const auto endpoint = socket.remote_endpoint(ec);
+  if (ec) return "?";
+  return endpoint.address().to_string() + ":" + std::to_string(endpoint.port());
+}
+
+class WebSocketSession final : public Client,
+                               public Closable,
+                               public std::enable_shared_from_this<WebSocketSession> {
+ public:
+  WebSocketSession(tcp::socket&& socket, ConnectionSlot slot)
+      : ws_(std::move(socket)),
+        slot_(std::move(slot)),
+        context_(slot_.context()),
+        limiter_(context_.options.max_messages_per_second),
+        peer_(peer_name(beast::get_lowest_layer(ws_).socket())) {}
+
+  ~WebSocketSession() override {
+    context_.remove_session(this);
+    log_line("connection " + peer_ + " closed" +
+             (player_id.empty() ? "" : " (player " + player_id + ")"));
+  }
+
+  void run(HttpRequest request) {
+    context_.add_session(this, weak_from_this());
+    beast::get_lowest_layer(ws_).expires_never();  // the websocket has its own timeouts
+    ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
+    ws_.set_option(websocket::stream_base::decorator(
+        [](websocket::response_type& response) { response.set(http::field::server, "tabula"); }));
+    // Beast's own limit is a backstop far above ours: ours is checked as the
+    // message arrives, so the client gets a too_large error before the close.
+    ws_.read_message_max(context_.options.max_frame_bytes * 16 + 4096);
+    ws_.async_accept(request,
+                     beast::bind_front_handler(&WebSocketSession::on_accept, shared_from_this()));
+  }
+
+  void send(std::shared_ptr<const std::string> frame) override {
+    net::post(ws_.get_executor(), [self = shared_from_this(), frame = std::move(frame)]() mutable {
+      self->queue({std::move(frame), false, {}});
+    });
+  }
+
+  void shutdown() override {
+    net::post(ws_.get_executor(), [self = shared_from_this()] {
+      self->close(websocket::close_code::service_restart, "service restart");
+    });
+  }
+
+ private:
+  struct Outgoing {
+    std::shared_ptr<const std::string> text;
+    bool close = false;
+    websocket::close_reason reason;
+  };
+
+  void on_accept(beast::error_code ec) {
+    if (ec) return;
+    log_line("connection " + peer_ + " opened");
+    if (context_.stopping) {
+      close(websocket::close_code::service_restart, "service restart");
+      return;
+    }
+    read();
+  }
+
+  void read() {
+    // Never read more than one byte past the limit, so an oversized message
+    // costs at most the limit in memory before the connection is closed.
+    const std::size_t room = context_.options.max_frame_bytes + 1 - buffer_.size();
+    ws_.async_read_some(buffer_, room,
+                        beast::bind_front_handler(&WebSocketSession::on_read, shared_from_this()));
+  }
+
+  void on_read(beast::error_code ec, std::size_t) {
+    if (ec) return;  // closed, timed out or reset: the session ends with its last handler
+    if (closing_) return;
+    if (buffer_.size() > context_.options.max_frame_bytes) {
+      queue_error(protocol::ErrorCode::kTooLarge,
+                  "frame over the size limit of " +
+                      std::to_string(context_.options.max_frame_bytes) + " bytes");
+      close(websocket::close_code::too_big, "frame too large");
+      return;
+    }
+    if (!ws_.is_message_done()) {
+      read();
+      return;
+    }
+    const std::string text = beast::buffers_to_string(buffer_.data());
+    buffer_.consume(buffer_.size());
+    const bool binary = !ws_.got_text();
+    switch (limiter_.check()) {
+      case RateDecision::kServe:
+        if (binary) {
+          queue_error(protocol::ErrorCode::kBadMessage,
+                      "binary frames are not part of protocol v1");
+        } else {
+          serve(text);
+        }
+        break;
+      case RateDecision::kRefuse:
+        queue_error(protocol::ErrorCode::kRateLimited,
+                    "more than " + std::to_string(context_.options.max_messages_per_second) +
+                        " messages per second; this one was dropped");
+        break;
+      case RateDecision::kClose:
+        log_line("connection " + peer_ + ": flood, closing");
+        close(websocket::close_code::policy_error, "rate limit exceeded");
+        return;
+    }
+    read();
+  }
+
+  // Parses a frame, hands the request to the lobby; replies come back via send().
+  void serve(const std::string& text) {
+    auto parsed = protocol::parse_request(text);
+    if (auto* error = std::get_if<protocol::ErrorReply>(&parsed)) {
+      queue({std::make_shared<const std::string>(protocol::error(*error)), false, {}});
+      return;
+    }
+    context_.lobby->handle(shared_from_this(), std::get<protocol::Request>(parsed));
+  }
+
+  void queue_error(protocol::ErrorCode code, const std::string& message) {
+    queue({std::make_shared<const std::string>(protocol::error(code, message, {})), false, {}});
+  }
+
+  void close(websocket::close_code code, const char* reason) {
+    if (closing_) return;
+    closing_ = true;
+    queue({nullptr, true, websocket::close_reason(code, reason)});
+  }
+
+  // On the strand. One write in flight; the rest wait in outgoing_.
+  void queue(Outgoing item) {
+    if (closed_) return;
+    if (closing_ && !item.close && outgoing_.size() > 0 && outgoing_.back().close) return;
+    if (outgoing_.size() >= kMaxQueuedFrames) {
+      log_line("connection " + peer_ + ": not reading its frames, dropped");
+      closed_ = true;
+      beast::error_code ignored;
+      beast::get_lowest_layer(ws_).socket().close(ignored);
+      return;
+    }
+    outgoing_.push_back(std::move(item));
+    if (outgoing_.size() == 1) write_front();
+  }
+
+  void write_front() {
+    Outgoing& front = outgoing_.front();
+    if (front.close) {
+      ws_.async_close(front.reason,
+                      beast::bind_front_handler(&WebSocketSession::on_close, shared_from_this()));
+      return;
+    }
+    ws_.text(true);
+    ws_.async_write(net::buffer(*front.text),
+                    beast::bind_front_handler(&WebSocketSession::on_write, shared_from_this()));
+  }
+
+  void on_write(beast::error_code ec, std::size_t) {
+    if (ec) {
+      closed_ = true;
+      outgoing_.clear();
+      return;
+    }
+    outgoing_.pop_front();
+    if (!outgoing_.empty()) write_front();
+  }
+
+  void on_close(beast::error_code) {
+    closed_ = true;
+    outgoing_.clear();
+  }
+
+  websocket::stream<beast::tcp_stream> ws_;
+  ConnectionSlot slot_;
+  ServerContext& context_;
+  RateLimiter limiter_;
+  std::string peer_;
+  beast::flat_buffer buffer_;
+  std::deque<Outgoing> outgoing_;
+  bool closing_ = false;  // a close frame is queued: serve nothing more
+  bool closed_ = false;   // the stream is done: queue nothing more
+};
+
+class HttpSession final : public Closable, public std::enable_shared_from_this<HttpSession> {
+ public:
+  HttpSession(tcp::socket&& socket, ConnectionSlot slot)
+      : stream_(std::move(socket)), slot_(std::move(slot)), context_(slot_.context()) {}
+  ~HttpSession() override { context_.remove_session(this); }
+
+  void run() {
+    context_.add_session(this, weak_from_this());
+    net::dispatch(stream_.get_executor(),
+                  beast::bind_front_handler(&HttpSession::read, shared_from_this()));
+  }
+
+  void shutdown() override {
+    net::post(stream_.get_executor(), [self = shared_from_this()] {
+      beast::error_code ignored;
+      self->stream_.socket().shutdown(tcp::socket::shutdown_both, ignored);
+      self->stream_.close();
+    });
+  }
+
+ private:
+  void read() {
+    parser_.emplace();
+    parser_->body_limit(kMaxHttpBody);
+    stream_.expires_after(std::chrono::seconds(30));
+    http::async_read(stream_, buffer_, *parser_,
+                     beast::bind_front_handler(&HttpSession::on_read, shared_from_this()));
+  }
+
+  void on_read(beast::error_code ec, std::size_t) {
+    if (ec == http::error::end_of_stream) {
+      beast::error_code ignored;
+      stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
+      return;
+    }
+    if (ec) return;
+    HttpRequest request = parser_->release();
+    if (slot_.over_limit()) {
+      request.keep_alive(false);
+      write(http_text(
+          request, http::status::service_unavailable,
+          "too many connections (limit " + std::to_string(context_.options.max_connections) + ")"));
+      return;
+    }
+    if (websocket::is_upgrade(request)) {
+      if (request.target() != "/ws") {
+        request.keep_alive(false);
+        write(http_text(request, http::status::not_found, "WebSocket endpoint is /ws"));
+        return;
+      }
+      if (context_.stopping) {
+        request.keep_alive(false);
+        write(http_text(request, http::status::service_unavailable, "service restart"));
+        return;
+      }
+      std::make_shared<WebSocketSession>(stream_.release_socket(), std::move(slot_))
+          ->run(std::move(request));
+      return;
+    }
+    write(answer_http(context_, std::move(request)));
+  }
+
+  void write(http::message_generator message) {
+    const bool keep_alive = message.keep_alive();
+    beast::async_write(stream_, std::move(message),
+                       [self = shared_from_this(), keep_alive](beast::error_code ec, std::size_t) {
+                         if (ec) return;
+                         if (!keep_alive || self->context_.stopping) {
+                           beast::error_code ignored;
+                           self->stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
+                           return;
+                         }
+                         self->read();
+                       });
+  }
+
+  beast::tcp_stream stream_;
+  ConnectionSlot slot_;
+  ServerContext& context_;
+  beast::flat_buffer buffer_;
+  std::optional<http::request_parser<http::string_body>> parser_;
+};
+
+}  // namespace
+
+void start_session(tcp::socket socket, ConnectionSlot slot) {
+  std::make_shared<HttpSession>(std::move(socket), std::move(slot))->run();
+}
+
+}  // namespace tabula::server
