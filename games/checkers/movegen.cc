@@ -5,6 +5,18 @@
 namespace tabula::checkers {
 namespace {
 
+// Population count of two 32-bit masks at once (SWAR, Hacker's Delight 5-1):
+// the portable x86-64 baseline has no POPCNT instruction, and GCC's library
+// call for std::popcount took 14% of a bulk perft profile.
+constexpr int popcount_pair(Mask low, Mask high) {
+  std::uint64_t x = low | static_cast<std::uint64_t>(high) << 32;
+  x = x - ((x >> 1) & 0x5555555555555555ULL);
+  x = (x & 0x3333333333333333ULL) + ((x >> 2) & 0x3333333333333333ULL);
+  x = (x + (x >> 4)) & 0x0F0F0F0F0F0F0F0FULL;
+  return static_cast<int>((x * 0x0101010101010101ULL) >> 56);
+}
+static_assert(popcount_pair(0xFFFFFFFFu, 0x80000001u) == 34);
+
 // The pieces of the side to move that may go in direction d: all of them
 // forward, kings only backward.
 template <int Side>
@@ -110,11 +122,10 @@ int count(const Board& b) {
     return n;
   }
   const Mask empty = b.empty();
-  int n = 0;
-  for (int d = 0; d < kNumDirections; ++d) {
-    n += std::popcount(movers<Side>(b, d) & step_sources(empty, d));
-  }
-  return n;
+  return popcount_pair(movers<Side>(b, 0) & step_sources(empty, 0),
+                       movers<Side>(b, 1) & step_sources(empty, 1)) +
+         popcount_pair(movers<Side>(b, 2) & step_sources(empty, 2),
+                       movers<Side>(b, 3) & step_sources(empty, 3));
 }
 
 template <int Side>
