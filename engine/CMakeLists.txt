@@ -23,3 +23,6 @@ target_link_libraries(tabula_engine PUBLIC Threads::Threads SQLite::SQLite3 nloh
 tabula_test(value_iteration_test SOURCES value_iteration_test.cc LIBS tabula_engine)
 
 tabula_test(qlearner_test SOURCES qlearner_test.cc LIBS tabula_engine)
+
+# Alpha-beta (search.h) on a game solved in closed form, defined in the test.
+tabula_test(search_test SOURCES search_test.cc LIBS tabula_engine)
