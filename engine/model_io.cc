@@ -41,11 +41,17 @@ std::string hash_hex(std::uint64_t hash) {
   return text;
 }
 
+// A stored JSON object; anything else (damaged or empty) becomes {}.
+nlohmann::json object_or_empty(const std::string& text) {
+  auto j = nlohmann::json::parse(text, nullptr, false);
+  return j.is_object() ? j : nlohmann::json::object();
+}
+
 nlohmann::json model_json(const ModelInfo& m) {
   return {{"name", m.name},
           {"game", m.game},
-          {"game_params", nlohmann::json::parse(m.game_params, nullptr, false)},
-          {"hyperparams", nlohmann::json::parse(m.hyperparams, nullptr, false)},
+          {"game_params", object_or_empty(m.game_params)},
+          {"hyperparams", object_or_empty(m.hyperparams)},
           {"episodes", m.episodes}};
 }
 

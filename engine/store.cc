@@ -42,8 +42,11 @@ Result<Unit> Database::exec(std::string_view sql) {
 Error Database::error(std::string_view what) const {
   const int code = sqlite3_errcode(db_) & 0xFF;
   std::string why = sqlite3_errmsg(db_);
-  if (code == SQLITE_NOTADB) why = "not a SQLite database (corrupt, or another kind of file)";
-  if (code == SQLITE_CORRUPT) why = "database file is corrupt (" + why + ")";
+  // A damaged file is the same problem whatever statement met it.
+  if (code == SQLITE_NOTADB) {
+    return make_error(path_ + ": not a SQLite database (corrupt, or another kind of file)");
+  }
+  if (code == SQLITE_CORRUPT) return make_error(path_ + ": database file is corrupt (" + why + ")");
   if (code == SQLITE_READONLY) why = "file is read-only (" + why + ")";
   return make_error(path_ + ": " + std::string(what) + ": " + why);
 }
@@ -183,7 +186,13 @@ Result<std::unique_ptr<Store>> Store::open(const std::string& path, Access acces
   } else {
     if (fs::is_directory(path, ec))
       return make_error(path + ": is a directory, not a database file");
-    if (access == Access::kWrite && ::access(path.c_str(), W_OK) != 0) {
+    // No write permission bit counts as read-only even for root, who may write
+    // anyway: the user marked the file as not to be changed.
+    const auto perms = fs::status(path, ec).permissions();
+    const bool no_write_bit =
+        (perms & (fs::perms::owner_write | fs::perms::group_write | fs::perms::others_write)) ==
+        fs::perms::none;
+    if (access == Access::kWrite && (no_write_bit || ::access(path.c_str(), W_OK) != 0)) {
       return make_error(path + ": file is read-only (training needs to write it)");
     }
   }
@@ -430,10 +439,11 @@ Result<Unit> Store::write_checkpoint(const Checkpoint& checkpoint, const QTable&
       if (auto ran = insert.run(); !ran) return make_error(ran.error());
     }
   }
-  auto model = sql::Statement::prepare(
-      *db_,
-      "UPDATE models SET episodes = ?, states = ?, entries = ?, hyperparams = ?, "
-      "updated_at = strftime('%Y-%m-%dT%H:%M:%SZ', 'now') WHERE id = ?");
+  auto model =
+      sql::Statement::prepare(*db_,
+                              "UPDATE models SET episodes = ?, states = ?, entries = ?, "
+                              "hyperparams = coalesce(nullif(?, ''), hyperparams), "
+                              "updated_at = strftime('%Y-%m-%dT%H:%M:%SZ', 'now') WHERE id = ?");
   if (!model) return make_error(model.error());
   (*model)->bind(1, checkpoint.episodes);
   (*model)->bind(2, static_cast<std::int64_t>(table.num_rows()));

@@ -12,11 +12,12 @@
 #include "clients/cli/common.h"
 #include "engine/agent.h"
 #include "engine/evaluate.h"
+#include "games/gridworld/report.h"
 
 namespace tabula::cli {
 namespace {
 
-nlohmann::json seat_json(const SeatRecord& seat) {
+nlohmann::ordered_json seat_json(const SeatRecord& seat) {
   return {{"win", seat.win}, {"draw", seat.draw}, {"loss", seat.loss}};
 }
 
@@ -52,7 +53,9 @@ void add_eval_command(CLI::App& app) {
   auto* command = app.add_subcommand("eval", "Evaluate a learned model's greedy policy");
   add_game_options(*command, options->game, options->params);
   command->add_option("--model", options->model, "Model name")->required();
-  command->add_option("--vs", options->vs, "random, minimax, exhaustive, or a model name")
+  command
+      ->add_option("--vs", options->vs,
+                   "random, minimax, exhaustive, value-iteration (gridworld), or a model name")
       ->capture_default_str();
   command->add_option("--games", options->games, "Games per seat")
       ->check(CLI::Range(std::int64_t{1}, std::int64_t{100'000'000}))
@@ -66,13 +69,22 @@ void add_eval_command(CLI::App& app) {
   command->add_flag("--json", options->json, "Print one JSON object");
   command->callback([options] {
     auto game = require_game(options->game, options->params);
+    if (options->vs == "value-iteration") {  // the optimum planned with the model (issue 6)
+      if (game->name() != gridworld::GridWorld::kName)
+        throw UsageError("--vs value-iteration needs a game that exposes its model (gridworld)");
+      auto report = gridworld::eval_vs_value_iteration(*game, options->agent.db_path,
+                                                       options->model, options->json);
+      if (!report) throw RunError(report.error());
+      std::cout << *report;
+      return;
+    }
     auto policy = make_agent(*game, "model:" + options->model, options->agent);
     if (!policy) throw RunError(policy.error());
     if (options->optimality) {
       auto measured = measure_optimality(*game, **policy);
       if (!measured) throw RunError(measured.error());
       if (options->json) {
-        std::cout << nlohmann::json{{"optimal_fraction", measured->fraction()},
+        std::cout << nlohmann::ordered_json{{"optimal_fraction", measured->fraction()},
                                     {"positions", measured->positions}}
                          .dump()
                   << "\n";
@@ -96,7 +108,7 @@ void add_eval_command(CLI::App& app) {
       result.vs = options->vs;
     }
     if (options->json) {
-      nlohmann::json out = {{"vs", result.vs}, {"first", seat_json(result.first)}};
+      nlohmann::ordered_json out = {{"vs", result.vs}, {"first", seat_json(result.first)}};
       if (game->num_players() == 2) out["second"] = seat_json(result.second);
       std::cout << out.dump() << "\n";
       return;

@@ -1,0 +1,286 @@
+// The store as a user meets it, through the real `tabula` binary and real files:
+// a run killed with SIGKILL leaves a database that passes integrity_check and
+// resumes; SIGINT checkpoints; missing, corrupt, foreign, newer-schema and
+// read-only files give a one-line error naming the file, exit code 1, and stay
+// byte for byte as they were.
+#include <signal.h>
+#include <sqlite3.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "engine/store.h"
+#include "tests/process.h"
+
+namespace tabula {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::run_process;
+using testing::tabula_binary;
+
+std::string read_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// `tabula` started in the background (stdout and stderr to /dev/null).
+pid_t spawn_tabula(const std::vector<std::string>& args) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    std::vector<char*> argv;
+    const std::string binary = tabula_binary();
+    argv.push_back(const_cast<char*>(binary.c_str()));
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    if (FILE* null = std::fopen("/dev/null", "w")) {
+      dup2(fileno(null), STDOUT_FILENO);
+      dup2(fileno(null), STDERR_FILENO);
+    }
+    execv(binary.c_str(), argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+std::int64_t checkpointed_episodes(const std::string& db, const std::string& model) {
+  auto store = Store::open(db, sql::Database::Access::kRead);
+  if (!store) return 0;
+  auto info = (*store)->find_model(model);
+  return info && *info ? (*info)->episodes : 0;
+}
+
+// Waits (at most 30 s) until the model has a checkpoint.
+bool wait_for_checkpoint(const std::string& db, const std::string& model) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (checkpointed_episodes(db, model) > 0) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return false;
+}
+
+std::string integrity_check(const std::string& path) {
+  sqlite3* db = nullptr;
+  sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr);
+  std::string result = "(no answer)";
+  sqlite3_stmt* stmt = nullptr;
+  if (sqlite3_prepare_v2(db, "PRAGMA integrity_check", -1, &stmt, nullptr) == SQLITE_OK &&
+      sqlite3_step(stmt) == SQLITE_ROW) {
+    result = reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0));
+  }
+  sqlite3_finalize(stmt);
+  sqlite3_close(db);
+  return result;
+}
+
+void exec_sql(const std::string& path, const char* sql) {
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(db, sql, nullptr, nullptr, nullptr), SQLITE_OK) << sqlite3_errmsg(db);
+  sqlite3_close(db);
+}
+
+class StoreTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("tabula_store_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+
+  std::vector<std::string> train_args(const std::string& db, std::int64_t episodes) const {
+    return {"train",
+            "--game",
+            "tictactoe",
+            "--model",
+            "m",
+            "--db",
+            db,
+            "--episodes",
+            std::to_string(episodes),
+            "--checkpoint-every",
+            "1024",
+            "--seed",
+            "5"};
+  }
+
+  // Every command that reads or writes `file` fails with one line naming it and
+  // `problem`, exit code 1, and leaves it byte for byte as it was.
+  void expect_refused(const std::string& file, const std::string& problem) {
+    const std::string before = read_bytes(file);
+    const std::vector<std::vector<std::string>> commands = {
+        train_args(file, 100),
+        {"eval", "--game", "tictactoe", "--model", "m", "--db", file, "--games", "10"},
+        {"models", "--db", file},
+        {"export", "--model", "m", "--db", file}};
+    for (const auto& args : commands) {
+      const auto r = run_process(tabula_binary(), args);
+      EXPECT_EQ(r.exit_code, 1) << args[0] << ": " << r.err;
+      EXPECT_NE(r.err.find(file), std::string::npos) << args[0] << ": " << r.err;
+      EXPECT_NE(r.err.find(problem), std::string::npos) << args[0] << ": " << r.err;
+      EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args[0] << ": " << r.err;
+      EXPECT_EQ(read_bytes(file), before) << args[0] << " changed " << file;
+      EXPECT_FALSE(fs::exists(file + "-wal")) << args[0];
+    }
+  }
+
+  fs::path dir_;
+};
+
+TEST_F(StoreTest, SigkillMidRunLeavesAConsistentDatabaseThatResumes) {
+  const std::string db = path("kill.db");
+  const pid_t pid = spawn_tabula(train_args(db, 500'000'000));
+  ASSERT_GT(pid, 0);
+  ASSERT_TRUE(wait_for_checkpoint(db, "m"));
+  std::this_thread::sleep_for(std::chrono::milliseconds(150));  // well into later rounds
+  ASSERT_EQ(kill(pid, SIGKILL), 0);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status));
+
+  EXPECT_EQ(integrity_check(db), "ok");
+  const std::int64_t saved = checkpointed_episodes(db, "m");
+  EXPECT_GT(saved, 0);
+  EXPECT_EQ(saved % 1024, 0);  // a checkpoint is all or nothing
+  {
+    auto store = Store::open(db, sql::Database::Access::kRead);
+    ASSERT_TRUE(store.ok()) << store.error();
+    auto info = (*store)->require_model("m");
+    ASSERT_TRUE(info.ok());
+    QTable table;
+    ASSERT_TRUE((*store)->load_table(info->id, table).ok());
+    EXPECT_EQ(table.num_entries(), info->entries);  // table and counters from one transaction
+  }
+  const auto resumed = run_process(tabula_binary(), [&] {
+    auto args = train_args(db, saved + 4096);
+    args.push_back("--json");
+    return args;
+  }());
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  const auto report = nlohmann::json::parse(resumed.out);
+  EXPECT_EQ(report["resumed"], true);
+  EXPECT_EQ(report["episodes_before"], saved);
+  EXPECT_EQ(report["episodes"], saved + 4096);
+  EXPECT_EQ(integrity_check(db), "ok");
+}
+
+TEST_F(StoreTest, SigintCheckpointsAndTheSameCommandContinues) {
+  const std::string db = path("int.db");
+  const pid_t pid = spawn_tabula(train_args(db, 500'000'000));
+  ASSERT_GT(pid, 0);
+  ASSERT_TRUE(wait_for_checkpoint(db, "m"));
+  ASSERT_EQ(kill(pid, SIGINT), 0);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 1);  // interrupted: not the requested run
+  auto store = Store::open(db, sql::Database::Access::kRead);
+  ASSERT_TRUE(store.ok()) << store.error();
+  auto statement =
+      sql::Statement::prepare((*store)->database(), "SELECT status, episodes FROM training_runs");
+  ASSERT_TRUE(statement.ok());
+  ASSERT_TRUE(*(*statement)->step());
+  EXPECT_EQ((*statement)->column_text(0), "interrupted");
+  EXPECT_EQ((*statement)->column_int(1), checkpointed_episodes(db, "m"));
+}
+
+TEST_F(StoreTest, MissingFileIsAnErrorAndIsNotCreated) {
+  const std::string db = path("missing.db");
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"models", "--db", db},
+        {"eval", "--game", "tictactoe", "--model", "m", "--db", db}}) {
+    const auto r = run_process(tabula_binary(), args);
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_NE(r.err.find(db + ": no such database file"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(db));
+  }
+  const auto r = run_process(tabula_binary(), train_args(path("no/such/dir/x.db"), 10));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("does not exist"), std::string::npos) << r.err;
+}
+
+TEST_F(StoreTest, CorruptFileIsRefusedUntouched) {
+  const std::string db = path("corrupt.db");
+  std::ofstream(db, std::ios::binary) << std::string(8192, 'x') << "not a database";
+  expect_refused(db, "not a SQLite database");
+}
+
+TEST_F(StoreTest, DamagedTabulaFileIsRefusedUntouched) {
+  const std::string db = path("damaged.db");
+  ASSERT_EQ(run_process(tabula_binary(), train_args(db, 2048)).exit_code, 0);
+  exec_sql(db, "PRAGMA wal_checkpoint(TRUNCATE)");
+  fs::remove(db + "-wal");
+  fs::remove(db + "-shm");
+  // Overwrite the pages after the first: the header still says SQLite.
+  std::string bytes = read_bytes(db);
+  ASSERT_GT(bytes.size(), 8192u);
+  for (std::size_t i = 4096; i < bytes.size(); ++i) bytes[i] = static_cast<char>(i * 7);
+  std::ofstream(db, std::ios::binary | std::ios::trunc) << bytes;
+  const std::string before = read_bytes(db);
+  const auto r = run_process(tabula_binary(), {"models", "--db", db});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find(db), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_EQ(read_bytes(db), before);
+}
+
+TEST_F(StoreTest, ForeignSqliteFileIsRefusedUntouched) {
+  const std::string db = path("foreign.db");
+  exec_sql(db,
+           "CREATE TABLE photos (id INTEGER PRIMARY KEY, name TEXT); "
+           "INSERT INTO photos (name) VALUES ('holiday')");
+  expect_refused(db, "not a Tabula database");
+}
+
+TEST_F(StoreTest, NewerSchemaIsRefusedUntouched) {
+  const std::string db = path("newer.db");
+  ASSERT_EQ(run_process(tabula_binary(), train_args(db, 1024)).exit_code, 0);
+  exec_sql(db,
+           "PRAGMA wal_checkpoint(TRUNCATE); PRAGMA journal_mode = DELETE; "
+           "PRAGMA user_version = 99");
+  expect_refused(db, "schema version 99 is newer");
+}
+
+TEST_F(StoreTest, MissingTableIsAWrongSchema) {
+  const std::string db = path("wrong.db");
+  ASSERT_EQ(run_process(tabula_binary(), train_args(db, 1024)).exit_code, 0);
+  exec_sql(db,
+           "DROP TABLE training_runs; PRAGMA wal_checkpoint(TRUNCATE); "
+           "PRAGMA journal_mode = DELETE");
+  expect_refused(db, "wrong schema: table 'training_runs' is missing");
+}
+
+TEST_F(StoreTest, ReadOnlyFileIsNotWrittenByTraining) {
+  const std::string db = path("readonly.db");
+  ASSERT_EQ(run_process(tabula_binary(), train_args(db, 1024)).exit_code, 0);
+  exec_sql(db, "PRAGMA wal_checkpoint(TRUNCATE); PRAGMA journal_mode = DELETE");
+  fs::permissions(db, fs::perms::owner_read | fs::perms::group_read | fs::perms::others_read);
+  const std::string before = read_bytes(db);
+  const auto r = run_process(tabula_binary(), train_args(db, 4096));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find(db + ": file is read-only"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_EQ(read_bytes(db), before);
+  // Reading it still works.
+  const auto eval = run_process(tabula_binary(), {"eval", "--game", "tictactoe", "--model", "m",
+                                                  "--db", db, "--games", "10", "--json"});
+  EXPECT_EQ(eval.exit_code, 0) << eval.err;
+  fs::permissions(db, fs::perms::owner_all);
+}
+
+}  // namespace
+}  // namespace tabula

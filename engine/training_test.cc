@@ -1,0 +1,270 @@
+// The learner on tic-tac-toe through the run-time API (train_model, load_model,
+// the model agent, evaluation), with a real SQLite file. Ground truth: the
+// negamax solver, exhaustive enumeration of the opponent's replies, and the
+// published counts in /work/shared/REFERENCES.md (4,520 non-terminal positions).
+#include "engine/training.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+
+#include "engine/agent.h"
+#include "engine/evaluate.h"
+#include "engine/model.h"
+#include "engine/model_io.h"
+#include "engine/registry.h"
+#include "engine/store.h"
+
+namespace tabula {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A fresh database path in a per-test temporary directory.
+class TrainingTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("tabula_training_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    auto made = make_game("tictactoe");
+    ASSERT_TRUE(made.ok()) << made.error();
+    game_ = std::move(made).value();
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  std::string db(const std::string& name = "tabula.db") const { return (dir_ / name).string(); }
+
+  TrainOptions options(const std::string& model, const std::string& db_path) const {
+    TrainOptions o;
+    o.db_path = db_path;
+    o.model = model;
+    o.seed = 2026;
+    return o;
+  }
+
+  TrainReport train(const TrainOptions& o) {
+    auto report = train_model(*game_, o);
+    EXPECT_TRUE(report.ok()) << report.error();
+    return report.ok() ? *report : TrainReport{};
+  }
+
+  QTable table_of(const std::string& db_path, const std::string& model) {
+    QTable table;
+    auto store = Store::open(db_path, sql::Database::Access::kRead);
+    EXPECT_TRUE(store.ok()) << store.error();
+    auto info = (*store)->require_model(model);
+    EXPECT_TRUE(info.ok()) << info.error();
+    auto loaded = (*store)->load_table(info->id, table);
+    EXPECT_TRUE(loaded.ok()) << loaded.error();
+    return table;
+  }
+
+  std::unique_ptr<Agent> policy(const std::string& db_path, const std::string& model) {
+    AgentOptions agent_options;
+    agent_options.db_path = db_path;
+    auto agent = make_agent(*game_, "model:" + model, agent_options);
+    EXPECT_TRUE(agent.ok()) << agent.error();
+    return std::move(agent).value();
+  }
+
+  fs::path dir_;
+  std::unique_ptr<DynGame> game_;
+};
+
+TEST_F(TrainingTest, DefaultSelfPlayLearnsPerfectTicTacToeIn50000Episodes) {
+  TrainOptions o = options("ttt", db());
+  o.episodes = 50'000;
+  const TrainReport report = train(o);
+  EXPECT_EQ(report.episodes, 50'000);
+  EXPECT_EQ(report.states, 627);  // canonical non-terminal positions reachable in self-play
+  auto greedy = policy(db(), "ttt");
+
+  // Never loses in either seat against any opponent: every reply sequence tried.
+  auto exhaustive = play_exhaustive(*game_, *greedy);
+  ASSERT_TRUE(exhaustive.ok()) << exhaustive.error();
+  EXPECT_EQ(exhaustive->first.loss, 0);
+  EXPECT_EQ(exhaustive->second.loss, 0);
+  EXPECT_GT(exhaustive->first.total(), 0);
+  EXPECT_GT(exhaustive->second.total(), 0);
+
+  // Optimal in at least 99% of the 4,520 reachable non-terminal positions.
+  auto optimality = measure_optimality(*game_, *greedy);
+  ASSERT_TRUE(optimality.ok()) << optimality.error();
+  EXPECT_EQ(optimality->positions, 4520);
+  EXPECT_GE(optimality->fraction(), 0.99);
+
+  // Against uniform random, 10,000 games per seat.
+  auto random = make_agent(*game_, "random");
+  ASSERT_TRUE(random.ok());
+  const MatchResult match = play_match(*game_, *greedy, **random, 10'000, 7);
+  EXPECT_EQ(match.first.loss, 0);
+  EXPECT_EQ(match.second.loss, 0);
+  EXPECT_GE(match.first.win, 9'500);
+  EXPECT_GE(match.second.win, 7'500);
+}
+
+TEST_F(TrainingTest, TrainingAgainstRandomLearnsToExploitIt) {
+  TrainOptions o = options("exploit", db());
+  o.episodes = 50'000;
+  o.opponent = "random";
+  o.learner.omega = 0.6;       // the opponent makes the environment stochastic: average
+  o.learner.loss_weight = 10;  // and never risk a loss for a win (training.h)
+  train(o);
+  auto greedy = policy(db(), "exploit");
+  auto random = make_agent(*game_, "random");
+  ASSERT_TRUE(random.ok());
+  const MatchResult match = play_match(*game_, *greedy, **random, 10'000, 11);
+  EXPECT_EQ(match.first.loss, 0);
+  EXPECT_EQ(match.second.loss, 0);
+  EXPECT_GE(match.first.win, 9'900);   // best possible without losing: about 99.5%
+  EXPECT_GE(match.second.win, 9'000);  // about 91.6%
+}
+
+TEST_F(TrainingTest, SameSeedGivesTheSameTableBitForBit) {
+  for (int threads : {1, 2}) {
+    TrainOptions a = options("a", db("a.db")), b = options("b", db("b.db"));
+    a.episodes = b.episodes = 20'000;
+    a.threads = b.threads = threads;
+    train(a);
+    train(b);
+    EXPECT_TRUE(table_of(db("a.db"), "a").same_values(table_of(db("b.db"), "b"))) << threads;
+    fs::remove(db("a.db"));
+    fs::remove(db("b.db"));
+  }
+}
+
+TEST_F(TrainingTest, ResumedRunEqualsTheUninterruptedRun) {
+  TrainOptions whole = options("whole", db("whole.db"));
+  whole.episodes = 30'720;
+  whole.checkpoint_every = 5'000;
+  train(whole);
+
+  // The same run stopped after its second checkpoint (as SIGINT does), then the
+  // same command again.
+  TrainOptions cut = options("cut", db("cut.db"));
+  cut.episodes = whole.episodes;
+  cut.checkpoint_every = whole.checkpoint_every;
+  std::atomic<bool> stop{false};
+  cut.stop = &stop;
+  int checkpoints = 0;
+  auto first = train_model(*game_, cut, [&](const TrainProgress& p) {
+    if (p.checkpoint && ++checkpoints == 2) stop = true;
+  });
+  ASSERT_TRUE(first.ok()) << first.error();
+  EXPECT_TRUE(first->interrupted);
+  EXPECT_LT(first->episodes, whole.episodes);
+  stop = false;
+  auto second = train_model(*game_, cut);
+  ASSERT_TRUE(second.ok()) << second.error();
+  EXPECT_TRUE(second->resumed);
+  EXPECT_EQ(second->episodes_before, first->episodes);
+  EXPECT_EQ(second->episodes, whole.episodes);
+  EXPECT_TRUE(table_of(db("whole.db"), "whole").same_values(table_of(db("cut.db"), "cut")));
+}
+
+TEST_F(TrainingTest, SaveAndLoadRoundTripTheTableExactly) {
+  // Awkward values: tiny, huge, negative zero-adjacent, long visit counts.
+  QTable table;
+  Rng rng(1);
+  for (int r = 0; r < 3000; ++r) {
+    std::string key(1 + r % 13, '\0');
+    for (char& c : key) c = static_cast<char>(rng.below(256));
+    key += std::to_string(r);
+    std::vector<QEntry> entries;
+    for (Move m = 0; m < 1 + r % 9; ++m) {
+      entries.push_back({m * 3, static_cast<std::int64_t>(rng.next() >> 2),
+                         (rng.uniform() - 0.5) * std::pow(10.0, static_cast<double>(r % 40) - 20)});
+    }
+    table.insert_entries(key, rng.next(), entries);
+  }
+  auto store = Store::open(db(), sql::Database::Access::kWrite);
+  ASSERT_TRUE(store.ok()) << store.error();
+  auto model = (*store)->create_model("m", "tictactoe", "{}", "{}");
+  ASSERT_TRUE(model.ok()) << model.error();
+  table.mark_all_dirty();
+  Checkpoint c;
+  c.model_id = model->id;
+  c.episodes = 1;
+  ASSERT_TRUE((*store)->save_checkpoint(c, table).ok());
+  EXPECT_TRUE(table.dirty_rows().empty());
+  QTable loaded;
+  ASSERT_TRUE((*store)->load_table(model->id, loaded).ok());
+  EXPECT_TRUE(loaded.same_values(table));
+  EXPECT_EQ(loaded.num_entries(), table.num_entries());
+
+  // Through both export formats and back.
+  for (ModelFormat format : {ModelFormat::kJson, ModelFormat::kCsv}) {
+    auto info = (*store)->require_model("m");
+    ASSERT_TRUE(info.ok());
+    auto imported = import_model_text(export_model(*info, loaded, format), "export");
+    ASSERT_TRUE(imported.ok()) << imported.error();
+    EXPECT_TRUE(imported->table.same_values(table));
+    EXPECT_EQ(imported->model.name, "m");
+    EXPECT_EQ(imported->model.episodes, 1);
+  }
+}
+
+TEST_F(TrainingTest, LearnedModelAnswersInTheStatesOwnFrame) {
+  TrainOptions o = options("ttt", db());
+  o.episodes = 20'000;
+  train(o);
+  auto model = load_model(db(), "ttt", *game_);
+  ASSERT_TRUE(model.ok()) << model.error();
+  auto solver = game_->make_solver();
+  ASSERT_TRUE(solver.ok());
+  // X to move wins at once (differently oriented boards, so the canonical
+  // transform is exercised).
+  for (const char* text : {"XX./OO./...", "..X/.OX/.O.", "O../O../XX."}) {
+    auto state = game_->parse_state(text);
+    ASSERT_TRUE(state.ok()) << state.error();
+    EXPECT_TRUE((*model)->knows(**state));
+    const auto values = (*model)->move_values(**state);
+    EXPECT_EQ(values.size(), game_->legal_moves(**state).size());
+    const Move greedy = (*model)->greedy_move(**state);
+    EXPECT_EQ((*solver)->value(**state), 1);
+    const auto best = (*solver)->optimal_moves(**state);
+    EXPECT_NE(std::find(best.begin(), best.end(), greedy), best.end()) << text;
+    for (const MoveValue& v : values) {
+      if (v.move == greedy) {
+        EXPECT_DOUBLE_EQ(v.q, 1.0) << text;  // an immediate win pays 1
+      }
+    }
+  }
+}
+
+TEST_F(TrainingTest, AModelOnlyResumesWithTheSameGame) {
+  TrainOptions o = options("ttt", db());
+  o.episodes = 1'000;
+  train(o);
+  auto store = Store::open(db(), sql::Database::Access::kWrite);
+  ASSERT_TRUE(store.ok());
+  ASSERT_TRUE((*store)->database().exec("UPDATE models SET game_params = '{\"size\":\"4\"}'").ok());
+  store->reset();
+  o.episodes = 2'000;
+  auto resumed = train_model(*game_, o);
+  ASSERT_FALSE(resumed.ok());
+  EXPECT_NE(resumed.error().find("game parameters"), std::string::npos) << resumed.error();
+  EXPECT_FALSE(load_model(db(), "ttt", *game_).ok());
+}
+
+TEST_F(TrainingTest, BadOptionsAreRejectedBeforeTheFileIsTouched) {
+  TrainOptions o = options("x", db());
+  o.learner.alpha = 0;
+  auto report = train_model(*game_, o);
+  ASSERT_FALSE(report.ok());
+  EXPECT_NE(report.error().find("--alpha"), std::string::npos);
+  EXPECT_FALSE(fs::exists(db()));
+  o = options("x", db());
+  o.opponent = "nobody";
+  report = train_model(*game_, o);
+  ASSERT_FALSE(report.ok());
+  EXPECT_NE(report.error().find("unknown opponent 'nobody'"), std::string::npos) << report.error();
+}
+
+}  // namespace
+}  // namespace tabula
