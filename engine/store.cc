@@ -3,6 +3,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <filesystem>
 
@@ -23,6 +24,7 @@ Result<std::unique_ptr<Database>> Database::open(const std::string& path, Access
     return make_error(message);
   }
   sqlite3_busy_timeout(db, 5000);
+  sqlite3_exec(db, "PRAGMA cache_size = -65536", nullptr, nullptr, nullptr);  // 64 MiB
   sqlite3_extended_result_codes(db, 1);
   return std::unique_ptr<Database>(new Database(db, path));
 }
@@ -73,11 +75,12 @@ void Statement::bind(int index, double value) {
 void Statement::bind_text(int index, std::string_view text) {
   sqlite3_bind_text(stmt_, index, text.data(), static_cast<int>(text.size()), SQLITE_TRANSIENT);
 }
-void Statement::bind_blob(int index, std::string_view bytes) {
+void Statement::bind_blob(int index, std::string_view bytes, Lifetime lifetime) {
   // A zero-length blob must not bind as NULL: pass a non-null pointer.
   static const char kEmpty = 0;
   sqlite3_bind_blob(stmt_, index, bytes.empty() ? &kEmpty : bytes.data(),
-                    static_cast<int>(bytes.size()), SQLITE_TRANSIENT);
+                    static_cast<int>(bytes.size()),
+                    lifetime == Lifetime::kStatic ? SQLITE_STATIC : SQLITE_TRANSIENT);
 }
 
 Result<bool> Statement::step() {
@@ -427,11 +430,15 @@ Result<Unit> Store::write_checkpoint(const Checkpoint& checkpoint, const QTable&
       "ON CONFLICT (model_id, state, move) DO UPDATE SET q = excluded.q, visits = excluded.visits");
   if (!upsert) return make_error(upsert.error());
   sql::Statement& insert = **upsert;
-  for (int r : table.dirty_rows()) {
+  // In key order, so the B-tree fills page after page.
+  std::vector<int> rows = table.dirty_rows();
+  std::sort(rows.begin(), rows.end(),
+            [&](int a, int b) { return table.key_of(a) < table.key_of(b); });
+  for (int r : rows) {
     const std::string_view key = table.key_of(r);
     for (const QEntry& e : table.row(r)) {
       insert.bind(1, checkpoint.model_id);
-      insert.bind_blob(2, key);
+      insert.bind_blob(2, key, sql::Statement::Lifetime::kStatic);
       insert.bind(3, static_cast<std::int64_t>(e.move));
       insert.bind(4, e.q);
       insert.bind(5, e.visits);

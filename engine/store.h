@@ -63,7 +63,9 @@ class Statement {
   void bind(int index, std::int64_t value);
   void bind(int index, double value);
   void bind_text(int index, std::string_view text);
-  void bind_blob(int index, std::string_view bytes);
+  // kStatic: the bytes stay valid until the statement is reset (no copy).
+  enum class Lifetime { kCopy, kStatic };
+  void bind_blob(int index, std::string_view bytes, Lifetime lifetime = Lifetime::kCopy);
   // true while a row is available, false when done.
   Result<bool> step();
   // Steps to completion (INSERT/UPDATE) and resets.

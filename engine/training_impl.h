@@ -12,6 +12,7 @@
 // timing). The cost is staleness within a round, which kRoundEpisodes bounds.
 #pragma once
 
+#include <barrier>
 #include <memory>
 #include <optional>
 #include <thread>
@@ -30,16 +31,38 @@ class TrainerOf final : public DynTrainer {
   using State = typename G::State;
 
   TrainerOf(std::shared_ptr<const G> game, TrainerConfig config)
-      : game_(std::move(game)), config_(std::move(config)) {
+      : game_(std::move(game)),
+        config_(std::move(config)),
+        start_(config_.threads),
+        finish_(config_.threads),
+        stats_(config_.threads) {
     for (int w = 0; w < config_.threads; ++w) {
       workers_.push_back(std::make_unique<Worker>(*game_, config_));
     }
+    // Threads 1..N-1 live as long as the trainer and meet the caller's thread at
+    // two barriers per round (starting a thread per round costs as much as a
+    // round of tic-tac-toe).
+    for (int w = 1; w < config_.threads; ++w) {
+      pool_.emplace_back([this, w] {
+        for (;;) {
+          start_.arrive_and_wait();
+          if (quit_) return;
+          stats_[w] = run_worker(w, workers_[w]->copy, round_first_, round_count_);
+          finish_.arrive_and_wait();
+        }
+      });
+    }
+  }
+
+  ~TrainerOf() override {
+    quit_ = true;
+    if (!pool_.empty()) start_.arrive_and_wait();
+    for (auto& thread : pool_) thread.join();
   }
 
   RoundStats run_round(QTable& table, std::int64_t first_episode, std::int64_t count) override {
     const int threads = config_.threads;
     if (threads == 1) return run_worker(0, table, first_episode, count);
-    std::vector<RoundStats> stats(threads);
     for (auto& worker : workers_) {
       worker->copy = table;  // reuses the copy's capacity: no allocation once warm
       worker->copy.clear_dirty();
@@ -51,19 +74,17 @@ class TrainerOf final : public DynTrainer {
       entry_offsets_.push_back(base_visits_.size());
       for (const QEntry& e : table.row(r)) base_visits_.push_back(e.visits);
     }
-    std::vector<std::thread> pool;
-    for (int w = 1; w < threads; ++w) {
-      pool.emplace_back(
-          [&, w] { stats[w] = run_worker(w, workers_[w]->copy, first_episode, count); });
-    }
-    stats[0] = run_worker(0, workers_[0]->copy, first_episode, count);
-    for (auto& thread : pool) thread.join();
+    round_first_ = first_episode;
+    round_count_ = count;
+    start_.arrive_and_wait();  // the barrier orders these writes before the workers' reads
+    stats_[0] = run_worker(0, workers_[0]->copy, first_episode, count);
+    finish_.arrive_and_wait();
     RoundStats total;
     for (int w = 0; w < threads; ++w) {
       merge(table, workers_[w]->copy);
-      total.episodes += stats[w].episodes;
-      total.plies += stats[w].plies;
-      total.outcome += stats[w].outcome;
+      total.episodes += stats_[w].episodes;
+      total.plies += stats_[w].plies;
+      total.outcome += stats_[w].outcome;
     }
     return total;
   }
@@ -167,6 +188,11 @@ class TrainerOf final : public DynTrainer {
   std::shared_ptr<const G> game_;
   TrainerConfig config_;
   std::vector<std::unique_ptr<Worker>> workers_;
+  std::barrier<> start_, finish_;
+  std::vector<RoundStats> stats_;
+  std::int64_t round_first_ = 0, round_count_ = 0;
+  bool quit_ = false;              // read by the workers after start_, like the round
+  std::vector<std::thread> pool_;  // last: joined before the rest is destroyed
   // The table before the round: its rows, each row's first entry in base_visits_,
   // and every entry's visits.
   int base_rows_ = 0;

@@ -108,6 +108,20 @@ TEST_F(TrainingTest, DefaultSelfPlayLearnsPerfectTicTacToeIn50000Episodes) {
   EXPECT_GE(match.second.win, 7'500);
 }
 
+TEST_F(TrainingTest, TwoMergedThreadsLearnPerfectTicTacToeToo) {
+  TrainOptions o = options("ttt2", db());
+  o.episodes = 50'000;
+  o.threads = 2;
+  train(o);
+  auto greedy = policy(db(), "ttt2");
+  auto exhaustive = play_exhaustive(*game_, *greedy);
+  ASSERT_TRUE(exhaustive.ok()) << exhaustive.error();
+  EXPECT_EQ(exhaustive->first.loss + exhaustive->second.loss, 0);
+  auto optimality = measure_optimality(*game_, *greedy);
+  ASSERT_TRUE(optimality.ok()) << optimality.error();
+  EXPECT_GE(optimality->fraction(), 0.99);
+}
+
 TEST_F(TrainingTest, TrainingAgainstRandomLearnsToExploitIt) {
   TrainOptions o = options("exploit", db());
   o.episodes = 50'000;

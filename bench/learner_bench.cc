@@ -1,0 +1,113 @@
+// Q-learner benchmarks (Google Benchmark). Figures: docs/benchmarks.md, "Q-learner".
+//   build-*/bench/learner_bench --benchmark_min_time=2
+// Self-play: tic-tac-toe episodes per second (items_per_second) with the default
+// hyper-parameters, through the same TrainerOf<G> rounds `tabula train` runs, on
+// one thread and merged over two. Store: saving a 1,000,000-entry table to a
+// fresh SQLite file and loading it back; a lazy per-state query for comparison.
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+#include <string>
+
+#include "engine/store.h"
+#include "engine/training_impl.h"
+#include "games/tictactoe/tictactoe.h"
+
+namespace {
+
+using tabula::tictactoe::TicTacToe;
+namespace fs = std::filesystem;
+
+void BM_TicTacToeSelfPlay(benchmark::State& state) {
+  tabula::TrainerConfig config;
+  config.threads = static_cast<int>(state.range(0));
+  config.horizon = 50'000'000;  // epsilon decays slowly: exploration as in a long run
+  tabula::TrainerOf<TicTacToe> trainer(std::make_shared<const TicTacToe>(), config);
+  tabula::QTable table;
+  const std::int64_t round = tabula::DynTrainer::kRoundEpisodes * config.threads;
+  std::int64_t first = 0;
+  for (auto _ : state) {
+    const auto stats = trainer.run_round(table, first, round);
+    first += round;
+    benchmark::DoNotOptimize(stats.plies);
+  }
+  state.SetItemsProcessed(first);
+  state.counters["states"] = table.num_rows();
+}
+BENCHMARK(BM_TicTacToeSelfPlay)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// A table of 1,000,000 entries: 111,112 states of 9 moves (tic-tac-toe-like
+// keys of 4 bytes plus a counter), random values.
+tabula::QTable million_entries() {
+  tabula::QTable table;
+  tabula::Rng rng(1);
+  std::vector<tabula::QEntry> row(9);
+  for (int r = 0; table.num_entries() < 1'000'000; ++r) {
+    std::string key(reinterpret_cast<const char*>(&r), sizeof r);
+    for (int m = 0; m < 9; ++m)
+      row[m] = {m, static_cast<std::int64_t>(rng.below(1000)), rng.uniform()};
+    const std::size_t n = std::min<std::size_t>(9, 1'000'000 - table.num_entries());
+    table.insert_entries(key, rng.next(), std::span(row).first(n));
+  }
+  return table;
+}
+
+std::unique_ptr<tabula::Store> fresh_store(const std::string& path, std::int64_t& model_id) {
+  for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(path + suffix);
+  auto store = tabula::Store::open(path, tabula::sql::Database::Access::kWrite);
+  auto model = (*store)->create_model("bench", "tictactoe", "{}", "{}");
+  model_id = model->id;
+  return std::move(store).value();
+}
+
+const std::string kDbPath = (fs::temp_directory_path() / "tabula_learner_bench.db").string();
+
+void BM_StoreSave1M(benchmark::State& state) {
+  tabula::QTable table = million_entries();
+  for (auto _ : state) {
+    state.PauseTiming();
+    std::int64_t id = 0;
+    auto store = fresh_store(kDbPath, id);
+    table.mark_all_dirty();
+    tabula::Checkpoint checkpoint;
+    checkpoint.model_id = id;
+    state.ResumeTiming();
+    auto saved = store->save_checkpoint(checkpoint, table);
+    if (!saved) state.SkipWithError(saved.error().c_str());
+  }
+  state.SetItemsProcessed(state.iterations() * table.num_entries());
+}
+BENCHMARK(BM_StoreSave1M)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+void BM_StoreLoad1M(benchmark::State& state) {
+  {
+    tabula::QTable table = million_entries();
+    std::int64_t id = 0;
+    auto store = fresh_store(kDbPath, id);
+    table.mark_all_dirty();
+    tabula::Checkpoint checkpoint;
+    checkpoint.model_id = id;
+    (void)store->save_checkpoint(checkpoint, table);
+  }
+  auto store = tabula::Store::open(kDbPath, tabula::sql::Database::Access::kRead);
+  tabula::QTable loaded;
+  for (auto _ : state) {
+    auto done = (*store)->load_table(1, loaded);
+    if (!done) state.SkipWithError(done.error().c_str());
+  }
+  state.SetItemsProcessed(state.iterations() * loaded.num_entries());
+  // The lazy alternative: one query per position.
+  const auto start = std::chrono::steady_clock::now();
+  constexpr int kQueries = 10'000;
+  for (int r = 0; r < kQueries; ++r) {
+    benchmark::DoNotOptimize((*store)->load_state(1, loaded.key_of(r * 11)));
+  }
+  state.counters["lazy_query_us"] =
+      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count() /
+      kQueries;
+}
+BENCHMARK(BM_StoreLoad1M)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+}  // namespace
+
+BENCHMARK_MAIN();
