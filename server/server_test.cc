@@ -9,6 +9,8 @@
 #include <random>
 #include <thread>
 
+#include "engine/registry.h"
+#include "engine/training.h"
 #include "server/server.h"
 #include "server/test_client.h"
 
@@ -111,6 +113,43 @@ TEST(Server, AiNeverLosesATicTacToeGame) {
     EXPECT_TRUE(final_state["legal_moves"].empty());
   }
   EXPECT_LT(draws, 30);  // random play loses some games to a perfect player
+}
+
+TEST(Server, TheLearnedModelAnswersAndNeverLoses) {
+  // The model `tabula serve` trains on first start, with the learner's defaults.
+  const std::string db = temp_db("learned");
+  auto game = make_game("tictactoe");
+  ASSERT_TRUE(game.ok());
+  TrainOptions train;
+  train.db_path = db;
+  train.model = "tictactoe";
+  auto trained = train_model(**game, train);
+  ASSERT_TRUE(trained.ok()) << trained.error();
+  auto server = start(test_options(db));
+  TestClient client(server->port());
+  hello(client, "student");
+  std::mt19937 rng(2024);
+  int from_table = 0;
+  for (int round = 0; round < 20; ++round) {
+    const json started = client.request(
+        {{"type", "new_game"}, {"game", "tictactoe"}, {"side", round % 2 ? "second" : "first"}});
+    json state = started["state"];
+    const int you = started["you"];
+    while (state["status"] == "ongoing") {
+      state = client.request(
+          {{"type", "move"}, {"game_id", state["game_id"]}, {"move", random_move(state, rng)}});
+      if (state["status"] != "ongoing") break;
+      state = client.receive_type("state");
+      if (state["ai"]["source"] == "q_table") ++from_table;
+    }
+    if (state["status"] == "win") {
+      EXPECT_NE(state["winner"], you) << "the learned AI lost: " << state;
+    }
+  }
+  EXPECT_GT(from_table, 0) << "the AI never answered from its Q-table";
+  const json analysis = client.request({{"type", "analyze"}, {"game", "tictactoe"}});
+  EXPECT_EQ(analysis["source"], "q_table");
+  EXPECT_EQ(analysis["q"].size(), 9u);
 }
 
 TEST(Server, HumanVersusHumanWithASpectatorWhoSeesEveryState) {

@@ -1,0 +1,67 @@
+// Plays one tic-tac-toe game on the web page in Debian's headless Chromium and
+// prints the result the page shows. Usage: node play_tictactoe.mjs URL [first|second]
+// Exits 0 with "result: <win|draw|loss> <text>" when the page shows a result,
+// 1 with a reason otherwise. server/browser_test.cc runs it against a real server.
+import { chromium } from "playwright-core";
+import { mkdtempSync, rmSync } from "node:fs";
+import { tmpdir } from "node:os";
+import { join } from "node:path";
+
+const [url, side = "first"] = process.argv.slice(2);
+if (!url) {
+  console.error("usage: node play_tictactoe.mjs URL [first|second]");
+  process.exit(2);
+}
+
+const profile = mkdtempSync(join(tmpdir(), "tabula-chromium-"));
+const context = await chromium.launchPersistentContext(profile, {
+  executablePath: "/usr/bin/chromium",
+  headless: true,
+  args: [
+    "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+    "--no-first-run", "--disable-quic", "--disable-component-update", "--disable-sync",
+  ],
+});
+let exitCode = 1;
+let page = null;
+try {
+  page = await context.newPage();
+  const errors = [];
+  page.on("pageerror", (error) => errors.push(error.message));
+  await page.goto(url);
+  await page.waitForSelector("#connection[data-state=open]", { timeout: 10000 });
+  await page.selectOption("#side", side);
+  await page.check("#show-values");
+  await page.click("#new-game");
+  // Our turn: a playable cell while the move list has our parity (X moves on
+  // even counts). Click the first free cell until the page shows a result.
+  const seat = side === "second" ? 1 : 0;
+  for (let turn = 0; turn < 9; turn++) {
+    await page.waitForFunction(
+      (mine) => !document.getElementById("result").hidden ||
+        (document.querySelector(".cell.playable") &&
+         document.querySelectorAll("#moves li").length % 2 === mine),
+      seat, { timeout: 10000 });
+    if (!(await page.isHidden("#result"))) break;
+    const before = await page.$$eval("#moves li", (items) => items.length);
+    await page.click(".cell.playable");
+    await page.waitForFunction(
+      (count) => document.querySelectorAll("#moves li").length > count ||
+        !document.getElementById("result").hidden,
+      before, { timeout: 10000 });
+  }
+  await page.waitForSelector("#result:not([hidden])", { timeout: 10000 });
+  const outcome = await page.getAttribute("#result", "data-outcome");
+  const text = (await page.textContent("#result")).trim();
+  const board = await page.$$eval(".cell", (cells) => cells.map((c) => c.dataset.mark).join(""));
+  console.log(`result: ${outcome} ${text} board ${board}`);
+  if (errors.length) console.log(`page errors: ${errors.join("; ")}`);
+  exitCode = errors.length ? 1 : 0;
+} catch (error) {
+  console.error(`play_tictactoe: ${error.message}`);
+  if (page) console.error(await page.innerHTML("main").catch(() => ""));
+} finally {
+  await context.close();
+  rmSync(profile, { recursive: true, force: true });
+}
+process.exit(exitCode);
