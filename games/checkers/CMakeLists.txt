@@ -10,3 +10,6 @@ tabula_test(checkers_search_test SOURCES search_test.cc LIBS tabula_checkers)
 tabula_test(checkers_pdn_test SOURCES pdn_test.cc LIBS tabula_checkers GTest::gmock)
 target_compile_definitions(checkers_pdn_test PRIVATE
   TABULA_CHECKERS_TESTDATA="${CMAKE_CURRENT_SOURCE_DIR}/testdata")
+# Drives the real `tabula` binary (tests/process.h).
+tabula_test(checkers_cli_test SOURCES cli_test.cc LIBS tabula_test_process)
+add_dependencies(checkers_cli_test tabula)
