@@ -127,7 +127,9 @@ Result<Comparison> compare_with_value_iteration(const GridWorld& game, const QGr
   for (std::size_t i = 0; i < states.size(); ++i) {
     StartComparison start{game.to_text(states[i]), learned->steps[i], optimal->steps[i],
                           learned->value[i], optimal->value[i]};
-    if (start.value >= start.optimal_value - 1e-6) ++result.optimal_starts;
+    const double loss = start.optimal_value - start.value;
+    result.max_value_loss = std::max(result.max_value_loss, loss);
+    if (loss <= Comparison::kOptimalSlack * result.max_abs_q_star) ++result.optimal_starts;
     result.starts.push_back(std::move(start));
   }
   return result;
@@ -149,6 +151,7 @@ nlohmann::json to_json(const Comparison& c) {
           {"max_abs_q_star", c.max_abs_q_star},
           {"starts", c.starts.size()},
           {"optimal_starts", c.optimal_starts},
+          {"max_value_loss", c.max_value_loss},
           {"paths", starts}};
 }
 
@@ -157,7 +160,8 @@ std::string to_text(const GridWorld& game, const Comparison& c) {
                     "): max |Q - Q*| = " + fixed(c.max_q_error, 4) + " at " + c.worst_entry +
                     " (max |Q*| = " + fixed(c.max_abs_q_star, 2) + ")\n";
   out += "greedy policy optimal from " + std::to_string(c.optimal_starts) + " of " +
-         std::to_string(c.starts.size()) + " start fields\n";
+         std::to_string(c.starts.size()) + " start fields (return within 1% of max |Q*|; " +
+         "largest shortfall " + fixed(c.max_value_loss, 4) + ")\n";
   out += "actions to the end of the episode from each start, learned/optimal ('-' never ends):\n";
   std::vector<std::string> cells(game.num_cells(), "#");
   for (const StartComparison& s : c.starts) {

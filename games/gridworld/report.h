@@ -52,7 +52,12 @@ struct Comparison {
   double max_q_error = 0;   // max over (s, a) of |Q - Q*|
   std::string worst_entry;  // where it is, e.g. "F1 UP"
   double max_abs_q_star = 0;
-  int optimal_starts = 0;  // starts where the greedy policy's return is V*
+  // Starts where the greedy policy's expected return is within kOptimalSlack *
+  // max|Q*| of V* (learned values carry noise on a slippery field; one extra
+  // step on a deterministic one costs more than that), and the largest shortfall.
+  static constexpr double kOptimalSlack = 0.01;
+  int optimal_starts = 0;
+  double max_value_loss = 0;
   std::vector<StartComparison> starts;
 };
 Result<Comparison> compare_with_value_iteration(const GridWorld& game, const QGrid& grid,
