@@ -52,8 +52,9 @@ class AlphaBeta {
   static constexpr double kWinScore = 1e6;
   static constexpr int kMaxDepth = 64;
 
-  // The table has 2^table_bits entries (about 24 bytes each).
-  explicit AlphaBeta(const G& game, int table_bits = 20)
+  // The table has 2^table_bits entries of 24 bytes (6 MiB by default: the
+  // server may hold one per game in progress).
+  explicit AlphaBeta(const G& game, int table_bits = 18)
       : game_(game), table_(std::size_t{1} << table_bits), mask_(table_.size() - 1) {}
 
   SearchResult search(const State& root, SearchLimits limits) {

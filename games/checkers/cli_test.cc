@@ -67,7 +67,8 @@ TEST(CheckersCli, PlayAgainstAlphabetaShowsNumbersAndSurvivesBadMoves) {
             std::string::npos)
       << r.out;
   EXPECT_NE(r.out.find("alphabeta plays "), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("29    30    31    32"), std::string::npos) << "square numbers beside the board";
+  EXPECT_NE(r.out.find("29    30    31    32"), std::string::npos)
+      << "square numbers beside the board";
 }
 
 }  // namespace
