@@ -21,7 +21,7 @@
 // side to move + count, and the history bytes (13 bytes, no allocation, except
 // while kings shuffle). The position text is the FEN, followed by
 // `;COUNT MOVE MOVE ...` when the count or history is not empty, e.g.
-// `W:WK28:BK5;2 1-5 32-28`.
+// `B:WK28:BK5;2 1-5 32-28`.
 //
 // Symmetry: only the colour flip with the 180-degree rotation preserves the rules.
 // canonical() folds it so the side to move is always Black (transform 1 flips),
