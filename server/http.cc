@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "engine/registry.h"
+#include "games/gridworld/trace.h"
 #include "server/static_files.h"
 
 namespace tabula::server {
@@ -58,6 +59,11 @@ http::message_generator answer_http(ServerContext& context, HttpRequest&& reques
     }
     return respond(request, http::status::ok, "application/json",
                    protocol::api_games(games, context.lobby->list_games()));
+  }
+  if (path == "/api/gridworld/trace") {  // the robot-football page's recorded run (issue 6)
+    auto trace = gridworld::trace_json(target.substr(path.size()));
+    if (!trace) return http_text(request, http::status::bad_request, trace.error());
+    return respond(request, http::status::ok, "application/json", std::move(*trace));
   }
   if (path == "/ws") {
     return http_text(request, http::status::upgrade_required,

@@ -9,3 +9,8 @@ tabula_test(cli_test SOURCES cli_test.cc LIBS tabula_test_process nlohmann_json:
 add_dependencies(cli_test tabula)
 tabula_test(gridworld_cli_test SOURCES gridworld_cli_test.cc LIBS tabula_test_process nlohmann_json::nlohmann_json)
 add_dependencies(gridworld_cli_test tabula)
+if(TARGET tabula_server)
+  tabula_test(gridworld_browser_test SOURCES gridworld_browser_test.cc
+    LIBS tabula_server tabula_test_process)
+  target_compile_definitions(gridworld_browser_test PRIVATE TABULA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

@@ -37,7 +37,7 @@ struct TraceOptions {
 };
 
 inline constexpr int kMaxTraceEpisodes = 5000;
-inline constexpr std::int64_t kMaxTraceSteps = 500'000;  // bounds the answer's size
+inline constexpr std::int64_t kMaxTraceSteps = 200'000;  // bounds the answer (a few MB)
 
 // Parses a query string ("episodes=200&seed=3&slip=0.2", with or without '?'):
 // episodes, seed, alpha, omega, gamma, epsilon, epsilon_min; every other name is
