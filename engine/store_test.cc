@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/store.h"
+#include "engine/trainer.h"
 #include "tests/process.h"
 
 namespace tabula {
@@ -155,7 +156,7 @@ TEST_F(StoreTest, SigkillMidRunLeavesAConsistentDatabaseThatResumes) {
   EXPECT_EQ(integrity_check(db), "ok");
   const std::int64_t saved = checkpointed_episodes(db, "m");
   EXPECT_GT(saved, 0);
-  EXPECT_EQ(saved % 1024, 0);  // a checkpoint is all or nothing
+  EXPECT_EQ(saved % DynTrainer::kRoundEpisodes, 0);  // checkpoints fall between rounds
   {
     auto store = Store::open(db, sql::Database::Access::kRead);
     ASSERT_TRUE(store.ok()) << store.error();

@@ -78,7 +78,7 @@ class DynTrainer {
  public:
   // Episodes per worker thread per round: workers learn on private copies of the
   // table for a round and are then merged (training_impl.h).
-  static constexpr std::int64_t kRoundEpisodes = 1024;
+  static constexpr std::int64_t kRoundEpisodes = 4096;
 
   virtual ~DynTrainer() = default;
   // Runs the episodes [first_episode, first_episode + count) into `table`. The
