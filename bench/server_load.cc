@@ -1,0 +1,317 @@
+// Load generator for the game server (issue 5): starts `tabula serve` as a child
+// process on a free loopback port (a fresh database, so the first start trains
+// the tic-tac-toe model), opens N WebSocket connections (Beast, one client
+// thread), measures the server's memory per idle connection, then has every
+// connection play tic-tac-toe against the AI for a while and reports moves/s and
+// the move -> state round trip (p50/p99).
+//
+//   build/bench/server_load --tabula build/tabula --connections 1000 --seconds 10
+//
+// Frames are scanned as text, not parsed: the client shares the machine with
+// the server, and a full JSON parse per frame would measure the client.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <boost/asio/connect.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/websocket.hpp>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <iterator>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace beast = boost::beast;
+namespace websocket = beast::websocket;
+namespace net = boost::asio;
+using tcp = net::ip::tcp;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+struct Options {
+  std::string tabula = "build/tabula";
+  int connections = 1000;
+  double seconds = 10;
+  int server_threads = 0;
+};
+
+struct Totals {
+  std::int64_t moves = 0;  // the clients' moves answered
+  std::int64_t games = 0;
+  std::int64_t errors = 0;
+  std::vector<double> latencies_us;
+  int connected = 0, idle_ready = 0;
+  bool playing = false, stop = false;
+};
+
+// Finds `"key":` in a frame and returns what follows.
+std::string_view after(std::string_view frame, std::string_view key) {
+  const auto at = frame.find(key);
+  return at == std::string_view::npos ? std::string_view{} : frame.substr(at + key.size());
+}
+
+class Player : public std::enable_shared_from_this<Player> {
+ public:
+  Player(net::io_context& io, Totals& totals, unsigned short port)
+      : ws_(io), totals_(totals), port_(port) {}
+
+  void start() {
+    beast::get_lowest_layer(ws_).async_connect(
+        tcp::endpoint(net::ip::make_address("127.0.0.1"), port_),
+        [self = shared_from_this()](beast::error_code ec) {
+          if (ec) return self->fail("connect", ec);
+          beast::get_lowest_layer(self->ws_).socket().set_option(tcp::no_delay(true), ec);
+          self->ws_.async_handshake("127.0.0.1", "/ws", [self](beast::error_code ec) {
+            if (ec) return self->fail("handshake", ec);
+            ++self->totals_.connected;
+            self->send(R"({"type":"hello","protocol":1,"name":"load"})");
+            self->read();
+          });
+        });
+  }
+
+  // Called once every connection is idle and measured.
+  void play() { new_game(); }
+
+ private:
+  void fail(const char* what, beast::error_code ec) {
+    if (totals_.errors++ < 5) std::cerr << "server_load: " << what << ": " << ec.message() << "\n";
+  }
+
+  void send(std::string text) {
+    outgoing_.push_back(std::move(text));
+    if (outgoing_.size() == 1) write();
+  }
+  void write() {
+    ws_.async_write(net::buffer(outgoing_.front()),
+                    [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                      if (ec) return self->fail("write", ec);
+                      self->outgoing_.erase(self->outgoing_.begin());
+                      if (!self->outgoing_.empty()) self->write();
+                    });
+  }
+
+  void read() {
+    ws_.async_read(buffer_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+      if (ec) {
+        if (!self->totals_.stop) self->fail("read", ec);
+        return;
+      }
+      self->on_frame(beast::buffers_to_string(self->buffer_.data()));
+      self->buffer_.consume(self->buffer_.size());
+      self->read();
+    });
+  }
+
+  void new_game() {
+    if (totals_.stop) return;
+    send(R"({"type":"new_game","game":"tictactoe","opponent":"ai","side":"first"})");
+  }
+
+  void on_frame(const std::string& frame) {
+    const std::string_view text = frame;
+    if (text.find(R"("type":"welcome")") != std::string_view::npos) {
+      ++totals_.idle_ready;
+      return;
+    }
+    if (text.find(R"("type":"error")") != std::string_view::npos) {
+      if (totals_.errors++ < 5) std::cerr << "server_load: " << frame << "\n";
+      return;
+    }
+    if (text.find(R"("type":"game_started")") != std::string_view::npos) {
+      const auto id = after(text, R"("game_id":")");
+      game_id_ = std::string(id.substr(0, id.find('"')));
+    }
+    // A state (alone or inside game_started).
+    if (!after(text, R"("id":)").empty() && waiting_) {
+      const auto reply_id = std::atoi(std::string(after(text, R"("id":)").substr(0, 12)).c_str());
+      if (reply_id == move_id_) {
+        waiting_ = false;
+        ++totals_.moves;
+        if (totals_.playing) {
+          totals_.latencies_us.push_back(
+              std::chrono::duration<double, std::micro>(Clock::now() - sent_).count());
+        }
+      }
+    }
+    if (text.find(R"("status":"ongoing")") == std::string_view::npos) {
+      if (text.find(R"("status":)") != std::string_view::npos) {
+        ++totals_.games;
+        new_game();
+      }
+      return;
+    }
+    if (waiting_ || after(text, R"("to_move":)").substr(0, 1) != "0") return;
+    const auto legal = after(text, R"("legal_moves":[")");
+    if (legal.empty()) return;
+    move_id_ = ++next_id_;
+    waiting_ = true;
+    sent_ = Clock::now();
+    send(R"({"type":"move","game_id":")" + game_id_ + R"(","move":")" + std::string(1, legal[0]) +
+         R"(","id":)" + std::to_string(move_id_) + "}");
+  }
+
+  websocket::stream<beast::tcp_stream> ws_;
+  Totals& totals_;
+  unsigned short port_;
+  beast::flat_buffer buffer_;
+  std::vector<std::string> outgoing_;
+  std::string game_id_;
+  int next_id_ = 0, move_id_ = -1;
+  bool waiting_ = false;
+  Clock::time_point sent_;
+};
+
+long rss_kib(pid_t pid) {
+  std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(status, line)) {
+    if (line.rfind("VmRSS:", 0) == 0) return std::atol(line.c_str() + 6);
+  }
+  return -1;
+}
+
+// Starts `tabula serve` and returns its pid and port (read from its first line).
+std::pair<pid_t, unsigned short> spawn_server(const Options& options, const std::string& db) {
+  int out[2];
+  if (pipe(out) != 0) std::exit(1);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    dup2(out[1], STDOUT_FILENO);
+    close(out[0]);
+    // The server logs a line per connection and per game: not what is measured.
+    const int null = open("/dev/null", O_WRONLY);
+    dup2(null, STDERR_FILENO);
+    const std::string threads = std::to_string(options.server_threads);
+    const std::string connections = std::to_string(options.connections + 100);
+    execl(options.tabula.c_str(), options.tabula.c_str(), "serve", "--port", "0", "--db",
+          db.c_str(), "--threads", threads.c_str(), "--max-connections", connections.c_str(),
+          "--max-rate", "100000", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  close(out[1]);
+  std::string text;
+  char c;
+  unsigned short port = 0;
+  while (read(out[0], &c, 1) == 1) {
+    text += c;
+    const auto at = text.find("http://127.0.0.1:");
+    if (c == '\n' && at != std::string::npos) {
+      port = static_cast<unsigned short>(std::atoi(text.c_str() + at + 17));
+      break;
+    }
+  }
+  if (port == 0) {
+    std::cerr << "server_load: tabula serve did not start:\n" << text;
+    std::exit(1);
+  }
+  return {pid, port};
+}
+
+// CPU seconds (user + system) the process `pid` has used so far.
+double cpu_seconds(pid_t pid) {
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string text((std::istreambuf_iterator<char>(stat)), std::istreambuf_iterator<char>());
+  std::istringstream fields(text.substr(text.rfind(')') + 2));
+  std::string skip;
+  for (int i = 0; i < 11; ++i) fields >> skip;  // state .. cmajflt (fields 3-13)
+  double user = 0, system = 0;
+  fields >> user >> system;
+  return (user + system) / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
+double percentile(std::vector<double>& values, double p) {
+  if (values.empty()) return 0;
+  const auto k = static_cast<std::size_t>(p * static_cast<double>(values.size() - 1));
+  std::nth_element(values.begin(), values.begin() + static_cast<long>(k), values.end());
+  return values[k];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options options;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string flag = argv[i];
+    if (flag == "--tabula")
+      options.tabula = argv[i + 1];
+    else if (flag == "--connections")
+      options.connections = std::atoi(argv[i + 1]);
+    else if (flag == "--seconds")
+      options.seconds = std::atof(argv[i + 1]);
+    else if (flag == "--server-threads")
+      options.server_threads = std::atoi(argv[i + 1]);
+    else {
+      std::cerr << "usage: server_load [--tabula PATH] [--connections N] [--seconds S] "
+                   "[--server-threads N]\n";
+      return 2;
+    }
+  }
+  const std::string db =
+      (std::filesystem::temp_directory_path() / ("tabula_load_" + std::to_string(getpid()) + ".db"))
+          .string();
+  const auto [pid, port] = spawn_server(options, db);
+  net::io_context io;
+  Totals totals;
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const long rss_before = rss_kib(pid);
+  std::vector<std::shared_ptr<Player>> players;
+  for (int i = 0; i < options.connections; ++i) {
+    players.push_back(std::make_shared<Player>(io, totals, port));
+    players.back()->start();
+  }
+  // Open and greet every connection, then measure the idle server.
+  const auto deadline = Clock::now() + std::chrono::seconds(30);
+  while (totals.idle_ready + totals.errors < options.connections && Clock::now() < deadline) {
+    io.run_for(std::chrono::milliseconds(50));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  const long rss_idle = rss_kib(pid);
+  std::printf("connections: %d open, %lld errors\n", totals.idle_ready,
+              static_cast<long long>(totals.errors));
+  std::printf("server memory: %ld KiB before, %ld KiB with %d idle connections: %.1f KiB each\n",
+              rss_before, rss_idle, totals.idle_ready,
+              static_cast<double>(rss_idle - rss_before) / std::max(1, totals.idle_ready));
+  // Warm up for a second, then measure.
+  for (auto& player : players) player->play();
+  io.run_for(std::chrono::seconds(1));
+  totals.playing = true;
+  const std::int64_t moves_before = totals.moves, games_before = totals.games;
+  const auto start = Clock::now();
+  const double server_cpu_before = cpu_seconds(pid), client_cpu_before = cpu_seconds(getpid());
+  io.run_for(std::chrono::milliseconds(static_cast<long>(options.seconds * 1000)));
+  const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+  totals.playing = false;
+  totals.stop = true;
+  const double server_cpu = cpu_seconds(pid) - server_cpu_before;
+  const double client_cpu = cpu_seconds(getpid()) - client_cpu_before;
+  const double moves = static_cast<double>(totals.moves - moves_before);
+  std::printf("load: %.0f client moves/s (%.0f with the AI's replies), %.0f games/s over %.1f s\n",
+              moves / elapsed, 2 * moves / elapsed,
+              static_cast<double>(totals.games - games_before) / elapsed, elapsed);
+  std::printf("move -> state round trip: p50 %.2f ms, p99 %.2f ms (%zu samples)\n",
+              percentile(totals.latencies_us, 0.50) / 1000,
+              percentile(totals.latencies_us, 0.99) / 1000, totals.latencies_us.size());
+  std::printf("cpu: server %.2f cores, this client %.2f cores (of %ld)\n", server_cpu / elapsed,
+              client_cpu / elapsed, sysconf(_SC_NPROCESSORS_ONLN));
+  kill(pid, SIGTERM);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
+  std::printf("server exit status after SIGTERM: %d\n",
+              WIFEXITED(status) ? WEXITSTATUS(status) : -1);
+  return 0;
+}
