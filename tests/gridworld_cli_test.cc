@@ -2,6 +2,7 @@
 // a SQLite file, draw it with `show`, and measure it with `eval --vs
 // value-iteration` (the optimum planned with the model).
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 
@@ -19,7 +20,10 @@ ProcessResult tabula(const std::vector<std::string>& args) {
 class GridWorldCli : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    db_ = (std::filesystem::path(::testing::TempDir()) / "gridworld_cli_test.db").string();
+    // One file per process: ctest runs each test of this suite as its own process.
+    db_ = (std::filesystem::path(::testing::TempDir()) /
+           ("gridworld_cli_test_" + std::to_string(getpid()) + ".db"))
+              .string();
     for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db_ + suffix);
     const auto plain = tabula(
         {"train", "--game", "gridworld", "--model", "robot", "--episodes", "4096", "--db", db_});
@@ -28,6 +32,9 @@ class GridWorldCli : public ::testing::Test {
         tabula({"train", "--game", "gridworld", "--param", "slip=0.2", "--param", "cliffs=D4,D5",
                 "--model", "slippery", "--episodes", "2048", "--db", db_});
     ASSERT_EQ(slippery.exit_code, 0) << slippery.err;
+  }
+  static void TearDownTestSuite() {
+    for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db_ + suffix);
   }
   static std::string db_;
 };

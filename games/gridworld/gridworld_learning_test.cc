@@ -9,6 +9,7 @@
 #include <set>
 
 #include <sqlite3.h>
+#include <unistd.h>
 
 #include <filesystem>
 
@@ -175,16 +176,18 @@ TEST(GridWorldLearning, DefaultsConvergeToValueIterationOnTheDeterministicField)
 // training_runs (read here straight from the SQLite file), show the mean episode
 // length falling as the robot learns the way to the ball.
 TEST(GridWorldLearning, MeanEpisodeLengthFallsPerCheckpointInTrainingRuns) {
-  const std::string db =
-      (std::filesystem::path(::testing::TempDir()) / "gridworld_training_runs.db").string();
+  const std::string db = (std::filesystem::path(::testing::TempDir()) /
+                          ("gridworld_training_runs_" + std::to_string(getpid()) + ".db"))
+                             .string();
   for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
   auto game = make_game("gridworld");
   ASSERT_TRUE(game.ok()) << game.error();
   TrainOptions options;
   options.db_path = db;
   options.model = "robot";
-  options.episodes = 8 * 1024;
-  options.checkpoint_every = 1024;
+  // 4096: a multiple of the trainer's round (DynTrainer::kRoundEpisodes).
+  options.episodes = 8 * 4096;
+  options.checkpoint_every = 4096;
   auto report = train_model(**game, options);
   ASSERT_TRUE(report.ok()) << report.error();
 
@@ -201,6 +204,7 @@ TEST(GridWorldLearning, MeanEpisodeLengthFallsPerCheckpointInTrainingRuns) {
       nlohmann::json::parse(reinterpret_cast<const char*>(sqlite3_column_text(statement, 0)));
   sqlite3_finalize(statement);
   sqlite3_close(handle);
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
 
   ASSERT_EQ(metrics.size(), 8u);
   std::vector<double> lengths;
