@@ -34,6 +34,9 @@ add_library(tabula_server_test_client STATIC test_client.cc)
 target_link_libraries(tabula_server_test_client PUBLIC tabula_server)
 tabula_test(server_test SOURCES server_test.cc LIBS tabula_server_test_client)
 
-# Independent clients: Python websockets (the example bot) and headless Chromium.
-tabula_test(external_clients_test SOURCES external_clients_test.cc LIBS tabula_server)
-target_compile_definitions(external_clients_test PRIVATE TABULA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# Independent clients: Python websockets (the example bot), headless Chromium, and
+# the real `tabula serve` stopped by a signal.
+tabula_test(external_clients_test SOURCES external_clients_test.cc LIBS tabula_server_test_client)
+target_compile_definitions(external_clients_test PRIVATE TABULA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  TABULA_BINARY="$<TARGET_FILE:tabula>")
+add_dependencies(external_clients_test tabula)

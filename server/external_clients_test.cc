@@ -3,14 +3,21 @@
 // and Debian's headless Chromium running the web page (tests/browser/, driven by
 // npm's playwright-core). Each plays full tic-tac-toe games against the AI; the
 // AI plays perfectly, so the bot and the page never win.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <thread>
 
 #include <cstdio>
 #include <filesystem>
 #include <string>
 
 #include "server/server.h"
+#include "server/test_client.h"
 
 namespace tabula::server {
 namespace {
@@ -79,6 +86,96 @@ TEST(ExternalClients, HeadlessChromiumPlaysOnTheWebPage) {
                        out.text.find("Draw.") != std::string::npos;
     EXPECT_TRUE(shown) << out.text;
   }
+}
+
+// `tabula serve` as a user runs it: started, played, stopped with SIGTERM.
+struct ServeProcess {
+  pid_t pid = -1;
+  unsigned short port = 0;
+  std::string first_line;
+};
+
+ServeProcess spawn_serve(const std::string& db) {
+  int out[2];
+  if (pipe(out) != 0) return {};
+  ServeProcess process;
+  process.pid = fork();
+  if (process.pid == 0) {
+    dup2(out[1], STDOUT_FILENO);
+    const int null = open("/dev/null", O_WRONLY);
+    dup2(null, STDERR_FILENO);
+    close(out[0]);
+    execl(TABULA_BINARY, TABULA_BINARY, "serve", "--port", "0", "--db", db.c_str(),
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  close(out[1]);
+  std::string text;
+  char c;
+  while (read(out[0], &c, 1) == 1) {
+    text += c;
+    const auto at = text.find("open http://127.0.0.1:");
+    if (c == '\n' && at != std::string::npos) {
+      process.port = static_cast<unsigned short>(std::stoi(text.substr(at + 22)));
+      process.first_line = text;
+      break;
+    }
+  }
+  close(out[0]);
+  return process;
+}
+
+// Waits up to `seconds` for `pid`; its exit code, or -1 (then it is killed).
+int wait_exit(pid_t pid, double seconds) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (std::chrono::steady_clock::now() < deadline) {
+    int status = 0;
+    if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  kill(pid, SIGKILL);
+  waitpid(pid, nullptr, 0);
+  return -1;
+}
+
+TEST(ServeCommand, SigtermClosesClientsAndExitsZeroAndTheGameResumes) {
+  const std::string db = (std::filesystem::temp_directory_path() /
+                          ("tabula_serve_" + std::to_string(getpid()) + ".db"))
+                             .string();
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
+  ServeProcess first = spawn_serve(db);
+  ASSERT_GT(first.port, 0) << "tabula serve printed no URL";
+  EXPECT_NE(first.first_line.find("training"), std::string::npos) << first.first_line;
+  std::string token, game_id;
+  {
+    testing::TestClient client(first.port);
+    token = client.request({{"type", "hello"}, {"protocol", 1}, {"name", "ops"}})["token"];
+    const auto started = client.request({{"type", "new_game"}, {"game", "tictactoe"}});
+    game_id = started["game_id"];
+    client.request({{"type", "move"}, {"game_id", game_id}, {"move", "4"}});
+    client.receive_type("state");
+    const auto sent = std::chrono::steady_clock::now();
+    kill(first.pid, SIGTERM);
+    const auto close = client.wait_close();
+    EXPECT_EQ(close.code, 1012);
+    EXPECT_EQ(close.reason, "service restart");
+    EXPECT_EQ(wait_exit(first.pid, 5), 0);
+    EXPECT_LT(std::chrono::steady_clock::now() - sent, std::chrono::seconds(5));
+  }
+  ServeProcess second = spawn_serve(db);  // the model exists now: no training
+  ASSERT_GT(second.port, 0);
+  EXPECT_EQ(second.first_line.find("training"), std::string::npos) << second.first_line;
+  {
+    testing::TestClient client(second.port);
+    client.request({{"type", "hello"}, {"protocol", 1}, {"token", token}});
+    const auto resumed = client.receive_type("game_started");
+    EXPECT_EQ(resumed["game_id"], game_id);
+    EXPECT_EQ(resumed["state"]["moves"].size(), 2u);
+    client.close();
+  }
+  kill(second.pid, SIGINT);
+  EXPECT_EQ(wait_exit(second.pid, 5), 0);
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
 }
 
 }  // namespace

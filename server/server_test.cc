@@ -33,7 +33,7 @@ ServerOptions test_options(const std::string& db = "") {
   options.port = 0;
   options.db_path = db;
   options.threads = 2;
-  options.log = false;
+  options.log = std::getenv("TABULA_TEST_LOG") != nullptr;
   options.max_messages_per_second = 10000;
   options.shutdown_grace = 2;
   return options;
@@ -255,6 +255,7 @@ TEST(Server, AGameSurvivesAServerRestart) {
   std::mt19937 rng(99);
   const json final_state = play_out_against_ai(client, resumed["state"], resumed["you"], rng);
   EXPECT_NE(final_state["status"], "ongoing");
+  client.close();
   server->stop();
   // The finished game is no longer restored.
   auto again = start(options);

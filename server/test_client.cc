@@ -101,6 +101,11 @@ CloseInfo TestClient::wait_close() {
     beast::error_code ec;
     impl_->ws.read(impl_->buffer, ec);
     if (ec == websocket::error::closed) {
+      // Let go of the TCP connection at once, as a browser does, so the
+      // server's teardown does not wait for this client's destructor.
+      beast::error_code ignored;
+      impl_->ws.next_layer().shutdown(tcp::socket::shutdown_both, ignored);
+      impl_->ws.next_layer().close(ignored);
       return {static_cast<int>(impl_->ws.reason().code),
               std::string(impl_->ws.reason().reason.data(), impl_->ws.reason().reason.size())};
     }
