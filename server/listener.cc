@@ -12,7 +12,10 @@ namespace net = boost::asio;
 using tcp = net::ip::tcp;
 
 Listener::Listener(net::io_context& io, std::shared_ptr<ServerContext> context)
-    : io_(io), acceptor_(net::make_strand(io)), context_(std::move(context)) {}
+    : io_(io),
+      acceptor_(net::make_strand(io)),
+      retry_(acceptor_.get_executor()),
+      context_(std::move(context)) {}
 
 Result<std::shared_ptr<Listener>> Listener::bind(net::io_context& io, tcp::endpoint endpoint,
                                                  std::shared_ptr<ServerContext> context) {
@@ -52,12 +55,15 @@ void Listener::accept() {
       [self = shared_from_this()](boost::system::error_code ec, tcp::socket socket) {
         if (!self->acceptor_.is_open() || self->context_->stopping) return;
         if (ec) {
-          // Out of file descriptors, a connection reset before accept: keep going.
+          // Out of file descriptors, a connection reset before accept: keep
+          // accepting, after a pause so that a persistent error does not spin.
           log_line(std::string("accept: ") + ec.message());
-        } else {
-          socket.set_option(tcp::no_delay(true), ec);
-          start_session(std::move(socket), ConnectionSlot(self->context_));
+          self->retry_.expires_after(std::chrono::milliseconds(50));
+          self->retry_.async_wait([self](boost::system::error_code) { self->accept(); });
+          return;
         }
+        socket.set_option(tcp::no_delay(true), ec);
+        start_session(std::move(socket), ConnectionSlot(self->context_));
         self->accept();
       });
 }

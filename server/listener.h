@@ -1,10 +1,11 @@
 // Accepts connections and starts a session for each, after Beast's example
 // listener: every socket gets its own strand, and an accept error is logged and
-// accepting goes on (only closing the acceptor stops it).
+// accepting goes on after a short pause (only closing the acceptor stops it).
 #pragma once
 
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/steady_timer.hpp>
 #include <memory>
 
 #include "engine/result.h"
@@ -28,6 +29,7 @@ class Listener : public std::enable_shared_from_this<Listener> {
 
   boost::asio::io_context& io_;
   boost::asio::ip::tcp::acceptor acceptor_;
+  boost::asio::steady_timer retry_;  // pause after an accept error
   std::shared_ptr<ServerContext> context_;
   unsigned short port_ = 0;
 };
