@@ -19,7 +19,6 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/store.h"
-#include "engine/trainer.h"
 #include "tests/process.h"
 
 namespace tabula {
@@ -119,6 +118,13 @@ class StoreTest : public ::testing::Test {
             "5"};
   }
 
+  // A small trained model in `db`, changed by `sql`, then out of WAL mode so the
+  // file alone is the whole database.
+  void trained_then(const std::string& db, const std::string& sql) {
+    ASSERT_EQ(run_process(tabula_binary(), train_args(db, 1024)).exit_code, 0);
+    exec_sql(db, (sql + "; PRAGMA wal_checkpoint(TRUNCATE); PRAGMA journal_mode = DELETE").c_str());
+  }
+
   // Every command that reads or writes `file` fails with one line naming it and
   // `problem`, exit code 1, and leaves it byte for byte as it was.
   void expect_refused(const std::string& file, const std::string& problem) {
@@ -156,7 +162,7 @@ TEST_F(StoreTest, SigkillMidRunLeavesAConsistentDatabaseThatResumes) {
   EXPECT_EQ(integrity_check(db), "ok");
   const std::int64_t saved = checkpointed_episodes(db, "m");
   EXPECT_GT(saved, 0);
-  EXPECT_EQ(saved % DynTrainer::kRoundEpisodes, 0);  // checkpoints fall between rounds
+  EXPECT_EQ(saved % 1024, 0);  // a checkpoint (every 1024 episodes) is all or nothing
   {
     auto store = Store::open(db, sql::Database::Access::kRead);
     ASSERT_TRUE(store.ok()) << store.error();
@@ -249,26 +255,19 @@ TEST_F(StoreTest, ForeignSqliteFileIsRefusedUntouched) {
 
 TEST_F(StoreTest, NewerSchemaIsRefusedUntouched) {
   const std::string db = path("newer.db");
-  ASSERT_EQ(run_process(tabula_binary(), train_args(db, 1024)).exit_code, 0);
-  exec_sql(db,
-           "PRAGMA wal_checkpoint(TRUNCATE); PRAGMA journal_mode = DELETE; "
-           "PRAGMA user_version = 99");
+  trained_then(db, "PRAGMA user_version = 99");
   expect_refused(db, "schema version 99 is newer");
 }
 
 TEST_F(StoreTest, MissingTableIsAWrongSchema) {
   const std::string db = path("wrong.db");
-  ASSERT_EQ(run_process(tabula_binary(), train_args(db, 1024)).exit_code, 0);
-  exec_sql(db,
-           "DROP TABLE training_runs; PRAGMA wal_checkpoint(TRUNCATE); "
-           "PRAGMA journal_mode = DELETE");
+  trained_then(db, "DROP TABLE training_runs");
   expect_refused(db, "wrong schema: table 'training_runs' is missing");
 }
 
 TEST_F(StoreTest, ReadOnlyFileIsNotWrittenByTraining) {
   const std::string db = path("readonly.db");
-  ASSERT_EQ(run_process(tabula_binary(), train_args(db, 1024)).exit_code, 0);
-  exec_sql(db, "PRAGMA wal_checkpoint(TRUNCATE); PRAGMA journal_mode = DELETE");
+  trained_then(db, "");
   fs::permissions(db, fs::perms::owner_read | fs::perms::group_read | fs::perms::others_read);
   const std::string before = read_bytes(db);
   const auto r = run_process(tabula_binary(), train_args(db, 4096));

@@ -76,14 +76,17 @@ struct RoundStats {
 
 class DynTrainer {
  public:
-  // Episodes per worker thread per round: workers learn on private copies of the
-  // table for a round and are then merged (training_impl.h).
+  // Episodes per worker thread per round with several threads: workers learn on
+  // private copies of the table for a round and are then merged
+  // (training_impl.h). One thread learns on the table itself and may be run in
+  // rounds of any size.
   static constexpr std::int64_t kRoundEpisodes = 4096;
 
   virtual ~DynTrainer() = default;
-  // Runs the episodes [first_episode, first_episode + count) into `table`. The
-  // random streams depend only on (seed, first_episode, worker), so a run cut at a
-  // round boundary and resumed there equals the uninterrupted run.
+  // Runs the episodes [first_episode, first_episode + count) into `table`. Each
+  // episode's random stream depends only on (seed, episode number), so a run cut
+  // at a round boundary and resumed there equals the uninterrupted run (with
+  // several threads, rounds must also start at multiples of the round size).
   virtual RoundStats run_round(QTable& table, std::int64_t first_episode, std::int64_t count) = 0;
 };
 

@@ -169,7 +169,11 @@ Result<TrainReport> train_model(const DynGame& game, const TrainOptions& options
   if (!run_id) return make_error(run_id.error());
 
   const auto start = Clock::now();
-  const std::int64_t round = DynTrainer::kRoundEpisodes * options.threads;
+  // One thread: rounds as long as the checkpoint interval (at most
+  // kRoundEpisodes, to report progress); several: the fixed merge rounds.
+  const std::int64_t round = options.threads == 1
+                                 ? std::min(DynTrainer::kRoundEpisodes, options.checkpoint_every)
+                                 : DynTrainer::kRoundEpisodes * options.threads;
   std::int64_t done = model.episodes, last_checkpoint = done;
   report.episodes_before = done;
   RoundStats window;  // since the previous checkpoint

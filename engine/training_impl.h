@@ -126,15 +126,18 @@ class TrainerOf final : public DynTrainer {
   };
 
   // Worker w plays the episodes first + w, first + w + threads, ... below first +
-  // count; episode e explores with epsilon_at(e) and, against an opponent, takes
-  // seat e % 2, so both seats are learned.
+  // count; episode e draws from its own stream (seed, e), explores with
+  // epsilon_at(e) and, against an opponent, takes seat e % 2, so both seats are
+  // learned. Per-episode streams make a one-thread run independent of how it is
+  // cut into rounds and checkpoints.
   RoundStats run_worker(int w, QTable& table, std::int64_t first, std::int64_t count) {
     Worker& worker = *workers_[w];
     worker.learner.set_table(table);
-    Rng rng = Rng(config_.seed).fork(static_cast<std::uint64_t>(first + w));
+    const Rng base(config_.seed);
     RoundStats stats;
     for (std::int64_t e = first + w; e < first + count; e += config_.threads) {
       if (config_.stop && config_.stop->load(std::memory_order_relaxed)) break;
+      Rng rng = base.fork(static_cast<std::uint64_t>(e));
       const EpisodeStats episode =
           worker.learner.run_episode(rng, epsilon_at(config_.params, e, config_.horizon),
                                      G::kNumPlayers == 2 ? int(e % 2) : 0);

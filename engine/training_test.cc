@@ -152,6 +152,15 @@ TEST_F(TrainingTest, SameSeedGivesTheSameTableBitForBit) {
   }
 }
 
+TEST_F(TrainingTest, OneThreadRunDoesNotDependOnItsCheckpoints) {
+  TrainOptions a = options("a", db("a.db")), b = options("b", db("b.db"));
+  a.episodes = b.episodes = 20'000;
+  b.checkpoint_every = 777;  // rounds of 777 episodes instead of 4,096
+  train(a);
+  train(b);
+  EXPECT_TRUE(table_of(db("a.db"), "a").same_values(table_of(db("b.db"), "b")));
+}
+
 TEST_F(TrainingTest, ResumedRunEqualsTheUninterruptedRun) {
   TrainOptions whole = options("whole", db("whole.db"));
   whole.episodes = 30'720;
