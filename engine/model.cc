@@ -3,7 +3,7 @@
 // Loaded fully, not lazily: reading a model once costs one scan (about 0.2 s per
 // million entries, docs/benchmarks.md "Q-learner") and then every query is a hash
 // probe (well under a microsecond), while a lazy read is a SQLite query per
-// position (~10 us) and keeps the file open for the model's lifetime. Tabula's
+// position (10-20 us) and keeps the file open for the model's lifetime. Tabula's
 // tables are small enough to hold (tic-tac-toe: 2,270 entries), and the server
 // queries the same positions over and over.
 #include "engine/model.h"

@@ -220,6 +220,24 @@ TEST_F(StoreTest, MissingFileIsAnErrorAndIsNotCreated) {
   EXPECT_NE(r.err.find("does not exist"), std::string::npos) << r.err;
 }
 
+TEST_F(StoreTest, EmptyFileIsGivenTheSchemaOnlyWhenOpenedForWriting) {
+  const std::string db = path("empty.db");
+  std::ofstream(db).close();  // zero bytes: SQLite's empty database
+  auto read = Store::open(db, sql::Database::Access::kRead);
+  ASSERT_FALSE(read.ok());
+  EXPECT_NE(read.error().find("empty database"), std::string::npos) << read.error();
+  EXPECT_EQ(fs::file_size(db), 0u);
+  auto store = Store::open(db, sql::Database::Access::kWrite);
+  ASSERT_TRUE(store.ok()) << store.error();
+  auto version = sql::Statement::prepare((*store)->database(), "PRAGMA user_version");
+  ASSERT_TRUE(version.ok());
+  ASSERT_TRUE(*(*version)->step());
+  EXPECT_EQ((*version)->column_int(0), Store::kSchemaVersion);
+  auto models = (*store)->list_models();
+  ASSERT_TRUE(models.ok()) << models.error();
+  EXPECT_TRUE(models->empty());
+}
+
 TEST_F(StoreTest, CorruptFileIsRefusedUntouched) {
   const std::string db = path("corrupt.db");
   std::ofstream(db, std::ios::binary) << std::string(8192, 'x') << "not a database";
