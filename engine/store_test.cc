@@ -205,6 +205,52 @@ TEST_F(StoreTest, SigintCheckpointsAndTheSameCommandContinues) {
   EXPECT_EQ((*statement)->column_int(1), checkpointed_episodes(db, "m"));
 }
 
+TEST_F(StoreTest, EvalModelsExportAndImportSpeakTheDocumentedShapes) {
+  const std::string db = path("shapes.db");
+  ASSERT_EQ(run_process(tabula_binary(), train_args(db, 20'000)).exit_code, 0);
+  const auto eval =
+      run_process(tabula_binary(), {"eval", "--game", "tictactoe", "--model", "m", "--db", db,
+                                    "--vs", "random", "--games", "500", "--json"});
+  ASSERT_EQ(eval.exit_code, 0) << eval.err;
+  const auto match = nlohmann::json::parse(eval.out);
+  EXPECT_EQ(match["vs"], "random");
+  for (const char* seat : {"first", "second"}) {
+    EXPECT_EQ(match[seat]["win"].get<int>() + match[seat]["draw"].get<int>() +
+                  match[seat]["loss"].get<int>(),
+              500)
+        << seat;
+  }
+  const auto optimality = run_process(tabula_binary(), {"eval", "--game", "tictactoe", "--model",
+                                                        "m", "--db", db, "--optimality", "--json"});
+  ASSERT_EQ(optimality.exit_code, 0) << optimality.err;
+  EXPECT_EQ(nlohmann::json::parse(optimality.out)["positions"], 4520);
+
+  // export -> import under another name -> export: the same table.
+  const std::string file = path("m.csv");
+  ASSERT_EQ(run_process(tabula_binary(),
+                        {"export", "--model", "m", "--db", db, "--format", "csv", "-o", file})
+                .exit_code,
+            0);
+  const auto imported =
+      run_process(tabula_binary(), {"import", file, "--model", "copy", "--db", db});
+  ASSERT_EQ(imported.exit_code, 0) << imported.err;
+  const auto again = run_process(tabula_binary(), {"import", file, "--model", "copy", "--db", db});
+  EXPECT_EQ(again.exit_code, 1);  // never overwrites a model
+  const auto original = run_process(tabula_binary(), {"export", "--model", "m", "--db", db});
+  const auto copy = run_process(tabula_binary(), {"export", "--model", "copy", "--db", db});
+  auto a = nlohmann::json::parse(original.out), b = nlohmann::json::parse(copy.out);
+  EXPECT_EQ(a["q_values"], b["q_values"]);
+  EXPECT_EQ(a["q_values"].size(), 2270u);
+
+  const auto models = run_process(tabula_binary(), {"models", "--db", db, "--json"});
+  ASSERT_EQ(models.exit_code, 0) << models.err;
+  const auto list = nlohmann::json::parse(models.out);
+  ASSERT_EQ(list.size(), 2u);
+  EXPECT_EQ(list[0]["name"], "copy");
+  EXPECT_EQ(list[1]["entries"], 2270);
+  EXPECT_EQ(list[1]["episodes"], 20'000);
+}
+
 TEST_F(StoreTest, MissingFileIsAnErrorAndIsNotCreated) {
   const std::string db = path("missing.db");
   for (const std::vector<std::string>& args :
