@@ -14,7 +14,7 @@ let showEpisode = null;
 
 function query() {
   const params = new URLSearchParams();
-  for (const name of ["episodes", "seed", "start", "ball", "slip", "alpha", "gamma"]) {
+  for (const name of ["episodes", "seed", "start", "ball", "slip", "alpha", "omega", "gamma"]) {
     const value = $(name).value.trim();
     if (value !== "") params.set(name, value);
   }
