@@ -85,7 +85,7 @@ void add_eval_command(CLI::App& app) {
       if (!measured) throw RunError(measured.error());
       if (options->json) {
         std::cout << nlohmann::ordered_json{{"optimal_fraction", measured->fraction()},
-                                    {"positions", measured->positions}}
+                                            {"positions", measured->positions}}
                          .dump()
                   << "\n";
       } else {
