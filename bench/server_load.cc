@@ -46,6 +46,7 @@ struct Options {
   int connections = 1000;
   double seconds = 10;
   int server_threads = 0;
+  bool persist = true;  // --no-db: the server keeps nothing (to see what SQLite costs)
 };
 
 struct Totals {
@@ -197,8 +198,9 @@ std::pair<pid_t, unsigned short> spawn_server(const Options& options, const std:
     dup2(null, STDERR_FILENO);
     const std::string threads = std::to_string(options.server_threads);
     const std::string connections = std::to_string(options.connections + 100);
+    const std::string db_flag = options.persist ? db : "";
     execl(options.tabula.c_str(), options.tabula.c_str(), "serve", "--port", "0", "--db",
-          db.c_str(), "--threads", threads.c_str(), "--max-connections", connections.c_str(),
+          db_flag.c_str(), "--threads", threads.c_str(), "--max-connections", connections.c_str(),
           "--max-rate", "100000", static_cast<char*>(nullptr));
     _exit(127);
   }
@@ -244,8 +246,14 @@ double percentile(std::vector<double>& values, double p) {
 
 int main(int argc, char** argv) {
   Options options;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string flag = argv[i];
+  for (int i = 1; i < argc; i += 2) {
+    std::string flag = argv[i];
+    if (flag == "--no-db") {
+      options.persist = false;
+      --i;
+      continue;
+    }
+    if (i + 1 >= argc) flag.clear();
     if (flag == "--tabula")
       options.tabula = argv[i + 1];
     else if (flag == "--connections")
@@ -256,7 +264,7 @@ int main(int argc, char** argv) {
       options.server_threads = std::atoi(argv[i + 1]);
     else {
       std::cerr << "usage: server_load [--tabula PATH] [--connections N] [--seconds S] "
-                   "[--server-threads N]\n";
+                   "[--server-threads N] [--no-db]\n";
       return 2;
     }
   }
