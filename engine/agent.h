@@ -5,7 +5,8 @@
 //   minimax     a uniformly random optimal move (perfect play; small games only)
 //   alphabeta   iterative-deepening alpha-beta (engine/search.h; games with an
 //               evaluation), limited by AgentOptions depth / movetime
-// Later modules extend make_agent with their own specs (search, learned models).
+//   model:NAME  the greedy policy of the learned model NAME in AgentOptions::db_path
+//   NAME        any other spec is looked up as a model name the same way
 #pragma once
 
 #include <memory>
