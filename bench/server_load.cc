@@ -3,7 +3,10 @@
 // the tic-tac-toe model), opens N WebSocket connections (Beast, one client
 // thread), measures the server's memory per idle connection, then has every
 // connection play tic-tac-toe against the AI for a while and reports moves/s and
-// the move -> state round trip (p50/p99).
+// the move -> state round trip (p50/p99). By default each connection moves as
+// soon as it is answered (a closed loop: the round trip is then connections /
+// throughput); --rate R paces each connection to R moves per second, so the
+// latency is measured at a given offered load.
 //
 //   build/bench/server_load --tabula build/tabula --connections 1000 --seconds 10
 //
@@ -46,6 +49,7 @@ struct Options {
   int connections = 1000;
   double seconds = 10;
   int server_threads = 0;
+  double rate = 0;      // moves per second per connection; 0: as fast as answered
   bool persist = true;  // --no-db: the server keeps nothing (to see what SQLite costs)
 };
 
@@ -66,8 +70,13 @@ std::string_view after(std::string_view frame, std::string_view key) {
 
 class Player : public std::enable_shared_from_this<Player> {
  public:
-  Player(net::io_context& io, Totals& totals, unsigned short port)
-      : ws_(io), totals_(totals), port_(port) {}
+  Player(net::io_context& io, Totals& totals, unsigned short port, double rate)
+      : ws_(io), pace_(io), totals_(totals), port_(port) {
+    if (rate > 0) {
+      interval_ =
+          std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1 / rate));
+    }
+  }
 
   void start() {
     beast::get_lowest_layer(ws_).async_connect(
@@ -160,12 +169,29 @@ class Player : public std::enable_shared_from_this<Player> {
     if (legal.empty()) return;
     move_id_ = ++next_id_;
     waiting_ = true;
-    sent_ = Clock::now();
-    send(R"({"type":"move","game_id":")" + game_id_ + R"(","move":")" + std::string(1, legal[0]) +
-         R"(","id":)" + std::to_string(move_id_) + "}");
+    std::string move = R"({"type":"move","game_id":")" + game_id_ + R"(","move":")" +
+                       std::string(1, legal[0]) + R"(","id":)" + std::to_string(move_id_) + "}";
+    // Paced: the next move no sooner than 1/rate after the previous one.
+    const auto due = last_move_ + interval_;
+    if (interval_.count() > 0 && Clock::now() < due) {
+      pace_.expires_at(due);
+      pace_.async_wait([self = shared_from_this(), move = std::move(move)](beast::error_code ec) {
+        if (!ec) self->send_move(move);
+      });
+      return;
+    }
+    send_move(std::move(move));
+  }
+
+  void send_move(std::string move) {
+    sent_ = last_move_ = Clock::now();
+    send(std::move(move));
   }
 
   websocket::stream<beast::tcp_stream> ws_;
+  net::steady_timer pace_;
+  Clock::duration interval_{0};
+  Clock::time_point last_move_{};
   Totals& totals_;
   unsigned short port_;
   beast::flat_buffer buffer_;
@@ -260,11 +286,13 @@ int main(int argc, char** argv) {
       options.connections = std::atoi(argv[i + 1]);
     else if (flag == "--seconds")
       options.seconds = std::atof(argv[i + 1]);
+    else if (flag == "--rate")
+      options.rate = std::atof(argv[i + 1]);
     else if (flag == "--server-threads")
       options.server_threads = std::atoi(argv[i + 1]);
     else {
       std::cerr << "usage: server_load [--tabula PATH] [--connections N] [--seconds S] "
-                   "[--server-threads N] [--no-db]\n";
+                   "[--server-threads N] [--rate MOVES_PER_S_PER_CONNECTION] [--no-db]\n";
       return 2;
     }
   }
@@ -278,7 +306,7 @@ int main(int argc, char** argv) {
   const long rss_before = rss_kib(pid);
   std::vector<std::shared_ptr<Player>> players;
   for (int i = 0; i < options.connections; ++i) {
-    players.push_back(std::make_shared<Player>(io, totals, port));
+    players.push_back(std::make_shared<Player>(io, totals, port, options.rate));
     players.back()->start();
   }
   // Open and greet every connection, then measure the idle server.
