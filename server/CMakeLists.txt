@@ -23,8 +23,8 @@ add_library(tabula_server STATIC
 )
 target_link_libraries(tabula_server PUBLIC tabula_server_core Boost::headers Threads::Threads)
 target_compile_definitions(tabula_server PRIVATE TABULA_WEB_ROOT="${PROJECT_SOURCE_DIR}/clients/web")
-# PUBLIC: every translation unit of a program must see Beast the same way.
-target_compile_definitions(tabula_server PUBLIC BOOST_ASIO_NO_DEPRECATED BOOST_BEAST_USE_STD_STRING_VIEW)
+# PUBLIC: every translation unit of a program must see Asio the same way.
+target_compile_definitions(tabula_server PUBLIC BOOST_ASIO_NO_DEPRECATED)
 
 tabula_test(server_core_test SOURCES protocol_test.cc static_files_test.cc game_store_test.cc
   rate_limit_test.cc LIBS tabula_server_core)

@@ -21,7 +21,8 @@ Result<std::string> resolve_static_file(const std::string& web_root, std::string
     const std::string_view segment = std::string_view(path).substr(start, slash - start);
     if (segment.empty()) return make_error("bad target: empty path segment");
     if (segment[0] == '.') return make_error("bad target: '.', '..' and hidden names are refused");
-    relative += (relative.empty() ? "" : "/") + std::string(segment);
+    if (!relative.empty()) relative += '/';
+    relative.append(segment);
     start = slash + 1;
   }
   std::error_code error;
