@@ -1,6 +1,7 @@
 #include "server/ai.h"
 
 #include <algorithm>
+#include <cassert>
 
 namespace tabula::server {
 namespace {
@@ -35,19 +36,37 @@ Result<std::shared_ptr<Ai>> Ai::create(const DynGame& game, const std::string& m
     auto solver = game.make_solver();
     if (solver) ai->solver_ = std::move(solver).value();
   }
-  AgentOptions agent_options;
-  agent_options.db_path = options.db_path;
-  agent_options.movetime = options.search_movetime;
+  ai->agent_options_.db_path = options.db_path;
+  ai->agent_options_.movetime = options.search_movetime;
   for (const char* spec : {solvable(game.name()) ? "minimax" : "alphabeta", "random"}) {
-    auto agent = make_agent(game, spec, agent_options);
+    auto agent = make_agent(game, spec, ai->agent_options_);
     if (agent) {
-      ai->fallback_ = std::move(agent).value();
       ai->fallback_name_ = spec;
+      ai->idle_agents_.push_back(std::move(agent).value());
       break;
     }
   }
-  if (!ai->fallback_) return make_error("no AI player for " + std::string(game.name()));
+  if (ai->fallback_name_.empty()) return make_error("no AI player for " + std::string(game.name()));
   return ai;
+}
+
+std::unique_ptr<Agent> Ai::borrow_agent() {
+  {
+    std::lock_guard lock(mutex_);
+    if (!idle_agents_.empty()) {
+      auto agent = std::move(idle_agents_.back());
+      idle_agents_.pop_back();
+      return agent;
+    }
+  }
+  auto agent = make_agent(game_, fallback_name_, agent_options_);
+  assert(agent.ok());  // the same spec worked in create()
+  return std::move(agent).value();
+}
+
+void Ai::return_agent(std::unique_ptr<Agent> agent) {
+  std::lock_guard lock(mutex_);
+  idle_agents_.push_back(std::move(agent));
 }
 
 std::string Ai::model_name() const {
@@ -55,15 +74,16 @@ std::string Ai::model_name() const {
 }
 
 AiChoice Ai::choose(const DynState& state, Rng& rng) {
-  std::lock_guard lock(mutex_);
   if (model_ && model_->knows(state)) {
     return {model_->greedy_move(state), {"q_table", model_->name()}};
   }
-  return {fallback_->choose_move(state, rng), {"search", fallback_name_}};
+  auto agent = borrow_agent();
+  const Move move = agent->choose_move(state, rng);
+  return_agent(std::move(agent));
+  return {move, {"search", fallback_name_}};
 }
 
 Result<protocol::Analysis> Ai::analyze(const DynState& state) {
-  std::lock_guard lock(mutex_);
   protocol::Analysis result;
   result.game = std::string(game_.name());
   result.position = game_.to_text(state);
@@ -82,6 +102,7 @@ Result<protocol::Analysis> Ai::analyze(const DynState& state) {
                       " and the game is too large to solve exactly");
   }
   result.source = "solver";
+  std::lock_guard lock(mutex_);  // the solver's cache is not thread-safe
   Rng unused(0);
   double best = -2.0;
   for (Move move : game_.legal_moves(state)) {

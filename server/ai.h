@@ -3,13 +3,16 @@
 // no entry for a position, or there is no model at all, a search baseline
 // ("source":"search"): perfect play (minimax) for tic-tac-toe, alpha-beta with a
 // bounded move time for larger games. One Ai serves every game of its kind, so
-// the model is loaded and the solver built once; calls are serialised by its own
-// mutex (the agents and the solver keep caches that are not thread-safe).
+// the model is loaded once and read concurrently (its table is immutable). The
+// search agents keep caches that are not thread-safe, so each call borrows one
+// from a pool (made on demand, as many as calls at once): a search with a time
+// bound in one game never waits for another game's.
 #pragma once
 
 #include <memory>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include "engine/agent.h"
 #include "engine/dyn_game.h"
@@ -52,11 +55,16 @@ class Ai {
  private:
   Ai(const DynGame& game) : game_(game) {}
 
+  // A search agent from the pool, or a new one.
+  std::unique_ptr<Agent> borrow_agent();
+  void return_agent(std::unique_ptr<Agent> agent);
+
   const DynGame& game_;
-  std::mutex mutex_;
   std::unique_ptr<LearnedModel> model_;
-  std::unique_ptr<Agent> fallback_;
+  AgentOptions agent_options_;
   std::string fallback_name_;
+  std::mutex mutex_;  // the pool and the solver
+  std::vector<std::unique_ptr<Agent>> idle_agents_;
   std::unique_ptr<DynSolver> solver_;  // for analyze without a model (small games)
 };
 
