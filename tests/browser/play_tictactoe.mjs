@@ -2,10 +2,7 @@
 // prints the result the page shows. Usage: node play_tictactoe.mjs URL [first|second]
 // Exits 0 with "result: <win|draw|loss> <text>" when the page shows a result,
 // 1 with a reason otherwise. server/browser_test.cc runs it against a real server.
-import { chromium } from "playwright-core";
-import { mkdtempSync, rmSync } from "node:fs";
-import { tmpdir } from "node:os";
-import { join } from "node:path";
+import { launchChromium } from "./chromium.mjs";
 
 const [url, side = "first"] = process.argv.slice(2);
 if (!url) {
@@ -13,15 +10,8 @@ if (!url) {
   process.exit(2);
 }
 
-const profile = mkdtempSync(join(tmpdir(), "tabula-chromium-"));
-const context = await chromium.launchPersistentContext(profile, {
-  executablePath: "/usr/bin/chromium",
-  headless: true,
-  args: [
-    "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-    "--no-first-run", "--disable-quic", "--disable-component-update", "--disable-sync",
-  ],
-});
+const browser = await launchChromium();
+const context = browser.context;
 let exitCode = 1;
 let page = null;
 try {
@@ -61,7 +51,6 @@ try {
   console.error(`play_tictactoe: ${error.message}`);
   if (page) console.error(await page.innerHTML("main").catch(() => ""));
 } finally {
-  await context.close();
-  rmSync(profile, { recursive: true, force: true });
+  await browser.close();
 }
 process.exit(exitCode);
