@@ -19,30 +19,23 @@ namespace tabula::cli {
 namespace {
 
 // The --param assignments the model was trained with, from the database.
-std::vector<std::string> stored_params(const std::string &db_path,
-                                       const std::string &model) {
+std::vector<std::string> stored_params(const std::string& db_path, const std::string& model) {
   auto store = Store::open(db_path, sql::Database::Access::kRead);
-  if (!store)
-    throw RunError(store.error());
+  if (!store) throw RunError(store.error());
   auto info = (*store)->find_model(model);
-  if (!info)
-    throw RunError(info.error());
-  if (!*info)
-    throw RunError(db_path + ": no model named '" + model + "'");
+  if (!info) throw RunError(info.error());
+  if (!*info) throw RunError(db_path + ": no model named '" + model + "'");
   std::vector<std::string> params;
-  const auto object =
-      nlohmann::json::parse((*info)->game_params, nullptr, false);
+  const auto object = nlohmann::json::parse((*info)->game_params, nullptr, false);
   if (object.is_object())
-    for (const auto &[key, value] : object.items())
-      params.push_back(
-          key + "=" +
-          (value.is_string() ? value.get<std::string>() : value.dump()));
+    for (const auto& [key, value] : object.items())
+      params.push_back(key + "=" + (value.is_string() ? value.get<std::string>() : value.dump()));
   return params;
 }
 
-} // namespace
+}  // namespace
 
-void add_show_command(CLI::App &app) {
+void add_show_command(CLI::App& app) {
   struct Options {
     std::string game;
     std::vector<std::string> params;
@@ -52,9 +45,9 @@ void add_show_command(CLI::App &app) {
     double gamma = LearnerParams{}.gamma;
   };
   auto options = std::make_shared<Options>();
-  auto *command =
-      app.add_subcommand("show", "Draw a grid-world Q-table: one field per "
-                                 "action with its Q-values, greedy arrows");
+  auto* command = app.add_subcommand("show",
+                                     "Draw a grid-world Q-table: one field per "
+                                     "action with its Q-values, greedy arrows");
   add_game_options(*command, options->game, options->params);
   command->add_option("--model", options->model, "Learned model to draw");
   command->add_option("--db", options->db_path, "Database with learned models");
@@ -67,28 +60,24 @@ void add_show_command(CLI::App &app) {
       throw UsageError("show needs --model NAME or --optimal (one of them)");
     }
     if (options->game != gridworld::GridWorld::kName) {
-      throw UsageError("show draws grid worlds only (--game gridworld), not '" +
-                       options->game + "'");
+      throw UsageError("show draws grid worlds only (--game gridworld), not '" + options->game +
+                       "'");
     }
-    const std::vector<std::string> params =
-        options->params.empty() && !options->optimal
-            ? stored_params(options->db_path, options->model)
-            : options->params;
+    const std::vector<std::string> params = options->params.empty() && !options->optimal
+                                                ? stored_params(options->db_path, options->model)
+                                                : options->params;
     auto game = require_game(options->game, params);
     auto grid_world = gridworld::gridworld_of(*game);
-    if (!grid_world)
-      throw UsageError(grid_world.error());
+    if (!grid_world) throw UsageError(grid_world.error());
     gridworld::QGrid grid;
     if (options->optimal) {
       auto solution = value_iteration(*grid_world, {.gamma = options->gamma});
-      if (!solution)
-        throw RunError(solution.error());
+      if (!solution) throw RunError(solution.error());
       grid = gridworld::q_grid_from_solution(*grid_world, *solution);
       std::cout << "Q* by value iteration, gamma " << options->gamma << "\n\n";
     } else {
       auto model = load_model(options->db_path, options->model, *game);
-      if (!model)
-        throw RunError(model.error());
+      if (!model) throw RunError(model.error());
       grid = gridworld::q_grid_from_model(*grid_world, *game, **model);
       std::cout << "model " << options->model << "\n\n";
     }
@@ -99,4 +88,4 @@ void add_show_command(CLI::App &app) {
 
 TABULA_COMMAND(45, add_show_command);
 
-} // namespace tabula::cli
+}  // namespace tabula::cli
