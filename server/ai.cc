@@ -73,6 +73,10 @@ std::string Ai::model_name() const {
   return model_ ? model_->name() : "";
 }
 
+bool Ai::searches(const DynState& state) const {
+  return !(model_ && model_->knows(state)) && fallback_name_ != "minimax";
+}
+
 AiChoice Ai::choose(const DynState& state, Rng& rng) {
   if (model_ && model_->knows(state)) {
     return {model_->greedy_move(state), {"q_table", model_->name()}};

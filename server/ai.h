@@ -44,6 +44,10 @@ class Ai {
   // A move for the non-terminal `state`.
   AiChoice choose(const DynState& state, Rng& rng);
 
+  // True when choose(state) would run a time-bounded search rather than answer
+  // at once from the Q-table or the solver (the lobby runs those off the I/O threads).
+  bool searches(const DynState& state) const;
+
   // The value of every legal move of the non-terminal `state`: the model's Q-values
   // and visits, or without a model the solver's exact values (tic-tac-toe);
   // an error when the game has neither.

@@ -34,6 +34,7 @@ struct Lobby::Game {
   std::string reason;
   std::vector<std::weak_ptr<Client>> watchers;
   std::optional<protocol::AiInfo> last_ai;
+  bool ai_searching = false;  // a search for the AI's move is queued or running
   Rng rng;
 
   bool over() const { return status != "ongoing"; }
@@ -179,7 +180,7 @@ Result<int> Lobby::restore() {
       const double first = game_rules->result(*game->state, 0);
       finish(*game, first == 0 ? "draw" : "win", first > 0 ? 0 : first < 0 ? 1 : -1, "");
     } else {
-      play_ai_moves(*game);  // the server stopped between a move and the AI's reply
+      play_ai_moves(game);  // the server stopped between a move and the AI's reply
     }
     ++restored;
   }
@@ -309,8 +310,9 @@ void Lobby::new_game(const std::shared_ptr<Client>& client, const protocol::NewG
   }
   log_line("game " + game->id + " " + request.game + " started: " + seat_name(game->seats[0]) +
            " vs " + seat_name(game->seats[1]));
-  // The AI opens before the reply, so game_started shows the position to answer.
-  play_ai_moves(*game);
+  // An AI that answers at once opens before the reply, so game_started shows the
+  // position to answer; a searching AI's opening follows in a state message.
+  play_ai_moves(game);
   reply(client, protocol::game_started(view(*game), you, false, id));
 }
 
@@ -352,7 +354,7 @@ void Lobby::move(const std::shared_ptr<Client>& client, const protocol::MoveRequ
   apply_move(*game, *parsed);
   game->last_ai.reset();
   broadcast(*game, client.get(), id);
-  play_ai_moves(*game);
+  play_ai_moves(game);
 }
 
 void Lobby::resign(const std::shared_ptr<Client>& client, const protocol::Resign& request,
@@ -534,13 +536,30 @@ std::string Lobby::apply_move(Game& game, Move move) {
   return text;
 }
 
-void Lobby::play_ai_moves(Game& game) {
-  while (!game.over() && game.ai &&
-         game.seats[game.rules->current_player(*game.state)] == kAiSeat) {
-    AiChoice choice = game.ai->choose(*game.state, game.rng);
-    game.last_ai = choice.info;
-    apply_move(game, choice.move);
-    broadcast(game);
+void Lobby::play_ai_moves(const std::shared_ptr<Game>& game) {
+  while (!game->over() && game->ai && !game->ai_searching &&
+         game->seats[game->rules->current_player(*game->state)] == kAiSeat) {
+    if (game->ai->searches(*game->state)) {
+      game->ai_searching = true;
+      std::shared_ptr<const DynState> position = game->state->clone();
+      Rng rng = game->rng.fork(game->moves.size());
+      const std::size_t ply = game->moves.size();
+      ai_jobs_.post([this, game, position, rng, ply]() mutable {
+        const AiChoice choice = game->ai->choose(*position, rng);
+        std::lock_guard game_lock(game->mutex);
+        game->ai_searching = false;
+        if (game->over() || game->moves.size() != ply) return;
+        game->last_ai = choice.info;
+        apply_move(*game, choice.move);
+        broadcast(*game);
+        play_ai_moves(game);
+      });
+      return;
+    }
+    AiChoice choice = game->ai->choose(*game->state, game->rng);
+    game->last_ai = choice.info;
+    apply_move(*game, choice.move);
+    broadcast(*game);
   }
 }
 

@@ -12,12 +12,14 @@
 // sees a game's states in order.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <deque>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <string>
+#include <thread>
 #include <unordered_map>
 #include <vector>
 
@@ -25,6 +27,7 @@
 #include "engine/result.h"
 #include "server/ai.h"
 #include "server/protocol.h"
+#include "server/work_queue.h"
 
 namespace tabula::server {
 
@@ -104,7 +107,10 @@ class Lobby {
   // With the game's mutex held:
   protocol::StateView view(const Game& game);
   std::string apply_move(Game& game, Move move);  // returns the move's text
-  void play_ai_moves(Game& game);
+  // Plays the AI's moves while it is to move: at once when it answers from its
+  // table, or as a job on ai_jobs_ when it must search (the move is applied when
+  // the search ends, unless the game moved on meanwhile, e.g. a resignation).
+  void play_ai_moves(const std::shared_ptr<Game>& game);
   void finish(Game& game, const std::string& status, int winner, const std::string& reason);
   // Sends the game's state to its players and spectators; `requester` (if any)
   // gets the copy with the request's id instead.
@@ -124,6 +130,8 @@ class Lobby {
   std::deque<std::string> finished_;                                        // oldest first
   std::map<std::pair<std::string, std::string>, std::shared_ptr<Ai>> ais_;  // (game, model)
   std::mutex ai_mutex_;  // creating an Ai loads a model: kept off mutex_
+  // Last member, so it is destroyed (its workers joined) before what jobs use.
+  WorkQueue ai_jobs_{std::max(1u, std::thread::hardware_concurrency())};
 };
 
 }  // namespace tabula::server

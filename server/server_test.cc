@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <random>
 #include <thread>
@@ -468,6 +469,34 @@ TEST(Limits, GamesPerConnection) {
             "too_many_games");
   client.request({{"type", "resign"}, {"game_id", first["game_id"]}});
   EXPECT_EQ(client.request({{"type", "new_game"}, {"game", "tictactoe"}})["type"], "game_started");
+}
+
+// A checkers AI without a model searches for a fixed time; with one I/O thread the
+// server must still answer other requests meanwhile (the search runs on a worker).
+TEST(Server, AnAiSearchDoesNotHoldUpTheIoThread) {
+  ServerOptions options = test_options();
+  options.threads = 1;
+  options.ai_movetime = 0.6;
+  auto server = start(options);
+  TestClient client(server->port());
+  hello(client, "patient");
+  const json started = client.request(
+      {{"type", "new_game"}, {"game", "checkers"}, {"opponent", "ai"}, {"side", "first"}});
+  ASSERT_EQ(started["type"], "game_started") << started.dump();
+  const std::string game_id = started["game_id"];
+  const json moved = client.request(
+      {{"type", "move"}, {"game_id", game_id}, {"move", started["state"]["legal_moves"][0]}});
+  ASSERT_EQ(moved["type"], "state") << moved.dump();
+  const auto asked = std::chrono::steady_clock::now();
+  const json listed = client.request({{"type", "list_games"}});
+  const double waited =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - asked).count();
+  EXPECT_EQ(listed["type"], "game_list") << listed.dump();
+  EXPECT_LT(waited, 0.3) << "list_games waited for the AI's search";
+  const json reply = client.receive_type("state");  // the AI's move, when its search ends
+  EXPECT_EQ(reply["moves"].size(), 2u);
+  EXPECT_EQ(reply["ai"]["source"], "search");
+  EXPECT_EQ(reply["to_move"], 0);
 }
 
 TEST(Http, ServesTheWebClientHealthAndGames) {
