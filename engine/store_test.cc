@@ -20,6 +20,7 @@
 
 #include "engine/store.h"
 #include "tests/process.h"
+#include "tests/scratch_dir.h"
 
 namespace tabula {
 namespace {
@@ -92,15 +93,7 @@ void exec_sql(const std::string& path, const char* sql) {
 
 class StoreTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("tabula_store_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  std::string path(const std::string& name) const { return dir_.file(name); }
 
   std::vector<std::string> train_args(const std::string& db, std::int64_t episodes) const {
     return {"train",
@@ -145,7 +138,7 @@ class StoreTest : public ::testing::Test {
     }
   }
 
-  fs::path dir_;
+  tabula::testing::ScratchDir dir_{"tabula_store_"};
 };
 
 TEST_F(StoreTest, SigkillMidRunLeavesAConsistentDatabaseThatResumes) {

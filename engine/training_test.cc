@@ -16,6 +16,7 @@
 #include "engine/model_io.h"
 #include "engine/registry.h"
 #include "engine/store.h"
+#include "tests/scratch_dir.h"
 
 namespace tabula {
 namespace {
@@ -26,18 +27,11 @@ namespace fs = std::filesystem;
 class TrainingTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("tabula_training_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
     auto made = make_game("tictactoe");
     ASSERT_TRUE(made.ok()) << made.error();
     game_ = std::move(made).value();
   }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  std::string db(const std::string& name = "tabula.db") const { return (dir_ / name).string(); }
+  std::string db(const std::string& name = "tabula.db") const { return dir_.file(name); }
 
   TrainOptions options(const std::string& model, const std::string& db_path) const {
     TrainOptions o;
@@ -72,7 +66,7 @@ class TrainingTest : public ::testing::Test {
     return std::move(agent).value();
   }
 
-  fs::path dir_;
+  testing::ScratchDir dir_{"tabula_training_"};
   std::unique_ptr<DynGame> game_;
 };
 
