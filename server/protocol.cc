@@ -1,5 +1,7 @@
 #include "server/protocol.h"
 
+#include <algorithm>
+#include <charconv>
 #include <nlohmann/json.hpp>
 
 namespace tabula::server::protocol {
@@ -91,32 +93,167 @@ RequestBody parse_body(const std::string& type, const json& object) {
   throw type;  // caught as unknown_type by the caller
 }
 
-json seats_json(const std::vector<SeatView>& seats) {
-  json out = json::array();
-  for (const SeatView& seat : seats) out.push_back(seat ? json(*seat) : json(nullptr));
+// Writes one JSON message front to back into a string: replies are built on
+// every move, and a DOM (a map node per key, then a dump) cost more than the
+// rest of a move. Strings that need escaping go through nlohmann's serializer,
+// so there is still one authority on JSON text.
+class Writer {
+ public:
+  Writer() { out_.reserve(256); }
+
+  Writer& begin_object() { return open('{'); }
+  Writer& end_object() { return close('}'); }
+  Writer& begin_array() { return open('['); }
+  Writer& end_array() { return close(']'); }
+
+  // A key is a JSON string like any other (analysis keys are move texts).
+  Writer& key(std::string_view name) {
+    separate();
+    string(name);
+    out_ += ':';
+    need_comma_ = false;
+    return *this;
+  }
+
+  Writer& value(std::string_view text) {
+    separate();
+    string(text);
+    return done();
+  }
+  Writer& value(const char* text) { return value(std::string_view(text)); }
+  Writer& value(const std::string& text) { return value(std::string_view(text)); }
+  Writer& value(std::int64_t number) {
+    separate();
+    char digits[24];
+    const auto end = std::to_chars(digits, digits + sizeof digits, number).ptr;
+    out_.append(digits, end);
+    return done();
+  }
+  Writer& value(int number) { return value(static_cast<std::int64_t>(number)); }
+  Writer& value(double number) {
+    separate();
+    out_ += json(number).dump();  // shortest round-trip form; NaN and infinities as null
+    return done();
+  }
+  Writer& value(bool flag) {
+    separate();
+    out_ += flag ? "true" : "false";
+    return done();
+  }
+  Writer& null() {
+    separate();
+    out_ += "null";
+    return done();
+  }
+  // A seat, a winner or a side to move: null when absent (negative or empty).
+  Writer& value_or_null(int number) { return number < 0 ? null() : value(number); }
+  Writer& value_or_null(const std::string& text) { return text.empty() ? null() : value(text); }
+  Writer& value(const std::vector<std::string>& texts) {
+    begin_array();
+    for (const std::string& text : texts) value(text);
+    return end_array();
+  }
+  Writer& value(const std::vector<SeatView>& seats) {
+    begin_array();
+    for (const SeatView& seat : seats) seat ? value(*seat) : null();
+    return end_array();
+  }
+  // A request's id: already JSON text (parse_request dumped it), echoed as is.
+  Writer& id(const RequestId& id) {
+    if (id.empty()) return *this;
+    key("id");
+    separate();
+    out_ += id;
+    return done();
+  }
+
+  std::string take() { return std::move(out_); }
+
+ private:
+  static bool plain(std::string_view text) {
+    return std::all_of(text.begin(), text.end(), [](char c) {
+      const auto byte = static_cast<unsigned char>(c);
+      return byte >= 0x20 && byte < 0x80 && c != '"' && c != '\\';
+    });
+  }
+  void string(std::string_view text) {
+    if (plain(text)) {
+      out_ += '"';
+      out_ += text;
+      out_ += '"';
+      return;
+    }
+    // replace: a name cut at a length limit may end inside a UTF-8 sequence.
+    out_ += json(std::string(text)).dump(-1, ' ', false, json::error_handler_t::replace);
+  }
+  void separate() {
+    if (need_comma_) out_ += ',';
+  }
+  Writer& open(char bracket) {
+    separate();
+    out_ += bracket;
+    need_comma_ = false;
+    return *this;
+  }
+  Writer& close(char bracket) {
+    out_ += bracket;
+    return done();
+  }
+  Writer& done() {
+    need_comma_ = true;
+    return *this;
+  }
+
+  std::string out_;
+  bool need_comma_ = false;
+};
+
+// The fields of a state message (a frame of its own, or nested in game_started).
+void write_state_fields(Writer& out, const StateView& view) {
+  out.key("game_id").value(view.game_id);
+  out.key("game").value(view.game);
+  out.key("position").value(view.position);
+  out.key("to_move").value_or_null(view.to_move);
+  out.key("legal_moves").value(view.legal_moves);
+  out.key("moves").value(view.moves);
+  out.key("status").value(view.status);
+  out.key("winner").value_or_null(view.winner);
+  out.key("reason").value_or_null(view.reason);
+  out.key("players").value(view.players);
+  if (view.ai) {
+    out.key("ai").begin_object();
+    out.key("source").value(view.ai->source);
+    out.key("agent").value(view.ai->agent);
+    out.end_object();
+  }
+}
+
+void write_game_list(Writer& out, const std::vector<GameSummary>& games) {
+  out.begin_array();
+  for (const GameSummary& game : games) {
+    out.begin_object();
+    out.key("game_id").value(game.game_id);
+    out.key("game").value(game.game);
+    out.key("status").value(game.status);
+    out.key("players").value(game.players);
+    out.key("moves").value(game.moves);
+    out.end_object();
+  }
+  out.end_array();
+}
+
+// Starts a message of `type`; the caller adds its fields and calls end_message.
+Writer message(std::string_view type) {
+  Writer out;
+  out.begin_object();
+  out.key("type").value(type);
   return out;
 }
 
-json state_json(const StateView& view) {
-  json out = {{"type", "state"},
-              {"game_id", view.game_id},
-              {"game", view.game},
-              {"position", view.position},
-              {"to_move", view.to_move < 0 ? json(nullptr) : json(view.to_move)},
-              {"legal_moves", view.legal_moves},
-              {"moves", view.moves},
-              {"status", view.status},
-              {"winner", view.winner < 0 ? json(nullptr) : json(view.winner)},
-              {"reason", view.reason.empty() ? json(nullptr) : json(view.reason)},
-              {"players", seats_json(view.players)}};
-  if (view.ai) out["ai"] = {{"source", view.ai->source}, {"agent", view.ai->agent}};
-  return out;
-}
-
-std::string finish(json message, const RequestId& id) {
-  if (!id.empty()) message["id"] = json::parse(id);
-  // replace: a name cut at a length limit may end inside a UTF-8 sequence.
-  return message.dump(-1, ' ', false, json::error_handler_t::replace);
+std::string end_message(Writer& out, const RequestId& id) {
+  out.id(id);
+  out.end_object();
+  return out.take();
 }
 
 }  // namespace
@@ -195,76 +332,89 @@ std::variant<Request, ErrorReply> parse_request(std::string_view frame) {
 
 std::string welcome(const std::string& player, const std::string& name, const std::string& token,
                     const std::vector<std::string>& games, const RequestId& id) {
-  return finish({{"type", "welcome"},
-                 {"protocol", kVersion},
-                 {"player", player},
-                 {"name", name},
-                 {"token", token},
-                 {"games", games}},
-                id);
+  Writer out = message("welcome");
+  out.key("protocol").value(kVersion);
+  out.key("player").value(player);
+  out.key("name").value(name);
+  out.key("token").value(token);
+  out.key("games").value(games);
+  return end_message(out, id);
 }
 
 std::string game_started(const StateView& view, int you, bool resumed, const RequestId& id) {
-  json message = {{"type", "game_started"},
-                  {"game_id", view.game_id},
-                  {"game", view.game},
-                  {"you", you},
-                  {"state", state_json(view)}};
-  if (resumed) message["resumed"] = true;
-  return finish(std::move(message), id);
+  Writer out = message("game_started");
+  out.key("game_id").value(view.game_id);
+  out.key("game").value(view.game);
+  out.key("you").value(you);
+  if (resumed) out.key("resumed").value(true);
+  out.key("state").begin_object();
+  out.key("type").value("state");
+  write_state_fields(out, view);
+  out.end_object();
+  return end_message(out, id);
 }
 
 std::string state(const StateView& view, const RequestId& id) {
-  return finish(state_json(view), id);
+  Writer out = message("state");
+  write_state_fields(out, view);
+  return end_message(out, id);
 }
 
 std::string game_list(const std::vector<GameSummary>& games, const RequestId& id) {
-  json list = json::array();
-  for (const GameSummary& game : games) {
-    list.push_back({{"game_id", game.game_id},
-                    {"game", game.game},
-                    {"status", game.status},
-                    {"players", seats_json(game.players)},
-                    {"moves", game.moves}});
-  }
-  return finish({{"type", "game_list"}, {"games", std::move(list)}}, id);
+  Writer out = message("game_list");
+  out.key("games");
+  write_game_list(out, games);
+  return end_message(out, id);
 }
 
 std::string analysis(const Analysis& result, const RequestId& id) {
-  json q = json::object(), visits = json::object();
-  for (const MoveAnalysis& move : result.moves) {
-    q[move.move] = move.q;
-    visits[move.move] = move.visits;
-  }
-  return finish({{"type", "analysis"},
-                 {"game", result.game},
-                 {"position", result.position},
-                 {"q", std::move(q)},
-                 {"best", result.best},
-                 {"visits", std::move(visits)},
-                 {"source", result.source},
-                 {"model", result.model}},
-                id);
+  Writer out = message("analysis");
+  out.key("game").value(result.game);
+  out.key("position").value(result.position);
+  out.key("q").begin_object();  // keys in the order the moves are listed
+  for (const MoveAnalysis& move : result.moves) out.key(move.move).value(move.q);
+  out.end_object();
+  out.key("best").value(result.best);
+  out.key("visits").begin_object();
+  for (const MoveAnalysis& move : result.moves) out.key(move.move).value(move.visits);
+  out.end_object();
+  out.key("source").value(result.source);
+  out.key("model").value(result.model);
+  return end_message(out, id);
 }
 
-std::string error(ErrorCode code, const std::string& message, const RequestId& id) {
-  return finish({{"type", "error"}, {"code", code_name(code)}, {"message", message}}, id);
+std::string error(ErrorCode code, const std::string& message_text, const RequestId& id) {
+  Writer out = message("error");
+  out.key("code").value(code_name(code));
+  out.key("message").value(message_text);
+  return end_message(out, id);
 }
 
 std::string api_games(const std::vector<std::pair<std::string, std::string>>& games,
                       const std::vector<GameSummary>& active) {
-  json list = json::array();
+  Writer out;
+  out.begin_object();
+  out.key("protocol").value(kVersion);
+  out.key("games").begin_array();
   for (const auto& [name, description] : games) {
-    list.push_back({{"name", name}, {"description", description}});
+    out.begin_object();
+    out.key("name").value(name);
+    out.key("description").value(description);
+    out.end_object();
   }
-  json message = json::parse(game_list(active, {}));
-  return finish({{"protocol", kVersion}, {"games", std::move(list)}, {"active", message["games"]}},
-                {});
+  out.end_array();
+  out.key("active");
+  write_game_list(out, active);
+  return end_message(out, {});
 }
 
 std::string health(std::int64_t connections, std::int64_t ongoing_games) {
-  return finish({{"status", "ok"}, {"connections", connections}, {"ongoing_games", ongoing_games}},
-                {});
+  Writer out;
+  out.begin_object();
+  out.key("status").value("ok");
+  out.key("connections").value(connections);
+  out.key("ongoing_games").value(ongoing_games);
+  return end_message(out, {});
 }
 
 }  // namespace tabula::server::protocol

@@ -107,6 +107,51 @@ TEST(Protocol, StateCarriesEveryDocumentedField) {
   EXPECT_FALSE(json::parse(state(view, "")).contains("id"));
 }
 
+TEST(Protocol, RepliesAreValidJsonWhateverTheStringsHold) {
+  // Quotes, backslashes, control characters, non-ASCII text and a UTF-8
+  // sequence cut short (a name truncated at its length limit) all survive as
+  // JSON strings: an independent parser reads back what was meant.
+  const std::string awkward = "a\"b\\c\nd\te\x01 \xc3\xa9t\xc3\xa9";
+  const auto welcome_message = json::parse(welcome("p1", awkward, "tok", {"tictactoe"}, "3"));
+  EXPECT_EQ(welcome_message["name"], awkward);
+  EXPECT_EQ(welcome_message["id"], 3);
+  EXPECT_EQ(welcome_message["games"], json({"tictactoe"}));
+  const auto cut = json::parse(error(ErrorCode::kBadMessage, "name \xc3", "\"q\""));
+  EXPECT_EQ(cut["message"], "name \xef\xbf\xbd");  // U+FFFD replaces the broken sequence
+  EXPECT_EQ(cut["id"], "q");
+  StateView view;
+  view.game_id = "g\"1";
+  view.players = {awkward, std::nullopt};
+  const auto started = json::parse(game_started(view, 1, true, "{\"k\":[1,2]}"));
+  EXPECT_EQ(started["type"], "game_started");
+  EXPECT_EQ(started["you"], 1);
+  EXPECT_EQ(started["resumed"], true);
+  EXPECT_EQ(started["id"], json({{"k", {1, 2}}}));
+  EXPECT_EQ(started["state"]["type"], "state");
+  EXPECT_EQ(started["state"]["game_id"], "g\"1");
+  EXPECT_EQ(started["state"]["players"][0], awkward);
+  EXPECT_TRUE(started["state"]["to_move"].is_null());
+  EXPECT_EQ(started["state"]["legal_moves"], json::array());
+}
+
+TEST(Protocol, AnalysisListsEveryMoveWithItsValueAndVisits) {
+  Analysis result{"tictactoe", "X../.../...", {{"4", 0.5, 12}, {"0", -0.125, 3}},
+                  "4",         "q_table",     "m"};
+  const auto message = json::parse(analysis(result, "9"));
+  EXPECT_EQ(message["type"], "analysis");
+  EXPECT_EQ(message["q"], json({{"4", 0.5}, {"0", -0.125}}));
+  EXPECT_EQ(message["visits"], json({{"4", 12}, {"0", 3}}));
+  EXPECT_EQ(message["best"], "4");
+  EXPECT_EQ(message["id"], 9);
+  const auto list =
+      json::parse(game_list({{"g1", "tictactoe", "open", {std::nullopt, "bob"}, 2}}, ""));
+  EXPECT_EQ(list["games"][0]["players"], json({nullptr, "bob"}));
+  EXPECT_EQ(list["games"][0]["moves"], 2);
+  EXPECT_FALSE(list.contains("id"));
+  EXPECT_EQ(json::parse(health(3, 1)),
+            json({{"status", "ok"}, {"connections", 3}, {"ongoing_games", 1}}));
+}
+
 TEST(Protocol, ErrorCodeNamesAreTheContract) {
   EXPECT_EQ(code_name(ErrorCode::kBadJson), "bad_json");
   EXPECT_EQ(code_name(ErrorCode::kBadMessage), "bad_message");
