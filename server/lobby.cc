@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
+#include <cstdio>
 
 #include "engine/registry.h"
 #include "server/game_store.h"
@@ -61,14 +63,18 @@ void fail(const std::shared_ptr<Client>& client, ErrorCode code, const std::stri
   reply(client, protocol::error(code, message, id));
 }
 
-Rng seeded_rng() {
-  const std::string hex = random_hex(8);
-  return Rng(std::stoull(hex, nullptr, 16));
+std::uint64_t unix_milliseconds() {
+  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                        std::chrono::system_clock::now().time_since_epoch())
+                                        .count());
 }
 
 }  // namespace
 
-Lobby::Lobby(LobbyOptions options, GameStore* store) : options_(std::move(options)), store_(store) {
+Lobby::Lobby(LobbyOptions options, GameStore* store)
+    : options_(std::move(options)),
+      store_(store),
+      rng_seed_(std::stoull(random_hex(8), nullptr, 16)) {
   for (const GameInfo& info : registered_games()) {
     auto game = make_game(info.name);
     if (!game || (*game)->num_players() != 2) continue;  // the server hosts two-player games
@@ -78,6 +84,22 @@ Lobby::Lobby(LobbyOptions options, GameStore* store) : options_(std::move(option
 }
 
 Lobby::~Lobby() = default;
+
+std::uint64_t Lobby::next_game_number() {
+  const std::uint64_t now = unix_milliseconds() << 12;
+  std::uint64_t last = last_game_number_.load();
+  std::uint64_t next;
+  do {
+    next = std::max(last + 1, now);
+  } while (!last_game_number_.compare_exchange_weak(last, next));
+  return next;
+}
+
+std::string Lobby::game_id(std::uint64_t number) {
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(number));
+  return std::string("g") + hex;
+}
 
 const DynGame* Lobby::rules(const std::string& name) const {
   const auto it = rules_.find(name);
@@ -146,7 +168,7 @@ Result<int> Lobby::restore() {
     game->state = game_rules->initial_state();
     game->seats = stored.seats;
     game->model = stored.model;
-    game->rng = seeded_rng();
+    game->rng = Rng(rng_seed_ ^ std::hash<std::string>{}(stored.id));
     bool replayed = true;
     for (const std::string& text : stored.moves) {
       auto parsed = game_rules->parse_move(*game->state, text);
@@ -269,7 +291,8 @@ void Lobby::new_game(const std::shared_ptr<Client>& client, const protocol::NewG
     return;
   }
   auto game = std::make_shared<Game>();
-  game->rng = seeded_rng();
+  const std::uint64_t number = next_game_number();
+  game->rng = Rng(rng_seed_ + number);
   const int you = request.side == "first"    ? 0
                   : request.side == "second" ? 1
                                              : int(game->rng.below(2));
@@ -283,7 +306,7 @@ void Lobby::new_game(const std::shared_ptr<Client>& client, const protocol::NewG
     game->model = request.model;
     game->seats[1 - you] = kAiSeat;
   }
-  game->id = "g" + random_hex(8);
+  game->id = game_id(number);
   game->rules = game_rules;
   game->state = game_rules->initial_state();
   game->seats[you] = player->id;
@@ -587,7 +610,6 @@ void Lobby::finish(Game& game, const std::string& status, int winner, const std:
 void Lobby::broadcast(Game& game, Client* requester, const protocol::RequestId& id,
                       const Client* skip) {
   const protocol::StateView state = view(game);
-  const auto shared = frame(protocol::state(state, {}));
   std::vector<std::shared_ptr<Client>> recipients;
   {
     std::lock_guard lock(mutex_);
@@ -603,6 +625,9 @@ void Lobby::broadcast(Game& game, Client* requester, const protocol::RequestId& 
   }
   std::sort(recipients.begin(), recipients.end());
   recipients.erase(std::unique(recipients.begin(), recipients.end()), recipients.end());
+  // Built when first needed: against the AI the requester is often the only
+  // recipient, and its copy carries the id.
+  std::shared_ptr<const std::string> shared;
   bool requester_served = false;
   for (const auto& client : recipients) {
     if (client.get() == skip) continue;
@@ -610,6 +635,7 @@ void Lobby::broadcast(Game& game, Client* requester, const protocol::RequestId& 
       client->send(frame(protocol::state(state, id)));
       requester_served = true;
     } else {
+      if (!shared) shared = frame(protocol::state(state, {}));
       client->send(shared);
       requester_served = requester_served || client.get() == requester;
     }

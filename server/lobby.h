@@ -13,6 +13,7 @@
 #pragma once
 
 #include <algorithm>
+#include <atomic>
 #include <cstdint>
 #include <deque>
 #include <map>
@@ -95,6 +96,13 @@ class Lobby {
   void analyze(const std::shared_ptr<Client>& client, const protocol::Analyze& request,
                const protocol::RequestId& id);
 
+  // Game ids: "g" and 16 hex digits of the creation time in milliseconds and a
+  // sequence number. They sort by creation, so the game tables grow at their
+  // end: random ids dirtied an index page per game, and each group commit
+  // wrote every one of them to the WAL. Ids need not be secret (anyone may
+  // watch a game); moving in one takes the player's seat.
+  std::uint64_t next_game_number();
+  static std::string game_id(std::uint64_t number);
   const DynGame* rules(const std::string& name) const;
   Result<std::shared_ptr<Ai>> ai_for(const DynGame& rules, const std::string& model);
   std::shared_ptr<Game> find_game(const std::string& game_id);
@@ -120,6 +128,8 @@ class Lobby {
 
   LobbyOptions options_;
   GameStore* store_;
+  const std::uint64_t rng_seed_;  // each game's dice: this and its number
+  std::atomic<std::uint64_t> last_game_number_{0};
   std::map<std::string, std::unique_ptr<DynGame>, std::less<>> rules_;
   std::vector<std::string> playable_;
 
