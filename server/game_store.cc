@@ -37,6 +37,9 @@ CREATE TABLE IF NOT EXISTS game_moves (
 );
 )sql";
 
+// How long the writer gathers writes into one transaction (see writer_loop).
+constexpr auto kCommitInterval = std::chrono::milliseconds(10);
+
 std::int64_t unix_seconds() {
   return std::chrono::duration_cast<std::chrono::seconds>(
              std::chrono::system_clock::now().time_since_epoch())
@@ -230,17 +233,24 @@ void GameStore::finish_game(const std::string& game_id, const std::string& statu
 }
 
 void GameStore::enqueue(Write write) {
+  bool was_empty;
   {
     std::lock_guard lock(mutex_);
+    was_empty = queue_.empty();
     queue_.push_back(std::move(write));
     ++queued_;
   }
-  wake_.notify_one();
+  // Only an empty queue has the writer asleep; otherwise it is gathering a
+  // batch and takes this write with the rest (a wake per move would cost a
+  // futex call for nothing).
+  if (was_empty) wake_.notify_one();
 }
 
 void GameStore::flush() {
   std::unique_lock lock(mutex_);
   const std::uint64_t target = queued_;
+  flush_wanted_ = true;
+  wake_.notify_all();
   done_.wait(lock, [&] { return written_ >= target; });
 }
 
@@ -256,7 +266,15 @@ void GameStore::writer_loop() {
       std::unique_lock lock(mutex_);
       wake_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
       if (queue_.empty() && stopping_) return;
+      // Group commit: the writes of the next few milliseconds join this
+      // transaction. A commit costs page writes to the WAL whatever it holds,
+      // so under load this turns thousands of tiny commits a second into a
+      // hundred; when idle the first write waits at most kCommitInterval.
+      wake_.wait_until(lock, last_commit_ + kCommitInterval,
+                       [&] { return stopping_ || flush_wanted_; });
+      flush_wanted_ = false;
       batch.swap(queue_);
+      last_commit_ = std::chrono::steady_clock::now();
     }
     std::string failure;
     {

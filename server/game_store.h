@@ -1,13 +1,15 @@
 // Where the server keeps its games, their move lists and its players: tables
 // `players`, `games` and `game_moves` in the project's SQLite file (beside the
 // learner's models). Writes are queued and done by one writer thread in batched
-// transactions, so a move costs the game's owner a queue push and never waits
-// for the disk; flush() and the destructor write everything queued, which is
-// how a graceful shutdown "finishes writing the records". Loading happens once,
-// at startup, before the server accepts anyone.
+// transactions (a group commit at most every 10 ms), so a move costs the game's
+// owner a queue push and never waits for the disk; flush() and the destructor
+// write everything queued, which is how a graceful shutdown "finishes writing
+// the records". A crash (not a shutdown) can lose the last 10 ms of moves.
+// Loading happens once, at startup, before the server accepts anyone.
 #pragma once
 
 #include <array>
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
@@ -92,6 +94,8 @@ class GameStore {
   std::uint64_t queued_ = 0, written_ = 0;
   std::int64_t failures_ = 0;
   bool stopping_ = false;
+  bool flush_wanted_ = false;  // flush() waits: commit what is queued now
+  std::chrono::steady_clock::time_point last_commit_{};
   std::thread writer_;
 };
 
