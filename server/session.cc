@@ -8,6 +8,7 @@
 #include <deque>
 #include <optional>
 
+#include "server/batching_stream.h"
 #include "server/http.h"
 #include "server/log.h"
 #include "server/protocol.h"
@@ -23,9 +24,11 @@ using tcp = net::ip::tcp;
 
 namespace {
 
-// Frames queued for a client that does not read: past this the client is
-// dropped rather than let its queue grow without bound.
+// Frames (and bytes written but not yet taken by the socket) queued for a
+// client that does not read: past these the client is dropped rather than let
+// its queue grow without bound.
 constexpr std::size_t kMaxQueuedFrames = 4096;
+constexpr std::size_t kMaxPendingBytes = 4 * 1024 * 1024;
 constexpr std::size_t kMaxHttpBody = 8 * 1024;
 
 std::string peer_name(const tcp::socket& socket) {
@@ -165,7 +168,8 @@ class WebSocketSession final : public Client,
   void queue(Outgoing item) {
     if (closed_) return;
     if (closing_ && !item.close && outgoing_.size() > 0 && outgoing_.back().close) return;
-    if (outgoing_.size() >= kMaxQueuedFrames) {
+    if (outgoing_.size() >= kMaxQueuedFrames ||
+        ws_.next_layer().pending_bytes() > kMaxPendingBytes) {
       log_line("connection " + peer_ + ": not reading its frames, dropped");
       closed_ = true;
       beast::error_code ignored;
@@ -178,6 +182,9 @@ class WebSocketSession final : public Client,
 
   void write_front() {
     Outgoing& front = outgoing_.front();
+    // Frames queued together leave in one write to the socket (see
+    // batching_stream.h); the stream is released when the queue is empty.
+    ws_.next_layer().hold(!front.close);
     if (front.close) {
       ws_.async_close(front.reason,
                       beast::bind_front_handler(&WebSocketSession::on_close, shared_from_this()));
@@ -195,7 +202,11 @@ class WebSocketSession final : public Client,
       return;
     }
     outgoing_.pop_front();
-    if (!outgoing_.empty()) write_front();
+    if (outgoing_.empty()) {
+      ws_.next_layer().hold(false);
+    } else {
+      write_front();
+    }
   }
 
   void on_close(beast::error_code) {
@@ -203,7 +214,7 @@ class WebSocketSession final : public Client,
     outgoing_.clear();
   }
 
-  websocket::stream<beast::tcp_stream> ws_;
+  websocket::stream<BatchingStream<beast::tcp_stream>> ws_;
   ConnectionSlot slot_;
   ServerContext& context_;
   RateLimiter limiter_;
