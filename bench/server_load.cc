@@ -31,6 +31,7 @@
 #include <iostream>
 #include <iterator>
 #include <memory>
+#include <random>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -93,8 +94,17 @@ class Player : public std::enable_shared_from_this<Player> {
         });
   }
 
-  // Called once every connection is idle and measured.
-  void play() { new_game(); }
+  // Called once every connection is idle and measured. Paced connections start
+  // at a random point of their first interval: started together they would
+  // stay in step and hit the server in bursts of every connection at once,
+  // which is a test of the burst, not of the offered load.
+  void play(double phase) {
+    if (interval_.count() == 0) return new_game();
+    pace_.expires_after(std::chrono::duration_cast<Clock::duration>(interval_ * phase));
+    pace_.async_wait([self = shared_from_this()](beast::error_code ec) {
+      if (!ec) self->new_game();
+    });
+  }
 
  private:
   void fail(const char* what, beast::error_code ec) {
@@ -322,7 +332,9 @@ int main(int argc, char** argv) {
               rss_before, rss_idle, totals.idle_ready,
               static_cast<double>(rss_idle - rss_before) / std::max(1, totals.idle_ready));
   // Warm up for a second, then measure.
-  for (auto& player : players) player->play();
+  std::mt19937_64 phases(2026);
+  std::uniform_real_distribution<double> phase(0, 1);
+  for (auto& player : players) player->play(phase(phases));
   io.run_for(std::chrono::seconds(1));
   totals.playing = true;
   const std::int64_t moves_before = totals.moves, games_before = totals.games;
