@@ -3,8 +3,8 @@
 // Ground truth: tic-tac-toe's perfect play is a draw, so an AI that plays
 // perfectly (learned or minimax) never loses a game, whatever the human does.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
+#include <boost/asio/ip/tcp.hpp>
 #include <chrono>
 #include <filesystem>
 #include <random>
@@ -14,20 +14,13 @@
 #include "engine/training.h"
 #include "server/server.h"
 #include "server/test_client.h"
+#include "tests/scratch_dir.h"
 
 namespace tabula::server {
 namespace {
 
-namespace fs = std::filesystem;
 using nlohmann::json;
 using testing::TestClient;
-
-std::string temp_db(const std::string& name) {
-  const auto path =
-      fs::temp_directory_path() / ("tabula_" + name + "_" + std::to_string(getpid()) + ".db");
-  for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(path.string() + suffix);
-  return path.string();
-}
 
 ServerOptions test_options(const std::string& db = "") {
   ServerOptions options;
@@ -118,7 +111,8 @@ TEST(Server, AiNeverLosesATicTacToeGame) {
 
 TEST(Server, TheLearnedModelAnswersAndNeverLoses) {
   // The model `tabula serve` trains on first start, with the learner's defaults.
-  const std::string db = temp_db("learned");
+  const tabula::testing::ScratchDir scratch("tabula_server_test_");
+  const std::string db = scratch.file("tabula.db");
   auto game = make_game("tictactoe");
   ASSERT_TRUE(game.ok());
   TrainOptions train;
@@ -226,7 +220,8 @@ TEST(Server, ResumeWithTheTokenAfterADisconnect) {
 }
 
 TEST(Server, AGameSurvivesAServerRestart) {
-  const std::string db = temp_db("restart");
+  const tabula::testing::ScratchDir scratch("tabula_server_test_");
+  const std::string db = scratch.file("tabula.db");
   ServerOptions options = test_options(db);
   std::string token, game_id;
   json state;
@@ -497,6 +492,26 @@ TEST(Server, AnAiSearchDoesNotHoldUpTheIoThread) {
   EXPECT_EQ(reply["moves"].size(), 2u);
   EXPECT_EQ(reply["ai"]["source"], "search");
   EXPECT_EQ(reply["to_move"], 0);
+}
+
+TEST(TestClientDeadline, AServerThatNeverAnswersFailsTheTestInsteadOfHangingIt) {
+  // A listening socket that completes TCP connections (the kernel does) but
+  // never answers the WebSocket upgrade: the client must give up at its deadline.
+  boost::asio::io_context io;
+  boost::asio::ip::tcp::acceptor silent(
+      io, {boost::asio::ip::make_address("127.0.0.1"), static_cast<unsigned short>(0)});
+  const auto port = silent.local_endpoint().port();
+  const auto start = std::chrono::steady_clock::now();
+  try {
+    TestClient client(port, 0.3);
+    ADD_FAILURE() << "the handshake succeeded against a silent socket";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("handshake"), std::string::npos) << e.what();
+  }
+  const double waited =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_GE(waited, 0.25);
+  EXPECT_LT(waited, 5.0);
 }
 
 TEST(Http, ServesTheWebClientHealthAndGames) {

@@ -1,13 +1,11 @@
 #include "server/test_client.h"
 
-#include <sys/socket.h>
-#include <sys/time.h>
-
 #include <boost/asio/connect.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
+#include <chrono>
 #include <stdexcept>
 
 namespace tabula::server::testing {
@@ -21,32 +19,57 @@ using nlohmann::json;
 
 namespace {
 
-// Blocking reads with a deadline: SO_RCVTIMEO makes a stalled read fail
-// instead of hanging the test.
-void set_timeout(tcp::socket& socket, double seconds) {
-  timeval tv{};
-  tv.tv_sec = static_cast<long>(seconds);
-  tv.tv_usec = static_cast<long>((seconds - static_cast<double>(tv.tv_sec)) * 1e6);
-  setsockopt(socket.native_handle(), SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-  setsockopt(socket.native_handle(), SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof tv);
+using Duration = std::chrono::steady_clock::duration;
+
+// Runs one asynchronous operation on `io` until it completes or `timeout`
+// passes; then the stream closes and the operation fails with beast's timeout
+// error. (SO_RCVTIMEO cannot give a deadline here: Asio's synchronous reads
+// poll again when the socket reports EAGAIN, so a stalled read would hang.)
+template <class Op>
+beast::error_code run_with_deadline(net::io_context& io, beast::tcp_stream& stream,
+                                    Duration timeout, Op&& op) {
+  beast::error_code result;
+  bool done = false;
+  stream.expires_after(timeout);
+  op([&](beast::error_code ec, auto&&...) {
+    result = ec;
+    done = true;
+  });
+  io.restart();
+  while (!done && io.run_one() > 0) {
+  }
+  return result;
+}
+
+Duration to_duration(double seconds) {
+  return std::chrono::duration_cast<Duration>(std::chrono::duration<double>(seconds));
 }
 
 }  // namespace
 
 struct TestClient::Impl {
   net::io_context io;
-  websocket::stream<tcp::socket> ws{io};
+  websocket::stream<beast::tcp_stream> ws{io};
   beast::flat_buffer buffer;
+  Duration timeout;
+
+  template <class Op>
+  beast::error_code run(Op&& op) {
+    return run_with_deadline(io, ws.next_layer(), timeout, std::forward<Op>(op));
+  }
 };
 
 TestClient::TestClient(unsigned short port, double timeout_seconds)
     : impl_(std::make_unique<Impl>()) {
-  auto& socket = impl_->ws.next_layer();
-  socket.connect({net::ip::make_address("127.0.0.1"), port});
-  set_timeout(socket, timeout_seconds);
+  impl_->timeout = to_duration(timeout_seconds);
+  const tcp::endpoint endpoint{net::ip::make_address("127.0.0.1"), port};
+  auto ec =
+      impl_->run([&](auto handler) { impl_->ws.next_layer().async_connect(endpoint, handler); });
+  if (ec) throw std::runtime_error("connect to port " + std::to_string(port) + ": " + ec.message());
   websocket::response_type response;
-  beast::error_code ec;
-  impl_->ws.handshake(response, "127.0.0.1:" + std::to_string(port), "/ws", ec);
+  ec = impl_->run([&](auto handler) {
+    impl_->ws.async_handshake(response, "127.0.0.1:" + std::to_string(port), "/ws", handler);
+  });
   if (ec) {
     throw std::runtime_error("websocket handshake failed: " + ec.message() + " (HTTP " +
                              std::to_string(response.result_int()) + ")");
@@ -55,8 +78,7 @@ TestClient::TestClient(unsigned short port, double timeout_seconds)
 }
 
 TestClient::~TestClient() {
-  beast::error_code ignored;
-  impl_->ws.next_layer().close(ignored);
+  impl_->ws.next_layer().close();
 }
 
 void TestClient::send(const json& message) {
@@ -65,13 +87,14 @@ void TestClient::send(const json& message) {
 
 void TestClient::send_text(const std::string& text) {
   impl_->ws.text(true);
-  impl_->ws.write(net::buffer(text));
+  const auto ec =
+      impl_->run([&](auto handler) { impl_->ws.async_write(net::buffer(text), handler); });
+  if (ec) throw std::runtime_error("send: " + ec.message());
 }
 
 json TestClient::receive() {
   impl_->buffer.clear();
-  beast::error_code ec;
-  impl_->ws.read(impl_->buffer, ec);
+  const auto ec = impl_->run([&](auto handler) { impl_->ws.async_read(impl_->buffer, handler); });
   if (ec) throw std::runtime_error("receive: " + ec.message());
   return json::parse(beast::buffers_to_string(impl_->buffer.data()));
 }
@@ -98,14 +121,13 @@ json TestClient::request(json message) {
 CloseInfo TestClient::wait_close() {
   for (int frames = 0; frames < 100000; ++frames) {
     impl_->buffer.clear();
-    beast::error_code ec;
-    impl_->ws.read(impl_->buffer, ec);
+    const auto ec = impl_->run([&](auto handler) { impl_->ws.async_read(impl_->buffer, handler); });
     if (ec == websocket::error::closed) {
       // Let go of the TCP connection at once, as a browser does, so the
       // server's teardown does not wait for this client's destructor.
       beast::error_code ignored;
-      impl_->ws.next_layer().shutdown(tcp::socket::shutdown_both, ignored);
-      impl_->ws.next_layer().close(ignored);
+      impl_->ws.next_layer().socket().shutdown(tcp::socket::shutdown_both, ignored);
+      impl_->ws.next_layer().close();
       return {static_cast<int>(impl_->ws.reason().code),
               std::string(impl_->ws.reason().reason.data(), impl_->ws.reason().reason.size())};
     }
@@ -115,22 +137,29 @@ CloseInfo TestClient::wait_close() {
 }
 
 void TestClient::close() {
-  beast::error_code ignored;
-  impl_->ws.close(websocket::close_code::normal, ignored);
+  impl_->run([&](auto handler) { impl_->ws.async_close(websocket::close_code::normal, handler); });
 }
 
 HttpReply http_get(unsigned short port, const std::string& target) {
   net::io_context io;
-  tcp::socket socket(io);
-  socket.connect({net::ip::make_address("127.0.0.1"), port});
-  set_timeout(socket, 10);
+  beast::tcp_stream stream(io);
+  const auto timeout = to_duration(10);
+  const tcp::endpoint endpoint{net::ip::make_address("127.0.0.1"), port};
+  auto ec = run_with_deadline(io, stream, timeout,
+                              [&](auto handler) { stream.async_connect(endpoint, handler); });
+  if (ec) throw std::runtime_error("GET " + target + ": connect: " + ec.message());
   http::request<http::empty_body> request{http::verb::get, target, 11};
   request.set(http::field::host, "127.0.0.1");
   request.keep_alive(false);
-  http::write(socket, request);
+  ec = run_with_deadline(io, stream, timeout,
+                         [&](auto handler) { http::async_write(stream, request, handler); });
+  if (ec) throw std::runtime_error("GET " + target + ": " + ec.message());
   beast::flat_buffer buffer;
   http::response<http::string_body> response;
-  http::read(socket, buffer, response);
+  ec = run_with_deadline(io, stream, timeout, [&](auto handler) {
+    http::async_read(stream, buffer, response, handler);
+  });
+  if (ec) throw std::runtime_error("GET " + target + ": " + ec.message());
   return {static_cast<int>(response.result_int()), std::string(response[http::field::content_type]),
           response.body()};
 }
