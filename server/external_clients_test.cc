@@ -18,6 +18,7 @@
 
 #include "server/server.h"
 #include "server/test_client.h"
+#include "tests/scratch_dir.h"
 
 namespace tabula::server {
 namespace {
@@ -139,10 +140,8 @@ int wait_exit(pid_t pid, double seconds) {
 }
 
 TEST(ServeCommand, SigtermClosesClientsAndExitsZeroAndTheGameResumes) {
-  const std::string db = (std::filesystem::temp_directory_path() /
-                          ("tabula_serve_" + std::to_string(getpid()) + ".db"))
-                             .string();
-  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
+  const tabula::testing::ScratchDir scratch("tabula_external_clients_");
+  const std::string db = scratch.file("tabula.db");
   ServeProcess first = spawn_serve(db);
   ASSERT_GT(first.port, 0) << "tabula serve printed no URL";
   EXPECT_NE(first.first_line.find("training"), std::string::npos) << first.first_line;

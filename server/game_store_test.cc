@@ -4,9 +4,10 @@
 
 #include <gtest/gtest.h>
 #include <sqlite3.h>
-#include <unistd.h>
 
 #include <filesystem>
+
+#include "tests/scratch_dir.h"
 
 namespace tabula::server {
 namespace {
@@ -15,16 +16,8 @@ namespace fs = std::filesystem;
 
 class GameStoreTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    path_ =
-        (fs::temp_directory_path() / ("tabula_store_" + std::to_string(getpid()) + ".db")).string();
-    Remove();
-  }
-  void TearDown() override { Remove(); }
-  void Remove() {
-    for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(path_ + suffix);
-  }
-  std::string path_;
+  tabula::testing::ScratchDir dir_{"tabula_game_store_"};
+  std::string path_ = dir_.file("games.db");
 };
 
 TEST_F(GameStoreTest, OngoingGamesAndPlayersSurviveAReopen) {

@@ -2,10 +2,11 @@
 #include "server/static_files.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
+
+#include "tests/scratch_dir.h"
 
 namespace tabula::server {
 namespace {
@@ -15,7 +16,6 @@ namespace fs = std::filesystem;
 class StaticFiles : public ::testing::Test {
  protected:
   void SetUp() override {
-    base_ = fs::temp_directory_path() / ("tabula_static_" + std::to_string(getpid()));
     fs::create_directories(base_ / "root" / "js");
     std::ofstream(base_ / "root" / "index.html") << "<p>hi</p>";
     std::ofstream(base_ / "root" / "js" / "app.js") << "1";
@@ -24,8 +24,8 @@ class StaticFiles : public ::testing::Test {
     fs::create_symlink(base_ / "outside.txt", base_ / "root" / "link.txt");
     root_ = (base_ / "root").string();
   }
-  void TearDown() override { fs::remove_all(base_); }
-  fs::path base_;
+  tabula::testing::ScratchDir dir_{"tabula_static_files_"};
+  fs::path base_ = dir_.file("");
   std::string root_;
 };
 
