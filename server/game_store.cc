@@ -28,14 +28,55 @@ CREATE TABLE IF NOT EXISTS games (
   created_at INTEGER NOT NULL,  -- unix seconds
   finished_at INTEGER
 );
-CREATE INDEX IF NOT EXISTS games_by_status ON games(status);
+-- Only unfinished games are indexed: they are what a restart loads, and a
+-- finished game then costs the index a delete, not a delete and an insert.
+CREATE INDEX IF NOT EXISTS games_ongoing ON games(created_at, id) WHERE status = 'ongoing';
+-- WITHOUT ROWID: the key is the table, one B-tree insert per move, not two.
 CREATE TABLE IF NOT EXISTS game_moves (
   game_id TEXT NOT NULL REFERENCES games(id),
   ply INTEGER NOT NULL,
   move TEXT NOT NULL,
   PRIMARY KEY (game_id, ply)
-);
+) WITHOUT ROWID;
 )sql";
+
+// Files written before the tables above kept game_moves as a rowid table and
+// indexed every game by status; rebuilt once, in one transaction, on open.
+constexpr const char* kMigrateMoves = R"sql(
+CREATE TABLE game_moves_rebuilt (
+  game_id TEXT NOT NULL REFERENCES games(id),
+  ply INTEGER NOT NULL,
+  move TEXT NOT NULL,
+  PRIMARY KEY (game_id, ply)
+) WITHOUT ROWID;
+INSERT INTO game_moves_rebuilt SELECT game_id, ply, move FROM game_moves;
+DROP TABLE game_moves;
+ALTER TABLE game_moves_rebuilt RENAME TO game_moves;
+)sql";
+
+Result<bool> migrate(sql::Database& db) {
+  bool old_moves = false;
+  {
+    auto statement = sql::Statement::prepare(
+        db, "SELECT sql FROM sqlite_master WHERE type = 'table' AND name = 'game_moves'");
+    if (!statement) return make_error(statement.error());
+    auto row = (*statement)->step();
+    if (!row) return make_error(row.error());
+    old_moves = *row && std::string((*statement)->column_text(0)).find("WITHOUT ROWID") ==
+                            std::string::npos;
+  }  // finalized: a table with a live statement cannot be dropped
+  auto transaction = sql::Transaction::begin(db);
+  if (!transaction) return make_error(transaction.error());
+  if (auto dropped = db.exec("DROP INDEX IF EXISTS games_by_status"); !dropped) {
+    return make_error(dropped.error());
+  }
+  if (old_moves) {
+    if (auto rebuilt = db.exec(kMigrateMoves); !rebuilt) return make_error(rebuilt.error());
+  }
+  if (auto ok = db.exec(kSchema); !ok) return make_error(ok.error());
+  if (auto committed = (*transaction)->commit(); !committed) return make_error(committed.error());
+  return true;
+}
 
 // How long the writer gathers writes into one transaction (see writer_loop).
 constexpr auto kCommitInterval = std::chrono::milliseconds(10);
@@ -76,7 +117,9 @@ Result<std::unique_ptr<GameStore>> GameStore::open(const std::string& path) {
   // the server's tables live beside its own.
   auto store = Store::open(path, sql::Database::Access::kWrite);
   if (!store) return make_error(store.error());
-  if (auto ok = (*store)->database().exec(kSchema); !ok) return make_error(ok.error());
+  if (auto ok = migrate((*store)->database()); !ok) {
+    return make_error("database '" + path + "': " + ok.error());
+  }
   return std::unique_ptr<GameStore>(new GameStore(std::move(store).value()));
 }
 

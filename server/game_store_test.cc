@@ -81,6 +81,54 @@ TEST_F(GameStoreTest, FlushMakesWritesVisibleToAnotherConnection) {
   sqlite3_close(db);
 }
 
+// Runs `sql` on the file with SQLite itself; returns the first column of the
+// first row ("" if none).
+std::string raw_sql(const std::string& path, const std::string& sql) {
+  sqlite3* db = nullptr;
+  EXPECT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  std::string first;
+  auto keep_first = [](void* out, int columns, char** values, char**) {
+    auto& text = *static_cast<std::string*>(out);
+    if (text.empty() && columns > 0 && values[0]) text = values[0];
+    return 0;
+  };
+  char* error = nullptr;
+  EXPECT_EQ(sqlite3_exec(db, sql.c_str(), keep_first, &first, &error), SQLITE_OK)
+      << (error ? error : "");
+  sqlite3_free(error);
+  sqlite3_close(db);
+  return first;
+}
+
+TEST_F(GameStoreTest, AFileFromBeforeWithoutRowidIsMigratedWithItsMoves) {
+  { ASSERT_TRUE(GameStore::open(path_).ok()); }
+  // The tables as the first server wrote them, with a game in progress.
+  raw_sql(path_, R"sql(
+    DROP TABLE game_moves;
+    DROP INDEX games_ongoing;
+    CREATE INDEX games_by_status ON games(status);
+    CREATE TABLE game_moves (game_id TEXT NOT NULL REFERENCES games(id), ply INTEGER NOT NULL,
+                             move TEXT NOT NULL, PRIMARY KEY (game_id, ply));
+    INSERT INTO games(id, game, seat0, seat1, status, created_at)
+      VALUES ('g1', 'tictactoe', 'p1', '@ai', 'ongoing', 1);
+    INSERT INTO game_moves VALUES ('g1', 0, '4'), ('g1', 1, '0'), ('g1', 2, '8');
+  )sql");
+  auto store = GameStore::open(path_);
+  ASSERT_TRUE(store.ok()) << store.error();
+  auto games = (*store)->load_unfinished_games();
+  ASSERT_TRUE(games.ok()) << games.error();
+  ASSERT_EQ(games->size(), 1u);
+  EXPECT_EQ(games->front().moves, (std::vector<std::string>{"4", "0", "8"}));
+  store->reset();
+  EXPECT_NE(raw_sql(path_, "SELECT sql FROM sqlite_master WHERE name = 'game_moves'")
+                .find("WITHOUT ROWID"),
+            std::string::npos);
+  EXPECT_EQ(raw_sql(path_, "SELECT name FROM sqlite_master WHERE name = 'games_by_status'"), "");
+  EXPECT_EQ(raw_sql(path_, "SELECT name FROM sqlite_master WHERE name = 'games_ongoing'"),
+            "games_ongoing");
+  EXPECT_EQ(raw_sql(path_, "PRAGMA integrity_check"), "ok");
+}
+
 TEST_F(GameStoreTest, AnUnopenableFileIsAnErrorNamingIt) {
   auto store = GameStore::open("/nonexistent-dir/x.db");
   ASSERT_FALSE(store.ok());
