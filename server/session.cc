@@ -1,5 +1,6 @@
 #include "server/session.h"
 
+#include <atomic>
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/beast/core.hpp>
@@ -38,6 +39,10 @@ std::string peer_name(const tcp::socket& socket) {
   return endpoint.address().to_string() + ":" + std::to_string(endpoint.port());
 }
 
+class WebSocketSession;
+// The session whose request this thread is serving (on that session's strand).
+thread_local WebSocketSession* serving = nullptr;
+
 class WebSocketSession final : public Client,
                                public Closable,
                                public std::enable_shared_from_this<WebSocketSession> {
@@ -68,8 +73,19 @@ class WebSocketSession final : public Client,
                      beast::bind_front_handler(&WebSocketSession::on_accept, shared_from_this()));
   }
 
+  // The lobby answers most requests while serving them, on this session's own
+  // strand: those frames are queued at once. Frames from elsewhere (another
+  // player's move) are posted to the strand, and while any are on their way the
+  // session's own frames are posted behind them, so a game's states never
+  // overtake one another.
   void send(std::shared_ptr<const std::string> frame) override {
+    if (serving == this && posted_frames_.load(std::memory_order_acquire) == 0) {
+      queue({std::move(frame), false, {}});
+      return;
+    }
+    posted_frames_.fetch_add(1, std::memory_order_acq_rel);
     net::post(ws_.get_executor(), [self = shared_from_this(), frame = std::move(frame)]() mutable {
+      self->posted_frames_.fetch_sub(1, std::memory_order_acq_rel);
       self->queue({std::move(frame), false, {}});
     });
   }
@@ -151,7 +167,9 @@ class WebSocketSession final : public Client,
       queue({std::make_shared<const std::string>(protocol::error(*error)), false, {}});
       return;
     }
+    serving = this;
     context_.lobby->handle(shared_from_this(), std::get<protocol::Request>(parsed));
+    serving = nullptr;
   }
 
   void queue_error(protocol::ErrorCode code, const std::string& message) {
@@ -221,8 +239,9 @@ class WebSocketSession final : public Client,
   std::string peer_;
   beast::flat_buffer buffer_;
   std::deque<Outgoing> outgoing_;
-  bool closing_ = false;  // a close frame is queued: serve nothing more
-  bool closed_ = false;   // the stream is done: queue nothing more
+  std::atomic<int> posted_frames_{0};  // sent from other threads, not yet queued
+  bool closing_ = false;               // a close frame is queued: serve nothing more
+  bool closed_ = false;                // the stream is done: queue nothing more
 };
 
 class HttpSession final : public Closable, public std::enable_shared_from_this<HttpSession> {
