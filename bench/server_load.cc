@@ -9,6 +9,11 @@
 // latency is measured at a given offered load.
 //
 //   build/bench/server_load --tabula build/tabula --connections 1000 --seconds 10
+//   build/bench/server_load --tabula build/tabula --connections 1000 --seconds 10 --rate 10
+//
+// The server runs one I/O thread unless --server-threads says otherwise: this
+// generator takes most of a core itself, and on a 2-core machine a second I/O
+// thread costs more in locking and wake-ups than it brings (docs/benchmarks.md).
 //
 // Frames are scanned as text, not parsed: the client shares the machine with
 // the server, and a full JSON parse per frame would measure the client.
@@ -49,7 +54,7 @@ struct Options {
   std::string tabula = "build/tabula";
   int connections = 1000;
   double seconds = 10;
-  int server_threads = 0;
+  int server_threads = 1;
   double rate = 0;      // moves per second per connection; 0: as fast as answered
   bool persist = true;  // --no-db: the server keeps nothing (to see what SQLite costs)
 };
@@ -350,9 +355,12 @@ int main(int argc, char** argv) {
   std::printf("load: %.0f client moves/s (%.0f with the AI's replies), %.0f games/s over %.1f s\n",
               moves / elapsed, 2 * moves / elapsed,
               static_cast<double>(totals.games - games_before) / elapsed, elapsed);
-  std::printf("move -> state round trip: p50 %.2f ms, p99 %.2f ms (%zu samples)\n",
-              percentile(totals.latencies_us, 0.50) / 1000,
-              percentile(totals.latencies_us, 0.99) / 1000, totals.latencies_us.size());
+  std::printf(
+      "move -> state round trip: p50 %.2f ms, p90 %.2f ms, p99 %.2f ms, p99.9 %.2f ms (%zu "
+      "samples)\n",
+      percentile(totals.latencies_us, 0.50) / 1000, percentile(totals.latencies_us, 0.90) / 1000,
+      percentile(totals.latencies_us, 0.99) / 1000, percentile(totals.latencies_us, 0.999) / 1000,
+      totals.latencies_us.size());
   std::printf("cpu: server %.2f cores, this client %.2f cores (of %ld)\n", server_cpu / elapsed,
               client_cpu / elapsed, sysconf(_SC_NPROCESSORS_ONLN));
   kill(pid, SIGTERM);
