@@ -1,15 +1,22 @@
-// A stream layer between a WebSocket and its TCP stream that lets a session
-// send several frames with one write to the socket. Against the AI a move is
-// answered by two `state` frames (the move, then the AI's reply); written one
-// by one they cost two sendmsg calls, two TCP segments and two wake-ups of the
-// client. Under load the write to the socket was the largest cost of a move.
+// A stream layer between a WebSocket and its TCP stream that sends everything
+// a session writes during one turn of its strand in one write to the socket.
+// Against the AI a move is answered by two `state` frames (the move, then the
+// AI's reply); written one by one they cost two sendmsg calls, two TCP segments
+// and two wake-ups of the client, and under load the socket writes were the
+// largest cost of a move.
 //
-// While the session holds the stream (hold(true): it has more frames queued),
-// writes are copied into a pending buffer and reported done at once; release
-// (hold(false)) writes everything pending as one. Writes made while not held,
-// such as the pongs and the close frame Beast sends itself, go out as soon as no
-// other write is on the wire. One write is in flight at a time; a failed write
-// fails every later one, so the WebSocket sees the broken connection.
+// Two kinds of writes share the pending buffer, in the order they are made:
+// - write_text(): a whole text frame the session encodes itself (RFC 6455: a
+//   server's frames are unmasked, so a frame is a 2-10 byte header and the
+//   payload). This skips Beast's per-message write operation, which cost more
+//   than the framing, and needs no queue of messages waiting for it.
+// - async_write_some(): what Beast writes itself (the handshake response, pongs,
+//   pings, the close frame). It is reported done as soon as it is buffered.
+// Either schedules a flush, posted to the strand so that every frame of the
+// current turn joins it; one write is in flight at a time, and what piles up
+// meanwhile goes out when it ends. A failed write fails every later one, so the
+// WebSocket sees the broken connection. Teardown (after the close handshake)
+// waits until everything pending is on the wire.
 //
 // Everything runs on the stream's executor (the session's strand).
 #pragma once
@@ -22,8 +29,11 @@
 #include <boost/beast/core/error.hpp>
 #include <boost/beast/core/role.hpp>
 #include <boost/beast/websocket/teardown.hpp>
+#include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <utility>
 
 namespace tabula::server {
@@ -46,13 +56,27 @@ class BatchingStream {
   NextLayer& next_layer() noexcept { return next_; }
   const NextLayer& next_layer() const noexcept { return next_; }
 
-  // While held, writes wait in the pending buffer; releasing writes them.
-  void hold(bool on) {
-    held_ = on;
-    flush_if_due();
-  }
   // Bytes accepted but not yet handed to the socket.
   std::size_t pending_bytes() const { return state_->pending.size(); }
+
+  // Appends one unfragmented text frame carrying `payload`.
+  void write_text(std::string_view payload) {
+    if (state_->failed) return;
+    std::string& out = state_->pending;
+    out += static_cast<char>(0x81);  // FIN, opcode 1 (text)
+    const std::uint64_t size = payload.size();
+    if (size < 126) {
+      out += static_cast<char>(size);
+    } else if (size <= 0xFFFF) {
+      out += static_cast<char>(126);
+      for (int shift = 8; shift >= 0; shift -= 8) out += static_cast<char>((size >> shift) & 0xFF);
+    } else {
+      out += static_cast<char>(127);
+      for (int shift = 56; shift >= 0; shift -= 8) out += static_cast<char>((size >> shift) & 0xFF);
+    }
+    out += payload;
+    schedule_flush();
+  }
 
   template <class MutableBuffers, class Token>
   auto async_read_some(const MutableBuffers& buffers, Token&& token) {
@@ -71,7 +95,7 @@ class BatchingStream {
               state_->pending.append(static_cast<const char*>(part.data()), part.size());
               size += part.size();
             }
-            flush_if_due();
+            schedule_flush();
           }
           // Never complete inside the initiating call.
           boost::asio::post(get_executor(),
@@ -81,27 +105,41 @@ class BatchingStream {
         token, buffers);
   }
 
+  // Calls `done` once nothing is pending or in flight (at once if so now).
+  void when_drained(std::function<void()> done) {
+    if (drained()) {
+      boost::asio::post(get_executor(), std::move(done));
+      return;
+    }
+    state_->on_drained = std::move(done);
+  }
+
  private:
-  // Shared with the write in flight, which may finish after the stream is gone
-  // (then owner is null).
+  // Shared with the posted flush and the write in flight, which may run after
+  // the stream is gone (then owner is null).
   struct State {
     BatchingStream* owner = nullptr;
     std::string pending, in_flight;
-    bool writing = false, failed = false;
+    bool writing = false, flush_posted = false, failed = false;
     boost::beast::error_code error;
+    std::function<void()> on_drained;
   };
 
-  // A held stream still writes once this much is pending, so a session that
-  // always has frames queued (a busy spectator) does not buffer without end.
-  static constexpr std::size_t kFlushBytes = 64 * 1024;
+  bool drained() const { return state_->failed || (!state_->writing && state_->pending.empty()); }
 
-  void flush_if_due() {
-    if (!held_ || state_->pending.size() >= kFlushBytes) flush();
+  void schedule_flush() {
+    State& state = *state_;
+    if (state.writing || state.flush_posted) return;  // a write in flight takes it next
+    state.flush_posted = true;
+    boost::asio::post(get_executor(), [keep = state_] {
+      keep->flush_posted = false;
+      if (keep->owner) keep->owner->flush();
+    });
   }
 
   void flush() {
     State& state = *state_;
-    if (state.writing || state.failed || state.pending.empty()) return;
+    if (state.writing || state.failed || state.pending.empty()) return notify_drained();
     state.writing = true;
     state.in_flight.swap(state.pending);
     boost::asio::async_write(next_, boost::asio::buffer(state.in_flight),
@@ -112,18 +150,24 @@ class BatchingStream {
                                  keep->failed = true;
                                  keep->error = ec;
                                  keep->pending.clear();
-                                 return;
                                }
-                               if (keep->owner) keep->owner->flush_if_due();
+                               if (keep->owner) keep->owner->flush();
                              });
+  }
+
+  void notify_drained() {
+    if (!drained() || !state_->on_drained) return;
+    auto done = std::move(state_->on_drained);
+    state_->on_drained = nullptr;
+    done();
   }
 
   NextLayer next_;
   std::shared_ptr<State> state_ = std::make_shared<State>();
-  bool held_ = false;
 };
 
-// The WebSocket's close handshake ends by tearing down the TCP stream beneath.
+// The WebSocket's close handshake ends by tearing down the TCP stream beneath;
+// what is still pending (the close frame itself, often) goes out first.
 template <class NextLayer>
 void teardown(boost::beast::role_type role, BatchingStream<NextLayer>& stream,
               boost::beast::error_code& ec) {
@@ -134,8 +178,12 @@ void teardown(boost::beast::role_type role, BatchingStream<NextLayer>& stream,
 template <class NextLayer, class Handler>
 void async_teardown(boost::beast::role_type role, BatchingStream<NextLayer>& stream,
                     Handler&& handler) {
-  using boost::beast::websocket::async_teardown;
-  async_teardown(role, stream.next_layer(), std::forward<Handler>(handler));
+  // std::function needs a copyable callable; the handler is move-only.
+  auto shared = std::make_shared<std::decay_t<Handler>>(std::forward<Handler>(handler));
+  stream.when_drained([role, &stream, shared] {
+    using boost::beast::websocket::async_teardown;
+    async_teardown(role, stream.next_layer(), std::move(*shared));
+  });
 }
 
 }  // namespace tabula::server

@@ -424,6 +424,41 @@ TEST(Limits, RateLimitRefusesThenAFloodCloses) {
   EXPECT_EQ(flooder.wait_close().code, 1008);  // policy violation
 }
 
+TEST(Limits, AClientThatDoesNotReadIsDroppedAndTheServerGoesOn) {
+  ServerOptions options = test_options();
+  options.max_messages_per_second = 1000000;
+  auto server = start(options);
+  TestClient hoarder(server->port());
+  hello(hoarder, "hoarder");
+  for (int i = 0; i < 16; ++i) {  // open games make each game_list reply about 1.6 KB
+    hoarder.request({{"type", "new_game"}, {"game", "tictactoe"}, {"opponent", "human"}});
+  }
+  hoarder.set_receive_buffer(4096);
+  // 8,000 replies are some 13 MB: more than the server queues for one client
+  // (4 MiB) plus what the kernel's socket buffers hold.
+  constexpr int kRequests = 8000;
+  int sent = 0;
+  try {
+    for (; sent < kRequests; ++sent) hoarder.send({{"type", "list_games"}});
+  } catch (const std::runtime_error&) {
+    // The server dropped the connection while we were still sending.
+  }
+  EXPECT_GT(sent, 100);
+  // The hoarder is still open on this side, unread; the server lets it go.
+  // (The health request's own connection is the one left.)
+  int connections = -1;
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    const auto health = json::parse(testing::http_get(server->port(), "/healthz").body);
+    connections = health["connections"].get<int>();
+    if (connections <= 1) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_EQ(connections, 1) << "the server kept the client that does not read";
+  // And goes on serving.
+  TestClient next(server->port());
+  hello(next, "next");
+}
+
 TEST(Limits, ConnectionsBeyondTheLimitAreRefused) {
   ServerOptions options = test_options();
   options.max_connections = 3;

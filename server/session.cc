@@ -6,7 +6,6 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
-#include <deque>
 #include <optional>
 
 #include "server/batching_stream.h"
@@ -25,10 +24,9 @@ using tcp = net::ip::tcp;
 
 namespace {
 
-// Frames (and bytes written but not yet taken by the socket) queued for a
-// client that does not read: past these the client is dropped rather than let
-// its queue grow without bound.
-constexpr std::size_t kMaxQueuedFrames = 4096;
+// Bytes queued for a client that does not read (written by the server, not yet
+// taken by the socket): past this the client is dropped rather than let its
+// queue grow without bound.
 constexpr std::size_t kMaxPendingBytes = 4 * 1024 * 1024;
 constexpr std::size_t kMaxHttpBody = 8 * 1024;
 
@@ -80,13 +78,13 @@ class WebSocketSession final : public Client,
   // overtake one another.
   void send(std::shared_ptr<const std::string> frame) override {
     if (serving == this && posted_frames_.load(std::memory_order_acquire) == 0) {
-      queue({std::move(frame), false, {}});
+      queue(*frame);
       return;
     }
     posted_frames_.fetch_add(1, std::memory_order_acq_rel);
-    net::post(ws_.get_executor(), [self = shared_from_this(), frame = std::move(frame)]() mutable {
+    net::post(ws_.get_executor(), [self = shared_from_this(), frame = std::move(frame)] {
       self->posted_frames_.fetch_sub(1, std::memory_order_acq_rel);
-      self->queue({std::move(frame), false, {}});
+      self->queue(*frame);
     });
   }
 
@@ -97,12 +95,6 @@ class WebSocketSession final : public Client,
   }
 
  private:
-  struct Outgoing {
-    std::shared_ptr<const std::string> text;
-    bool close = false;
-    websocket::close_reason reason;
-  };
-
   void on_accept(beast::error_code ec) {
     if (ec) return;
     log_line("connection " + peer_ + " opened");
@@ -122,7 +114,10 @@ class WebSocketSession final : public Client,
   }
 
   void on_read(beast::error_code ec, std::size_t) {
-    if (ec) return;  // closed, timed out or reset: the session ends with its last handler
+    if (ec) {  // closed, timed out or reset: the session ends with its last handler
+      closed_ = true;
+      return;
+    }
     if (closing_) return;
     if (buffer_.size() > context_.options.max_frame_bytes) {
       queue_error(protocol::ErrorCode::kTooLarge,
@@ -135,8 +130,8 @@ class WebSocketSession final : public Client,
       read();
       return;
     }
-    const std::string text = beast::buffers_to_string(buffer_.data());
-    buffer_.consume(buffer_.size());
+    // A flat_buffer is one piece: the message is read where it lies.
+    const std::string_view text(static_cast<const char*>(buffer_.data().data()), buffer_.size());
     const bool binary = !ws_.got_text();
     switch (limiter_.check()) {
       case RateDecision::kServe:
@@ -157,14 +152,15 @@ class WebSocketSession final : public Client,
         close(websocket::close_code::policy_error, "rate limit exceeded");
         return;
     }
+    buffer_.consume(buffer_.size());
     read();
   }
 
   // Parses a frame, hands the request to the lobby; replies come back via send().
-  void serve(const std::string& text) {
+  void serve(std::string_view text) {
     auto parsed = protocol::parse_request(text);
     if (auto* error = std::get_if<protocol::ErrorReply>(&parsed)) {
-      queue({std::make_shared<const std::string>(protocol::error(*error)), false, {}});
+      queue(protocol::error(*error));
       return;
     }
     serving = this;
@@ -173,63 +169,29 @@ class WebSocketSession final : public Client,
   }
 
   void queue_error(protocol::ErrorCode code, const std::string& message) {
-    queue({std::make_shared<const std::string>(protocol::error(code, message, {})), false, {}});
+    queue(protocol::error(code, message, {}));
   }
 
+  // Sends the close frame after every frame queued so far; nothing after it.
   void close(websocket::close_code code, const char* reason) {
-    if (closing_) return;
+    if (closing_ || closed_) return;
     closing_ = true;
-    queue({nullptr, true, websocket::close_reason(code, reason)});
+    ws_.async_close(websocket::close_reason(code, reason),
+                    [self = shared_from_this()](beast::error_code) { self->closed_ = true; });
   }
 
-  // On the strand. One write in flight; the rest wait in outgoing_.
-  void queue(Outgoing item) {
-    if (closed_) return;
-    if (closing_ && !item.close && outgoing_.size() > 0 && outgoing_.back().close) return;
-    if (outgoing_.size() >= kMaxQueuedFrames ||
-        ws_.next_layer().pending_bytes() > kMaxPendingBytes) {
+  // On the strand. The frame joins the stream's pending buffer (see
+  // batching_stream.h), which goes out when this turn of the strand ends.
+  void queue(std::string_view frame) {
+    if (closing_ || closed_) return;
+    if (ws_.next_layer().pending_bytes() > kMaxPendingBytes) {
       log_line("connection " + peer_ + ": not reading its frames, dropped");
       closed_ = true;
       beast::error_code ignored;
       beast::get_lowest_layer(ws_).socket().close(ignored);
       return;
     }
-    outgoing_.push_back(std::move(item));
-    if (outgoing_.size() == 1) write_front();
-  }
-
-  void write_front() {
-    Outgoing& front = outgoing_.front();
-    // Frames queued together leave in one write to the socket (see
-    // batching_stream.h); the stream is released when the queue is empty.
-    ws_.next_layer().hold(!front.close);
-    if (front.close) {
-      ws_.async_close(front.reason,
-                      beast::bind_front_handler(&WebSocketSession::on_close, shared_from_this()));
-      return;
-    }
-    ws_.text(true);
-    ws_.async_write(net::buffer(*front.text),
-                    beast::bind_front_handler(&WebSocketSession::on_write, shared_from_this()));
-  }
-
-  void on_write(beast::error_code ec, std::size_t) {
-    if (ec) {
-      closed_ = true;
-      outgoing_.clear();
-      return;
-    }
-    outgoing_.pop_front();
-    if (outgoing_.empty()) {
-      ws_.next_layer().hold(false);
-    } else {
-      write_front();
-    }
-  }
-
-  void on_close(beast::error_code) {
-    closed_ = true;
-    outgoing_.clear();
+    ws_.next_layer().write_text(frame);
   }
 
   websocket::stream<BatchingStream<beast::tcp_stream>> ws_;
@@ -238,7 +200,6 @@ class WebSocketSession final : public Client,
   RateLimiter limiter_;
   std::string peer_;
   beast::flat_buffer buffer_;
-  std::deque<Outgoing> outgoing_;
   std::atomic<int> posted_frames_{0};  // sent from other threads, not yet queued
   bool closing_ = false;               // a close frame is queued: serve nothing more
   bool closed_ = false;                // the stream is done: queue nothing more

@@ -118,6 +118,10 @@ json TestClient::request(json message) {
   throw std::runtime_error("no reply to " + message.dump());
 }
 
+void TestClient::set_receive_buffer(int bytes) {
+  impl_->ws.next_layer().socket().set_option(net::socket_base::receive_buffer_size(bytes));
+}
+
 CloseInfo TestClient::wait_close() {
   for (int frames = 0; frames < 100000; ++frames) {
     impl_->buffer.clear();

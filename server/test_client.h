@@ -31,6 +31,9 @@ class TestClient {
   nlohmann::json receive_type(const std::string& type);
   // Sends `message` with an id and reads frames until the reply with that id.
   nlohmann::json request(nlohmann::json message);
+  // Shrinks the socket's receive buffer (SO_RCVBUF), to play a client that
+  // reads slowly or not at all without the kernel absorbing megabytes.
+  void set_receive_buffer(int bytes);
   // Reads until the server closes; returns its close frame.
   CloseInfo wait_close();
   void close();
