@@ -31,7 +31,9 @@ struct Server::Impl {
   }
 
   ServerOptions options;
-  net::io_context io;
+  // The hint tells Asio how many threads run it (as Beast's examples do): with
+  // one, handlers posted from the I/O thread skip the shared queue and waking.
+  net::io_context io{options.threads};
   std::optional<net::executor_work_guard<net::io_context::executor_type>> work;
   std::unique_ptr<GameStore> store;
   std::unique_ptr<Lobby> lobby;
