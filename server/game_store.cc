@@ -197,6 +197,15 @@ Result<std::vector<StoredGame>> GameStore::load_unfinished_games() {
   return result;
 }
 
+Result<std::string> GameStore::max_game_id() {
+  std::lock_guard lock(db_mutex_);
+  auto statement = sql::Statement::prepare(*db_, "SELECT MAX(id) FROM games");
+  if (!statement) return make_error(statement.error());
+  auto row = (*statement)->step();
+  if (!row) return make_error(row.error());
+  return std::string(*row ? (*statement)->column_text(0) : "");
+}
+
 void GameStore::save_player(const StoredPlayer& player) {
   enqueue([player](Statements& db) {
     return db.run(

@@ -62,6 +62,9 @@ class GameStore {
   Result<std::vector<StoredPlayer>> load_players();
   // Games still ongoing, with their moves in order.
   Result<std::vector<StoredGame>> load_unfinished_games();
+  // The greatest game id in the file, finished games included ("" if none):
+  // new ids must not repeat one, whatever the clock did meanwhile.
+  Result<std::string> max_game_id();
 
   // Queued writes, done in order by the writer thread.
   void save_player(const StoredPlayer& player);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <charconv>
 #include <chrono>
 #include <cstdio>
 
@@ -144,6 +145,18 @@ Result<int> Lobby::restore() {
   if (!players) return make_error(players.error());
   auto games = store_->load_unfinished_games();
   if (!games) return make_error(games.error());
+  // New game numbers start above every id on file (ids are fixed-width hex,
+  // so the greatest string is the greatest number), so a clock set back, or a
+  // file from the server that drew random ids, never gives an id twice.
+  auto max_id = store_->max_game_id();
+  if (!max_id) return make_error(max_id.error());
+  if (max_id->size() == 17 && (*max_id)[0] == 'g') {
+    std::uint64_t stored = 0;
+    const char* digits = max_id->data() + 1;
+    if (std::from_chars(digits, digits + 16, stored, 16).ptr == digits + 16) {
+      last_game_number_ = std::max(last_game_number_.load(), stored);
+    }
+  }
   {
     std::lock_guard lock(mutex_);
     for (const StoredPlayer& stored : *players) {

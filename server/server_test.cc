@@ -12,6 +12,7 @@
 
 #include "engine/registry.h"
 #include "engine/training.h"
+#include "server/game_store.h"
 #include "server/server.h"
 #include "server/test_client.h"
 #include "tests/scratch_dir.h"
@@ -217,6 +218,37 @@ TEST(Server, ResumeWithTheTokenAfterADisconnect) {
   std::mt19937 rng(7);
   const json final_state = play_out_against_ai(client, resumed["state"], resumed["you"], rng);
   EXPECT_NE(final_state["status"], "ongoing");
+}
+
+TEST(Server, NewGameIdsExceedEveryIdOnFileWhateverTheClock) {
+  // A finished game whose id is far ahead of today's clock (a clock set back
+  // since, or a random id from the first server): new ids must still be new.
+  const tabula::testing::ScratchDir scratch("tabula_server_test_");
+  const std::string db = scratch.file("tabula.db");
+  const std::string ahead = "gfff0000000000000";
+  {
+    auto store = GameStore::open(db);
+    ASSERT_TRUE(store.ok()) << store.error();
+    StoredGame game;
+    game.id = ahead;
+    game.game = "tictactoe";
+    game.seats = {"p1", "p2"};
+    (*store)->save_game(game);
+    (*store)->finish_game(ahead, "draw", -1, "");
+  }
+  auto server = start(test_options(db));
+  TestClient client(server->port());
+  hello(client, "later");
+  std::string previous = ahead;
+  for (int i = 0; i < 3; ++i) {
+    const json started =
+        client.request({{"type", "new_game"}, {"game", "tictactoe"}, {"opponent", "human"}});
+    ASSERT_EQ(started["type"], "game_started") << started;
+    const std::string id = started["game_id"];
+    EXPECT_EQ(id.size(), ahead.size()) << id;
+    EXPECT_GT(id, previous);
+    previous = id;
+  }
 }
 
 TEST(Server, AGameSurvivesAServerRestart) {
