@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <random>
 
 namespace tabula::server::protocol {
 namespace {
@@ -132,6 +133,45 @@ TEST(Protocol, RepliesAreValidJsonWhateverTheStringsHold) {
   EXPECT_EQ(started["state"]["players"][0], awkward);
   EXPECT_TRUE(started["state"]["to_move"].is_null());
   EXPECT_EQ(started["state"]["legal_moves"], json::array());
+}
+
+TEST(Protocol, RepliesMatchNlohmannOnRandomStrings) {
+  // Random bytes (valid UTF-8 or not, control characters, quotes) in every
+  // string field: the reply must parse, and each field must read back as what
+  // nlohmann itself makes of the string (its dump with the same replacement).
+  std::mt19937 rng(2026);
+  const std::string alphabet =
+      std::string("ab\"\\/\n\t\x01\x1f\x7f ") + '\0' + "\xc3\xa9\xe2\x82\xac\xff\x80";
+  auto random_text = [&] {
+    std::string text;
+    const int length = std::uniform_int_distribution<int>(0, 12)(rng);
+    for (int i = 0; i < length; ++i) {
+      text += alphabet[std::uniform_int_distribution<std::size_t>(0, alphabet.size() - 1)(rng)];
+    }
+    return text;
+  };
+  auto expected = [](const std::string& text) {
+    return json::parse(json(text).dump(-1, ' ', false, json::error_handler_t::replace));
+  };
+  for (int round = 0; round < 2000; ++round) {
+    const std::string name = random_text(), token = random_text(), game = random_text();
+    const auto welcome_message = json::parse(welcome("p1", name, token, {game}, ""));
+    ASSERT_EQ(welcome_message["name"], expected(name));
+    ASSERT_EQ(welcome_message["token"], expected(token));
+    ASSERT_EQ(welcome_message["games"][0], expected(game));
+    StateView view;
+    view.game_id = random_text();
+    view.position = random_text();
+    view.reason = random_text();
+    view.legal_moves = {random_text(), random_text()};
+    view.players = {random_text(), std::nullopt};
+    const auto message = json::parse(state(view, ""));
+    ASSERT_EQ(message["game_id"], expected(view.game_id));
+    ASSERT_EQ(message["position"], expected(view.position));
+    ASSERT_EQ(message["reason"], view.reason.empty() ? json(nullptr) : expected(view.reason));
+    ASSERT_EQ(message["legal_moves"][1], expected(view.legal_moves[1]));
+    ASSERT_EQ(message["players"][0], expected(*view.players[0]));
+  }
 }
 
 TEST(Protocol, AnalysisListsEveryMoveWithItsValueAndVisits) {
