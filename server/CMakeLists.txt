@@ -30,13 +30,13 @@ tabula_test(server_core_test SOURCES protocol_test.cc static_files_test.cc game_
   rate_limit_test.cc LIBS tabula_server_core)
 
 # End-to-end: the real server on loopback, driven by a Beast client.
-add_library(tabula_server_test_client STATIC test_client.cc)
-target_link_libraries(tabula_server_test_client PUBLIC tabula_server)
-tabula_test(server_test SOURCES server_test.cc LIBS tabula_server_test_client)
+add_library(tabula_ws_client STATIC ws_client.cc)
+target_link_libraries(tabula_ws_client PUBLIC tabula_server)
+tabula_test(server_test SOURCES server_test.cc LIBS tabula_ws_client)
 
 # Independent clients: Python websockets (the example bot), headless Chromium, and
 # the real `tabula serve` stopped by a signal.
-tabula_test(external_clients_test SOURCES external_clients_test.cc LIBS tabula_server_test_client)
+tabula_test(external_clients_test SOURCES external_clients_test.cc LIBS tabula_ws_client)
 target_compile_definitions(external_clients_test PRIVATE TABULA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   TABULA_BINARY="$<TARGET_FILE:tabula>")
 add_dependencies(external_clients_test tabula)

@@ -17,7 +17,7 @@
 #include <string>
 
 #include "server/server.h"
-#include "server/test_client.h"
+#include "server/ws_client.h"
 #include "tests/scratch_dir.h"
 
 namespace tabula::server {
@@ -89,6 +89,57 @@ TEST(ExternalClients, HeadlessChromiumPlaysOnTheWebPage) {
   }
 }
 
+// Moves for the terminal client: every cell in order; those taken are refused
+// by the server and the client asks again.
+const char* kEveryCell = "printf '0\\n1\\n2\\n3\\n4\\n5\\n6\\n7\\n8\\n' | ";
+
+TEST(TerminalClient, PlaysTheServersAiToTheEnd) {
+  // The server's AI (no model: minimax) plays perfectly, so it never loses.
+  auto server = start_server();
+  const std::string url = "ws://127.0.0.1:" + std::to_string(server->port()) + "/ws";
+  for (const char* side : {"first", "second"}) {
+    const Output out = run(std::string(kEveryCell) + TABULA_BINARY " play --server " + url +
+                           " --game tictactoe --side " + side);
+    ASSERT_EQ(out.exit_code, 0) << out.text;
+    EXPECT_NE(out.text.find(std::string("you play ") + side), std::string::npos) << out.text;
+    EXPECT_NE(out.text.find("waiting for AI"), std::string::npos) << out.text;
+    const bool ended = out.text.find("You lose.") != std::string::npos ||
+                       out.text.find("Draw.") != std::string::npos;
+    EXPECT_TRUE(ended) << out.text;
+    EXPECT_EQ(out.text.find("You win"), std::string::npos) << "it beat the AI:\n" << out.text;
+  }
+}
+
+TEST(TerminalClient, JoinsAHumanGameAndSeesTheSameResult) {
+  auto server = start_server();
+  const std::string url = "ws://127.0.0.1:" + std::to_string(server->port()) + "/ws";
+  WsClient host(server->port());
+  host.request({{"type", "hello"}, {"protocol", 1}, {"name", "host"}});
+  const auto started = host.request(
+      {{"type", "new_game"}, {"game", "tictactoe"}, {"opponent", "human"}, {"side", "first"}});
+  const std::string game_id = started["game_id"];
+  Output out;
+  std::thread terminal([&] {
+    out = run(std::string(kEveryCell) + TABULA_BINARY " play --server " + url +
+              " --game tictactoe --name guest --join " + game_id);
+  });
+  // The host plays the last free cell each turn, the guest (the terminal) the first.
+  nlohmann::json state;
+  do {
+    state = host.receive_type("state");
+    if (state["status"] == "ongoing" && state["to_move"] == 0 && !state["players"][1].is_null()) {
+      host.send({{"type", "move"}, {"game_id", game_id}, {"move", state["legal_moves"].back()}});
+    }
+  } while (state["status"] == "ongoing");
+  terminal.join();
+  ASSERT_EQ(out.exit_code, 0) << out.text;
+  EXPECT_NE(out.text.find("you play second"), std::string::npos) << out.text;
+  const std::string expected = state["winner"].is_null() ? "Draw."
+                               : state["winner"] == 1    ? "You win."
+                                                         : "You lose.";
+  EXPECT_NE(out.text.find(expected), std::string::npos) << expected << "\n" << out.text;
+}
+
 // `tabula serve` as a user runs it: started, played, stopped with SIGTERM.
 struct ServeProcess {
   pid_t pid = -1;
@@ -147,7 +198,7 @@ TEST(ServeCommand, SigtermClosesClientsAndExitsZeroAndTheGameResumes) {
   EXPECT_NE(first.first_line.find("training"), std::string::npos) << first.first_line;
   std::string token, game_id;
   {
-    testing::TestClient client(first.port);
+    WsClient client(first.port);
     token = client.request({{"type", "hello"}, {"protocol", 1}, {"name", "ops"}})["token"];
     const auto started = client.request({{"type", "new_game"}, {"game", "tictactoe"}});
     game_id = started["game_id"];
@@ -165,7 +216,7 @@ TEST(ServeCommand, SigtermClosesClientsAndExitsZeroAndTheGameResumes) {
   ASSERT_GT(second.port, 0);
   EXPECT_EQ(second.first_line.find("training"), std::string::npos) << second.first_line;
   {
-    testing::TestClient client(second.port);
+    WsClient client(second.port);
     client.request({{"type", "hello"}, {"protocol", 1}, {"token", token}});
     const auto resumed = client.receive_type("game_started");
     EXPECT_EQ(resumed["game_id"], game_id);

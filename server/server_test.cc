@@ -1,5 +1,5 @@
 // End-to-end tests: the real server on a free loopback port, driven by a Beast
-// WebSocket client (server/test_client.h) the way any client would drive it.
+// WebSocket client (server/ws_client.h) the way any client would drive it.
 // Ground truth: tic-tac-toe's perfect play is a draw, so an AI that plays
 // perfectly (learned or minimax) never loses a game, whatever the human does.
 #include <gtest/gtest.h>
@@ -14,14 +14,13 @@
 #include "engine/training.h"
 #include "server/game_store.h"
 #include "server/server.h"
-#include "server/test_client.h"
+#include "server/ws_client.h"
 #include "tests/scratch_dir.h"
 
 namespace tabula::server {
 namespace {
 
 using nlohmann::json;
-using testing::TestClient;
 
 ServerOptions test_options(const std::string& db = "") {
   ServerOptions options;
@@ -41,7 +40,7 @@ std::unique_ptr<Server> start(const ServerOptions& options) {
   return server;
 }
 
-json hello(TestClient& client, const std::string& name) {
+json hello(WsClient& client, const std::string& name) {
   json welcome = client.request({{"type", "hello"}, {"protocol", 1}, {"name", name}});
   EXPECT_EQ(welcome["type"], "welcome") << welcome;
   return welcome;
@@ -55,7 +54,7 @@ std::string random_move(const json& state, std::mt19937& rng) {
 
 // Plays random legal moves for seat `you` against the AI until the game ends;
 // every state must extend the previous one's move list by exactly one move.
-json play_out_against_ai(TestClient& client, json state, int you, std::mt19937& rng) {
+json play_out_against_ai(WsClient& client, json state, int you, std::mt19937& rng) {
   while (state["status"] == "ongoing") {
     EXPECT_EQ(state["to_move"], you) << state;
     const auto before = state["moves"].size();
@@ -76,7 +75,7 @@ json play_out_against_ai(TestClient& client, json state, int you, std::mt19937& 
 
 TEST(Server, AiNeverLosesATicTacToeGame) {
   auto server = start(test_options());
-  TestClient client(server->port());
+  WsClient client(server->port());
   const json welcome = hello(client, "alice");
   EXPECT_EQ(welcome["protocol"], 1);
   EXPECT_GE(welcome["token"].get<std::string>().size(), 32u);  // >= 128 bits in hex
@@ -122,7 +121,7 @@ TEST(Server, TheLearnedModelAnswersAndNeverLoses) {
   auto trained = train_model(**game, train);
   ASSERT_TRUE(trained.ok()) << trained.error();
   auto server = start(test_options(db));
-  TestClient client(server->port());
+  WsClient client(server->port());
   hello(client, "student");
   std::mt19937 rng(2024);
   int from_table = 0;
@@ -150,7 +149,7 @@ TEST(Server, TheLearnedModelAnswersAndNeverLoses) {
 
 TEST(Server, HumanVersusHumanWithASpectatorWhoSeesEveryState) {
   auto server = start(test_options());
-  TestClient alice(server->port()), bob(server->port()), carol(server->port());
+  WsClient alice(server->port()), bob(server->port()), carol(server->port());
   hello(alice, "alice");
   hello(bob, "bob");
   const json started = alice.request(
@@ -178,8 +177,8 @@ TEST(Server, HumanVersusHumanWithASpectatorWhoSeesEveryState) {
   // X takes the top row while O plays elsewhere: X wins on move 5.
   const std::vector<std::string> moves = {"0", "3", "1", "4", "2"};
   for (std::size_t i = 0; i < moves.size(); ++i) {
-    TestClient& mover = i % 2 == 0 ? alice : bob;
-    TestClient& other = i % 2 == 0 ? bob : alice;
+    WsClient& mover = i % 2 == 0 ? alice : bob;
+    WsClient& other = i % 2 == 0 ? bob : alice;
     const json state = mover.request({{"type", "move"}, {"game_id", game_id}, {"move", moves[i]}});
     ASSERT_EQ(state["type"], "state") << state;
     EXPECT_EQ(other.receive_type("state")["moves"], state["moves"]);
@@ -197,7 +196,7 @@ TEST(Server, ResumeWithTheTokenAfterADisconnect) {
   auto server = start(test_options());
   std::string token, player, game_id;
   {
-    TestClient client(server->port());
+    WsClient client(server->port());
     const json welcome = hello(client, "alice");
     token = welcome["token"];
     player = welcome["player"];
@@ -206,7 +205,7 @@ TEST(Server, ResumeWithTheTokenAfterADisconnect) {
     client.request({{"type", "move"}, {"game_id", game_id}, {"move", "4"}});
     client.receive_type("state");  // the AI's reply
   }                                // the connection drops without a close frame
-  TestClient client(server->port());
+  WsClient client(server->port());
   const json bad = client.request({{"type", "hello"}, {"protocol", 1}, {"token", "0000"}});
   EXPECT_EQ(bad["code"], "unauthorized");
   const json welcome = client.request({{"type", "hello"}, {"protocol", 1}, {"token", token}});
@@ -237,7 +236,7 @@ TEST(Server, NewGameIdsExceedEveryIdOnFileWhateverTheClock) {
     (*store)->finish_game(ahead, "draw", -1, "");
   }
   auto server = start(test_options(db));
-  TestClient client(server->port());
+  WsClient client(server->port());
   hello(client, "later");
   std::string previous = ahead;
   for (int i = 0; i < 3; ++i) {
@@ -259,7 +258,7 @@ TEST(Server, AGameSurvivesAServerRestart) {
   json state;
   {
     auto server = start(options);
-    TestClient client(server->port());
+    WsClient client(server->port());
     token = hello(client, "alice")["token"];
     const json started = client.request({{"type", "new_game"}, {"game", "tictactoe"}});
     game_id = started["game_id"];
@@ -273,7 +272,7 @@ TEST(Server, AGameSurvivesAServerRestart) {
     EXPECT_EQ(close.reason, "service restart");
   }
   auto server = start(options);
-  TestClient client(server->port());
+  WsClient client(server->port());
   const json welcome = client.request({{"type", "hello"}, {"protocol", 1}, {"token", token}});
   ASSERT_EQ(welcome["type"], "welcome") << welcome;
   const json resumed = client.receive_type("game_started");
@@ -287,7 +286,7 @@ TEST(Server, AGameSurvivesAServerRestart) {
   server->stop();
   // The finished game is no longer restored.
   auto again = start(options);
-  TestClient late(again->port());
+  WsClient late(again->port());
   late.request({{"type", "hello"}, {"protocol", 1}, {"token", token}});
   const json list = late.request({{"type", "list_games"}});
   EXPECT_TRUE(list["games"].empty()) << list;
@@ -300,7 +299,7 @@ class ErrorCodes : public ::testing::Test {
     ServerOptions options = test_options();
     options.max_games_per_connection = 2;
     server_ = start(options);
-    client_ = std::make_unique<TestClient>(server_->port());
+    client_ = std::make_unique<WsClient>(server_->port());
   }
 
   void expect_error(const json& request, const std::string& code) {
@@ -338,7 +337,7 @@ class ErrorCodes : public ::testing::Test {
   }
 
   std::unique_ptr<Server> server_;
-  std::unique_ptr<TestClient> client_;
+  std::unique_ptr<WsClient> client_;
   bool said_hello_ = false;
   std::string game_id_;
   json state_;
@@ -379,14 +378,14 @@ TEST_F(ErrorCodes, EachIsReportedAndTheConnectionStaysUsable) {
   const std::string human_game = open["game_id"];
   expect_error({{"type", "move"}, {"game_id", human_game}, {"move", "4"}}, "not_your_turn");
   expect_error({{"type", "join"}, {"game_id", human_game}}, "game_full");  // own game
-  TestClient other(server_->port());
+  WsClient other(server_->port());
   hello(other, "mallory");
   EXPECT_EQ(other.request({{"type", "join"}, {"game_id", human_game}})["type"], "game_started");
   expect_error({{"type", "move"}, {"game_id", human_game}, {"move", "4"}}, "not_your_turn");
   // A spectator (or any non-player) cannot move.
   const json refused = other.request({{"type", "move"}, {"game_id", game_id_}, {"move", "8"}});
   EXPECT_EQ(refused["code"], "unauthorized") << refused;
-  TestClient third(server_->port());
+  WsClient third(server_->port());
   hello(third, "trent");
   EXPECT_EQ(third.request({{"type", "join"}, {"game_id", human_game}})["code"], "game_full");
 
@@ -403,7 +402,7 @@ TEST(Limits, AFrameOverTheSizeLimitGetsTooLargeAndACloseFrame) {
   ServerOptions options = test_options();
   options.max_frame_bytes = 1024;
   auto server = start(options);
-  TestClient client(server->port());
+  WsClient client(server->port());
   const std::string token = hello(client, "big")["token"];
   // Just under the limit is served (an error for the unknown type, not a close).
   json padded = {{"type", "noop"}, {"pad", std::string(900, 'x')}};
@@ -414,7 +413,7 @@ TEST(Limits, AFrameOverTheSizeLimitGetsTooLargeAndACloseFrame) {
   EXPECT_EQ(error["code"], "too_large") << error;
   EXPECT_EQ(client.wait_close().code, 1009);  // message too big
   // The player is not lost: a new connection resumes it and plays.
-  TestClient again(server->port());
+  WsClient again(server->port());
   EXPECT_EQ(again.request({{"type", "hello"}, {"protocol", 1}, {"token", token}})["type"],
             "welcome");
   const json started = again.request({{"type", "new_game"}, {"game", "tictactoe"}});
@@ -429,7 +428,7 @@ TEST(Limits, RateLimitRefusesThenAFloodCloses) {
   options.max_messages_per_second = 20;
   auto server = start(options);
   {
-    TestClient client(server->port());
+    WsClient client(server->port());
     hello(client, "fast");
     const json started = client.request({{"type", "new_game"}, {"game", "tictactoe"}});
     // 25 requests at once: the burst of 20 (less the two above) is served, then refusals.
@@ -451,7 +450,7 @@ TEST(Limits, RateLimitRefusesThenAFloodCloses) {
                               {"move", started["state"]["legal_moves"][0]}})["type"],
               "state");
   }
-  TestClient flooder(server->port());
+  WsClient flooder(server->port());
   for (int i = 0; i < 100; ++i) flooder.send({{"type", "list_games"}});
   EXPECT_EQ(flooder.wait_close().code, 1008);  // policy violation
 }
@@ -460,7 +459,7 @@ TEST(Limits, AClientThatDoesNotReadIsDroppedAndTheServerGoesOn) {
   ServerOptions options = test_options();
   options.max_messages_per_second = 1000000;
   auto server = start(options);
-  TestClient hoarder(server->port());
+  WsClient hoarder(server->port());
   hello(hoarder, "hoarder");
   for (int i = 0; i < 16; ++i) {  // open games make each game_list reply about 1.6 KB
     hoarder.request({{"type", "new_game"}, {"game", "tictactoe"}, {"opponent", "human"}});
@@ -480,14 +479,14 @@ TEST(Limits, AClientThatDoesNotReadIsDroppedAndTheServerGoesOn) {
   // (The health request's own connection is the one left.)
   int connections = -1;
   for (int attempt = 0; attempt < 100; ++attempt) {
-    const auto health = json::parse(testing::http_get(server->port(), "/healthz").body);
+    const auto health = json::parse(http_get(server->port(), "/healthz").body);
     connections = health["connections"].get<int>();
     if (connections <= 1) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   EXPECT_EQ(connections, 1) << "the server kept the client that does not read";
   // And goes on serving.
-  TestClient next(server->port());
+  WsClient next(server->port());
   hello(next, "next");
 }
 
@@ -495,10 +494,10 @@ TEST(Limits, ConnectionsBeyondTheLimitAreRefused) {
   ServerOptions options = test_options();
   options.max_connections = 3;
   auto server = start(options);
-  std::vector<std::unique_ptr<TestClient>> clients;
-  for (int i = 0; i < 3; ++i) clients.push_back(std::make_unique<TestClient>(server->port()));
+  std::vector<std::unique_ptr<WsClient>> clients;
+  for (int i = 0; i < 3; ++i) clients.push_back(std::make_unique<WsClient>(server->port()));
   try {
-    TestClient fourth(server->port());
+    WsClient fourth(server->port());
     ADD_FAILURE() << "a fourth connection was accepted";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("503"), std::string::npos) << e.what();
@@ -509,7 +508,7 @@ TEST(Limits, ConnectionsBeyondTheLimitAreRefused) {
   // The slot frees once the server has seen the close.
   for (int attempt = 0;; ++attempt) {
     try {
-      TestClient again(server->port());
+      WsClient again(server->port());
       hello(again, "later");
       break;
     } catch (const std::runtime_error&) {
@@ -523,7 +522,7 @@ TEST(Limits, GamesPerConnection) {
   ServerOptions options = test_options();
   options.max_games_per_connection = 2;
   auto server = start(options);
-  TestClient client(server->port());
+  WsClient client(server->port());
   hello(client, "busy");
   const json first = client.request({{"type", "new_game"}, {"game", "tictactoe"}});
   client.request({{"type", "new_game"}, {"game", "tictactoe"}, {"opponent", "human"}});
@@ -540,7 +539,7 @@ TEST(Server, AnAiSearchDoesNotHoldUpTheIoThread) {
   options.threads = 1;
   options.ai_movetime = 0.6;
   auto server = start(options);
-  TestClient client(server->port());
+  WsClient client(server->port());
   hello(client, "patient");
   const json started = client.request(
       {{"type", "new_game"}, {"game", "checkers"}, {"opponent", "ai"}, {"side", "first"}});
@@ -561,7 +560,7 @@ TEST(Server, AnAiSearchDoesNotHoldUpTheIoThread) {
   EXPECT_EQ(reply["to_move"], 0);
 }
 
-TEST(TestClientDeadline, AServerThatNeverAnswersFailsTheTestInsteadOfHangingIt) {
+TEST(WsClientDeadline, AServerThatNeverAnswersFailsTheTestInsteadOfHangingIt) {
   // A listening socket that completes TCP connections (the kernel does) but
   // never answers the WebSocket upgrade: the client must give up at its deadline.
   boost::asio::io_context io;
@@ -570,7 +569,7 @@ TEST(TestClientDeadline, AServerThatNeverAnswersFailsTheTestInsteadOfHangingIt) 
   const auto port = silent.local_endpoint().port();
   const auto start = std::chrono::steady_clock::now();
   try {
-    TestClient client(port, 0.3);
+    WsClient client(port, 0.3);
     ADD_FAILURE() << "the handshake succeeded against a silent socket";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("handshake"), std::string::npos) << e.what();
@@ -583,27 +582,27 @@ TEST(TestClientDeadline, AServerThatNeverAnswersFailsTheTestInsteadOfHangingIt) 
 
 TEST(Http, ServesTheWebClientHealthAndGames) {
   auto server = start(test_options());
-  const auto index = testing::http_get(server->port(), "/");
+  const auto index = http_get(server->port(), "/");
   EXPECT_EQ(index.status, 200);
   EXPECT_EQ(index.content_type, "text/html; charset=utf-8");
   EXPECT_NE(index.body.find("<html"), std::string::npos);
-  const auto script = testing::http_get(server->port(), "/js/app.js");
+  const auto script = http_get(server->port(), "/js/app.js");
   EXPECT_EQ(script.status, 200);
   EXPECT_EQ(script.content_type, "text/javascript; charset=utf-8");
-  EXPECT_EQ(testing::http_get(server->port(), "/../server/server.cc").status, 400);
-  EXPECT_EQ(testing::http_get(server->port(), "/js/../../README.md").status, 400);
-  EXPECT_EQ(testing::http_get(server->port(), "/missing.html").status, 404);
-  const auto health = testing::http_get(server->port(), "/healthz");
+  EXPECT_EQ(http_get(server->port(), "/../server/server.cc").status, 400);
+  EXPECT_EQ(http_get(server->port(), "/js/../../README.md").status, 400);
+  EXPECT_EQ(http_get(server->port(), "/missing.html").status, 404);
+  const auto health = http_get(server->port(), "/healthz");
   EXPECT_EQ(health.status, 200);
   EXPECT_EQ(json::parse(health.body)["status"], "ok");
-  const auto games = json::parse(testing::http_get(server->port(), "/api/games").body);
+  const auto games = json::parse(http_get(server->port(), "/api/games").body);
   EXPECT_EQ(games["games"][0]["name"], "tictactoe");
   EXPECT_TRUE(games["active"].is_array());
 }
 
 TEST(Analyze, GivesAValueForEveryLegalMove) {
   auto server = start(test_options());
-  TestClient client(server->port());
+  WsClient client(server->port());
   // X to move can win at once in cell 2: its value is the best, +1.
   const json analysis =
       client.request({{"type", "analyze"}, {"game", "tictactoe"}, {"position", "XX./OO./..."}});

@@ -1,24 +1,17 @@
-// `tabula play`: a game in the terminal against an agent. Bad input gets a message
-// and a new prompt; end of input ends the game quietly.
+// `tabula play`: a game in the terminal against an agent, or (--server) against
+// the AI or a person on a running `tabula serve`. Bad input gets a message and a
+// new prompt; end of input ends the game quietly.
 #include <iostream>
 #include <memory>
 #include <string>
 
 #include "clients/cli/commands.h"
 #include "clients/cli/common.h"
+#include "clients/cli/remote_play.h"
 #include "engine/agent.h"
 
 namespace tabula::cli {
-namespace {
-
-std::string trim(const std::string& text) {
-  const auto first = text.find_first_not_of(" \t\r\n");
-  if (first == std::string::npos) return "";
-  const auto last = text.find_last_not_of(" \t\r\n");
-  return text.substr(first, last - first + 1);
-}
-
-}  // namespace
+namespace {}  // namespace
 
 void add_play_command(CLI::App& app) {
   struct Options {
@@ -28,6 +21,7 @@ void add_play_command(CLI::App& app) {
     std::string side = "first";
     std::uint64_t seed = 0;
     AgentOptions agent;
+    RemotePlayOptions remote;
   };
   auto options = std::make_shared<Options>();
   options->agent.db_path = "data/tabula.db";
@@ -40,8 +34,23 @@ void add_play_command(CLI::App& app) {
   command->add_option("--db", options->agent.db_path, "Database with learned models");
   command->add_option("--depth", options->agent.depth, "Search depth limit of a search opponent");
   command->add_option("--movetime", options->agent.movetime, "Search time limit (seconds)");
+  command->add_option("--server", options->remote.server,
+                      "Play on a running server instead: ws://HOST:PORT/ws");
+  command
+      ->add_option("--opponent", options->remote.opponent,
+                   "With --server: ai, or human (leaves the seat for someone to --join)")
+      ->check(CLI::IsMember({"ai", "human"}));
+  command->add_option("--join", options->remote.join,
+                      "With --server: take the open seat of this game id");
+  command->add_option("--model", options->remote.model, "With --server: the AI's model");
+  command->add_option("--name", options->remote.name, "With --server: your name there");
   command->callback([options] {
     auto game = require_game(options->game, options->params);
+    if (!options->remote.server.empty()) {
+      options->remote.side = options->side;
+      play_remote(*game, options->remote);
+      return;
+    }
     auto agent = make_agent(*game, options->vs, options->agent);
     if (!agent) throw UsageError(agent.error());
     Rng rng(options->seed);

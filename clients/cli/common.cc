@@ -20,6 +20,13 @@ void add_game_options(CLI::App& command, std::string& game, std::vector<std::str
   command.add_option("--param", params, "Game parameter NAME=VALUE (repeatable)");
 }
 
+std::string trim(const std::string& text) {
+  const auto first = text.find_first_not_of(" \t\r\n");
+  if (first == std::string::npos) return "";
+  const auto last = text.find_last_not_of(" \t\r\n");
+  return text.substr(first, last - first + 1);
+}
+
 bool stdout_is_terminal() {
   return isatty(STDOUT_FILENO) == 1;
 }

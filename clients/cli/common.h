@@ -29,6 +29,9 @@ std::unique_ptr<DynGame> require_game(const std::string& name,
 // Adds the `--game` option (required) and the repeatable `--param NAME=VALUE`.
 void add_game_options(CLI::App& command, std::string& game, std::vector<std::string>& params);
 
+// `text` without leading and trailing spaces, tabs and line ends (typed input).
+std::string trim(const std::string& text);
+
 // True when standard output is a terminal (progress bars, prompts).
 bool stdout_is_terminal();
 

@@ -1,4 +1,4 @@
-#include "server/test_client.h"
+#include "server/ws_client.h"
 
 #include <boost/asio/connect.hpp>
 #include <boost/asio/ip/tcp.hpp>
@@ -8,7 +8,7 @@
 #include <chrono>
 #include <stdexcept>
 
-namespace tabula::server::testing {
+namespace tabula::server {
 
 namespace beast = boost::beast;
 namespace http = beast::http;
@@ -22,7 +22,7 @@ namespace {
 using Duration = std::chrono::steady_clock::duration;
 
 // Runs one asynchronous operation on `io` until it completes or `timeout`
-// passes; then the stream closes and the operation fails with beast's timeout
+// passes (zero: no deadline); then the stream closes and the operation fails with beast's timeout
 // error. (SO_RCVTIMEO cannot give a deadline here: Asio's synchronous reads
 // poll again when the socket reports EAGAIN, so a stalled read would hang.)
 template <class Op>
@@ -30,7 +30,11 @@ beast::error_code run_with_deadline(net::io_context& io, beast::tcp_stream& stre
                                     Duration timeout, Op&& op) {
   beast::error_code result;
   bool done = false;
-  stream.expires_after(timeout);
+  if (timeout == Duration::zero()) {
+    stream.expires_never();
+  } else {
+    stream.expires_after(timeout);
+  }
   op([&](beast::error_code ec, auto&&...) {
     result = ec;
     done = true;
@@ -47,7 +51,7 @@ Duration to_duration(double seconds) {
 
 }  // namespace
 
-struct TestClient::Impl {
+struct WsClient::Impl {
   net::io_context io;
   websocket::stream<beast::tcp_stream> ws{io};
   beast::flat_buffer buffer;
@@ -59,47 +63,57 @@ struct TestClient::Impl {
   }
 };
 
-TestClient::TestClient(unsigned short port, double timeout_seconds)
+WsClient::WsClient(unsigned short port, double timeout_seconds)
+    : WsClient("127.0.0.1", port, "/ws", timeout_seconds) {}
+
+WsClient::WsClient(const std::string& host, unsigned short port, const std::string& path,
+                   double timeout_seconds)
     : impl_(std::make_unique<Impl>()) {
   impl_->timeout = to_duration(timeout_seconds);
-  const tcp::endpoint endpoint{net::ip::make_address("127.0.0.1"), port};
-  auto ec =
-      impl_->run([&](auto handler) { impl_->ws.next_layer().async_connect(endpoint, handler); });
-  if (ec) throw std::runtime_error("connect to port " + std::to_string(port) + ": " + ec.message());
+  const std::string where = host + ":" + std::to_string(port);
+  tcp::resolver resolver(impl_->io);
+  beast::error_code ec;
+  const auto endpoints = resolver.resolve(host, std::to_string(port), ec);
+  if (ec) throw std::runtime_error("cannot resolve " + host + ": " + ec.message());
+  ec = impl_->run([&](auto handler) { impl_->ws.next_layer().async_connect(endpoints, handler); });
+  if (ec) throw std::runtime_error("connect to " + where + ": " + ec.message());
   websocket::response_type response;
-  ec = impl_->run([&](auto handler) {
-    impl_->ws.async_handshake(response, "127.0.0.1:" + std::to_string(port), "/ws", handler);
-  });
+  ec = impl_->run([&](auto handler) { impl_->ws.async_handshake(response, where, path, handler); });
   if (ec) {
-    throw std::runtime_error("websocket handshake failed: " + ec.message() + " (HTTP " +
+    throw std::runtime_error("websocket handshake with " + where + path +
+                             " failed: " + ec.message() + " (HTTP " +
                              std::to_string(response.result_int()) + ")");
   }
   impl_->ws.read_message_max(0);
 }
 
-TestClient::~TestClient() {
+void WsClient::set_timeout(double seconds) {
+  impl_->timeout = to_duration(seconds);
+}
+
+WsClient::~WsClient() {
   impl_->ws.next_layer().close();
 }
 
-void TestClient::send(const json& message) {
+void WsClient::send(const json& message) {
   send_text(message.dump());
 }
 
-void TestClient::send_text(const std::string& text) {
+void WsClient::send_text(const std::string& text) {
   impl_->ws.text(true);
   const auto ec =
       impl_->run([&](auto handler) { impl_->ws.async_write(net::buffer(text), handler); });
   if (ec) throw std::runtime_error("send: " + ec.message());
 }
 
-json TestClient::receive() {
+json WsClient::receive() {
   impl_->buffer.clear();
   const auto ec = impl_->run([&](auto handler) { impl_->ws.async_read(impl_->buffer, handler); });
   if (ec) throw std::runtime_error("receive: " + ec.message());
   return json::parse(beast::buffers_to_string(impl_->buffer.data()));
 }
 
-json TestClient::receive_type(const std::string& type) {
+json WsClient::receive_type(const std::string& type) {
   for (int skipped = 0; skipped < 1000; ++skipped) {
     json message = receive();
     if (message.value("type", "") == type) return message;
@@ -107,7 +121,7 @@ json TestClient::receive_type(const std::string& type) {
   throw std::runtime_error("no " + type + " message in 1000 frames");
 }
 
-json TestClient::request(json message) {
+json WsClient::request(json message) {
   const int id = next_id_++;
   message["id"] = id;
   send(message);
@@ -118,11 +132,11 @@ json TestClient::request(json message) {
   throw std::runtime_error("no reply to " + message.dump());
 }
 
-void TestClient::set_receive_buffer(int bytes) {
+void WsClient::set_receive_buffer(int bytes) {
   impl_->ws.next_layer().socket().set_option(net::socket_base::receive_buffer_size(bytes));
 }
 
-CloseInfo TestClient::wait_close() {
+CloseInfo WsClient::wait_close() {
   for (int frames = 0; frames < 100000; ++frames) {
     impl_->buffer.clear();
     const auto ec = impl_->run([&](auto handler) { impl_->ws.async_read(impl_->buffer, handler); });
@@ -140,7 +154,7 @@ CloseInfo TestClient::wait_close() {
   throw std::runtime_error("wait_close: the server kept sending");
 }
 
-void TestClient::close() {
+void WsClient::close() {
   impl_->run([&](auto handler) { impl_->ws.async_close(websocket::close_code::normal, handler); });
 }
 
@@ -168,4 +182,4 @@ HttpReply http_get(unsigned short port, const std::string& target) {
           response.body()};
 }
 
-}  // namespace tabula::server::testing
+}  // namespace tabula::server

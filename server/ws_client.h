@@ -1,27 +1,32 @@
-// A blocking WebSocket client for the server's end-to-end tests (Beast): connect
-// to a loopback port, send JSON, read JSON with a timeout. Failures throw, so a
-// test that does not get the frame it expects fails with the reason.
+// A blocking WebSocket client of protocol v1 (Beast): connect, send JSON, read
+// JSON, each step with a deadline. The terminal client (`tabula play --server`)
+// and the server's end-to-end tests use it. Failures throw std::runtime_error
+// with the reason, so a test that does not get the frame it expects fails
+// saying why.
 #pragma once
 
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 
-namespace tabula::server::testing {
+namespace tabula::server {
 
 struct CloseInfo {
   int code = 0;
   std::string reason;
 };
 
-class TestClient {
+class WsClient {
  public:
   // Connects and upgrades to ws://127.0.0.1:port/ws; throws on failure (the
   // message includes the HTTP status of a refused upgrade).
-  explicit TestClient(unsigned short port, double timeout_seconds = 10);
-  ~TestClient();
-  TestClient(const TestClient&) = delete;
-  TestClient& operator=(const TestClient&) = delete;
+  explicit WsClient(unsigned short port, double timeout_seconds = 10);
+  // The same for ws://host:port/path (host: a name or an address).
+  WsClient(const std::string& host, unsigned short port, const std::string& path,
+           double timeout_seconds = 10);
+  ~WsClient();
+  WsClient(const WsClient&) = delete;
+  WsClient& operator=(const WsClient&) = delete;
 
   void send(const nlohmann::json& message);
   void send_text(const std::string& text);
@@ -31,6 +36,8 @@ class TestClient {
   nlohmann::json receive_type(const std::string& type);
   // Sends `message` with an id and reads frames until the reply with that id.
   nlohmann::json request(nlohmann::json message);
+  // The deadline of each later operation; 0 waits without one (for a human).
+  void set_timeout(double seconds);
   // Shrinks the socket's receive buffer (SO_RCVBUF), to play a client that
   // reads slowly or not at all without the kernel absorbing megabytes.
   void set_receive_buffer(int bytes);
@@ -52,4 +59,4 @@ struct HttpReply {
 };
 HttpReply http_get(unsigned short port, const std::string& target);
 
-}  // namespace tabula::server::testing
+}  // namespace tabula::server
