@@ -38,19 +38,29 @@ TEST(Cli, SolveJsonReportsTheDrawAndEveryPosition) {
 }
 
 TEST(Cli, BadUsageExitsTwoWithOneLine) {
-  for (const auto& args :
-       std::vector<std::vector<std::string>>{{"solve", "--game", "chess"},
-                                             {"solve"},
-                                             {"frobnicate"},
-                                             {"solve", "--game", "tictactoe", "--bogus"},
-                                             {"play", "--game", "tictactoe", "--vs", "nobody"},
-                                             {"solve", "--game", "tictactoe", "--param", "size"}}) {
+  for (const auto& args : std::vector<std::vector<std::string>>{
+           {"solve", "--game", "chess"},
+           {"solve"},
+           {"frobnicate"},
+           {"solve", "--game", "tictactoe", "--bogus"},
+           {"play", "--game", "tictactoe", "--vs", "nobody"},
+           {"play", "--game", "tictactoe", "--server", "http://x"},
+           {"play", "--game", "tictactoe", "--server", "ws://127.0.0.1:99999/ws"},
+           {"solve", "--game", "tictactoe", "--param", "size"}}) {
     const auto r = tabula(args);
     EXPECT_EQ(r.exit_code, 2) << args[0];
     EXPECT_TRUE(r.out.empty());
     ASSERT_FALSE(r.err.empty());
     EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << r.err;  // exactly one line
   }
+}
+
+TEST(Cli, PlayOnAServerThatIsNotThereIsOneLineAndExitOne) {
+  // Port 1 on loopback: nothing listens there, the connection is refused.
+  const auto r = tabula({"play", "--game", "tictactoe", "--server", "ws://127.0.0.1:1/ws"});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("ws://127.0.0.1:1/ws"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << r.err;
 }
 
 TEST(Cli, PerftCountsEveryTicTacToeGame) {
