@@ -3,6 +3,7 @@
 #include <chrono>
 #include <iostream>
 #include <map>
+#include <vector>
 
 #include "engine/store.h"
 
@@ -41,19 +42,9 @@ CREATE TABLE IF NOT EXISTS game_moves (
 )sql";
 
 // Files written before the tables above kept game_moves as a rowid table and
-// indexed every game by status; rebuilt once, in one transaction, on open.
-constexpr const char* kMigrateMoves = R"sql(
-CREATE TABLE game_moves_rebuilt (
-  game_id TEXT NOT NULL REFERENCES games(id),
-  ply INTEGER NOT NULL,
-  move TEXT NOT NULL,
-  PRIMARY KEY (game_id, ply)
-) WITHOUT ROWID;
-INSERT INTO game_moves_rebuilt SELECT game_id, ply, move FROM game_moves;
-DROP TABLE game_moves;
-ALTER TABLE game_moves_rebuilt RENAME TO game_moves;
-)sql";
-
+// indexed every game by status. On open, in one transaction, the old table is
+// set aside, kSchema creates the new one (the one definition of it), and the
+// moves are copied across.
 Result<bool> migrate(sql::Database& db) {
   bool old_moves = false;
   {
@@ -64,16 +55,19 @@ Result<bool> migrate(sql::Database& db) {
     if (!row) return make_error(row.error());
     old_moves = *row && std::string((*statement)->column_text(0)).find("WITHOUT ROWID") ==
                             std::string::npos;
-  }  // finalized: a table with a live statement cannot be dropped
+  }  // finalized: a table with a live statement cannot be renamed
   auto transaction = sql::Transaction::begin(db);
   if (!transaction) return make_error(transaction.error());
-  if (auto dropped = db.exec("DROP INDEX IF EXISTS games_by_status"); !dropped) {
-    return make_error(dropped.error());
-  }
+  std::vector<const char*> steps = {"DROP INDEX IF EXISTS games_by_status", kSchema};
   if (old_moves) {
-    if (auto rebuilt = db.exec(kMigrateMoves); !rebuilt) return make_error(rebuilt.error());
+    steps.insert(steps.begin(), "ALTER TABLE game_moves RENAME TO game_moves_old");
+    steps.push_back(
+        "INSERT INTO game_moves SELECT game_id, ply, move FROM game_moves_old; "
+        "DROP TABLE game_moves_old");
   }
-  if (auto ok = db.exec(kSchema); !ok) return make_error(ok.error());
+  for (const char* step : steps) {
+    if (auto done = db.exec(step); !done) return make_error(done.error());
+  }
   if (auto committed = (*transaction)->commit(); !committed) return make_error(committed.error());
   return true;
 }

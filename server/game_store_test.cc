@@ -124,6 +124,7 @@ TEST_F(GameStoreTest, AFileFromBeforeWithoutRowidIsMigratedWithItsMoves) {
                 .find("WITHOUT ROWID"),
             std::string::npos);
   EXPECT_EQ(raw_sql(path_, "SELECT name FROM sqlite_master WHERE name = 'games_by_status'"), "");
+  EXPECT_EQ(raw_sql(path_, "SELECT name FROM sqlite_master WHERE name LIKE 'game_moves_%'"), "");
   EXPECT_EQ(raw_sql(path_, "SELECT name FROM sqlite_master WHERE name = 'games_ongoing'"),
             "games_ongoing");
   EXPECT_EQ(raw_sql(path_, "PRAGMA integrity_check"), "ok");
