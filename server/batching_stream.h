@@ -125,6 +125,8 @@ class BatchingStream {
     std::function<void()> on_drained;
   };
 
+  static constexpr std::size_t kKeptCapacity = 16 * 1024;
+
   bool drained() const { return state_->failed || (!state_->writing && state_->pending.empty()); }
 
   void schedule_flush() {
@@ -146,6 +148,11 @@ class BatchingStream {
                              [keep = state_](boost::beast::error_code ec, std::size_t) {
                                keep->writing = false;
                                keep->in_flight.clear();
+                               // A rare big write (a long game list) should not
+                               // pin its buffer to an idle connection.
+                               if (keep->in_flight.capacity() > kKeptCapacity) {
+                                 std::string().swap(keep->in_flight);
+                               }
                                if (ec) {
                                  keep->failed = true;
                                  keep->error = ec;
