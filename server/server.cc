@@ -119,6 +119,7 @@ void Server::stop() {
     if (s.store->write_failures() > 0) log_line("some game records could not be written");
   }
   log_line("stopped");
+  flush_log();
 }
 
 void Server::run_until_signal() {
