@@ -6,7 +6,8 @@
 // the move -> state round trip (p50/p99). By default each connection moves as
 // soon as it is answered (a closed loop: the round trip is then connections /
 // throughput); --rate R paces each connection to R moves per second, so the
-// latency is measured at a given offered load.
+// latency is measured at a given offered load. --trace FILE writes each
+// measured move's send time and round trip, to see the latency over time.
 //
 //   build/bench/server_load --tabula build/tabula --connections 1000 --seconds 10
 //   build/bench/server_load --tabula build/tabula --connections 1000 --seconds 10 --rate 10
@@ -28,14 +29,17 @@
 #include <boost/asio/steady_timer.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/websocket.hpp>
+#include <charconv>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <iterator>
 #include <memory>
+#include <queue>
 #include <random>
 #include <sstream>
 #include <string>
@@ -57,6 +61,7 @@ struct Options {
   int server_threads = 1;
   double rate = 0;      // moves per second per connection; 0: as fast as answered
   bool persist = true;  // --no-db: the server keeps nothing (to see what SQLite costs)
+  std::string trace;    // --trace FILE: each measured move's send time and round trip
 };
 
 struct Totals {
@@ -64,6 +69,7 @@ struct Totals {
   std::int64_t games = 0;
   std::int64_t errors = 0;
   std::vector<double> latencies_us;
+  std::vector<Clock::time_point> sent_at;
   int connected = 0, idle_ready = 0;
   bool playing = false, stop = false;
 };
@@ -74,10 +80,56 @@ std::string_view after(std::string_view frame, std::string_view key) {
   return at == std::string_view::npos ? std::string_view{} : frame.substr(at + key.size());
 }
 
+// Sends the paced moves of every connection from one timer: a timer per
+// connection costs this client a timer update and a wake-up per move (20,000 a
+// second), on the two cores it shares with the server it measures. The timer
+// wakes at most once per kTick and sends every move then due, so a move may go
+// up to kTick after its slot; its round trip is timed from when it goes.
+class Pacer {
+ public:
+  static constexpr auto kTick = std::chrono::microseconds(500);
+
+  explicit Pacer(net::io_context& io) : timer_(io) {}
+
+  void at(Clock::time_point when, std::function<void()> send) {
+    due_.push({when, std::move(send)});
+    if (!armed_ || when < armed_for_) arm();
+  }
+
+ private:
+  struct Due {
+    Clock::time_point when;
+    std::function<void()> send;
+    bool operator>(const Due& other) const { return when > other.when; }
+  };
+
+  void arm() {
+    armed_ = true;
+    armed_for_ = std::max(due_.top().when, last_wake_ + kTick);
+    timer_.expires_at(armed_for_);
+    timer_.async_wait([this](beast::error_code ec) {
+      if (ec) return;  // re-armed earlier, or stopped
+      armed_ = false;
+      last_wake_ = Clock::now();
+      while (!due_.empty() && due_.top().when <= last_wake_) {
+        auto send = std::move(const_cast<Due&>(due_.top()).send);
+        due_.pop();
+        send();
+      }
+      if (!due_.empty()) arm();
+    });
+  }
+
+  net::steady_timer timer_;
+  std::priority_queue<Due, std::vector<Due>, std::greater<>> due_;
+  bool armed_ = false;
+  Clock::time_point armed_for_{}, last_wake_{};
+};
+
 class Player : public std::enable_shared_from_this<Player> {
  public:
-  Player(net::io_context& io, Totals& totals, unsigned short port, double rate)
-      : ws_(io), pace_(io), totals_(totals), port_(port) {
+  Player(net::io_context& io, Pacer& pacer, Totals& totals, unsigned short port, double rate)
+      : ws_(io), pacer_(pacer), totals_(totals), port_(port) {
     if (rate > 0) {
       interval_ =
           std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1 / rate));
@@ -99,16 +151,16 @@ class Player : public std::enable_shared_from_this<Player> {
         });
   }
 
-  // Called once every connection is idle and measured. Paced connections start
-  // at a random point of their first interval: started together they would
-  // stay in step and hit the server in bursts of every connection at once,
-  // which is a test of the burst, not of the offered load.
+  // Called once every connection is idle and measured. A paced connection
+  // moves on a fixed schedule of slots, one per 1/rate from a random phase:
+  // started together, connections would hit the server in bursts of every
+  // connection at once; and a schedule taken from each actual send would let
+  // one stall of this client shift every delayed connection to the same
+  // moment, so that they stay bunched from then on.
   void play(double phase) {
     if (interval_.count() == 0) return new_game();
-    pace_.expires_after(std::chrono::duration_cast<Clock::duration>(interval_ * phase));
-    pace_.async_wait([self = shared_from_this()](beast::error_code ec) {
-      if (!ec) self->new_game();
-    });
+    next_slot_ = Clock::now() + std::chrono::duration_cast<Clock::duration>(interval_ * phase);
+    new_game();
   }
 
  private:
@@ -135,7 +187,8 @@ class Player : public std::enable_shared_from_this<Player> {
         if (!self->totals_.stop) self->fail("read", ec);
         return;
       }
-      self->on_frame(beast::buffers_to_string(self->buffer_.data()));
+      const auto data = self->buffer_.cdata();  // a flat_buffer is one piece
+      self->on_frame({static_cast<const char*>(data.data()), data.size()});
       self->buffer_.consume(self->buffer_.size());
       self->read();
     });
@@ -146,67 +199,76 @@ class Player : public std::enable_shared_from_this<Player> {
     send(R"({"type":"new_game","game":"tictactoe","opponent":"ai","side":"first"})");
   }
 
-  void on_frame(const std::string& frame) {
-    const std::string_view text = frame;
-    if (text.find(R"("type":"welcome")") != std::string_view::npos) {
+  // Keys are searched without their opening quote: a frame is mostly quotes,
+  // and a search stops to compare at every occurrence of the key's first byte.
+  void on_frame(std::string_view text) {
+    const auto type = after(text, R"(type":")");
+    if (type.starts_with("welcome")) {
       ++totals_.idle_ready;
       return;
     }
-    if (text.find(R"("type":"error")") != std::string_view::npos) {
-      if (totals_.errors++ < 5) std::cerr << "server_load: " << frame << "\n";
+    if (type.starts_with("error")) {
+      if (totals_.errors++ < 5) std::cerr << "server_load: " << text << "\n";
       return;
     }
-    if (text.find(R"("type":"game_started")") != std::string_view::npos) {
-      const auto id = after(text, R"("game_id":")");
+    if (type.starts_with("game_started")) {
+      const auto id = after(text, R"(game_id":")");
       game_id_ = std::string(id.substr(0, id.find('"')));
     }
-    // A state (alone or inside game_started).
-    if (!after(text, R"("id":)").empty() && waiting_) {
-      const auto reply_id = std::atoi(std::string(after(text, R"("id":)").substr(0, 12)).c_str());
+    // A state (alone or inside game_started). A reply's id is its last field.
+    const auto id_at = text.rfind(R"("id":)");
+    if (id_at != std::string_view::npos && waiting_) {
+      int reply_id = -1;
+      std::from_chars(text.data() + id_at + 5, text.data() + text.size(), reply_id);
       if (reply_id == move_id_) {
         waiting_ = false;
         ++totals_.moves;
         if (totals_.playing) {
           totals_.latencies_us.push_back(
               std::chrono::duration<double, std::micro>(Clock::now() - sent_).count());
+          totals_.sent_at.push_back(sent_);
         }
       }
     }
-    if (text.find(R"("status":"ongoing")") == std::string_view::npos) {
-      if (text.find(R"("status":)") != std::string_view::npos) {
+    const auto status = after(text, R"(status":")");
+    if (!status.starts_with("ongoing")) {
+      if (!status.empty()) {
         ++totals_.games;
         new_game();
       }
       return;
     }
-    if (waiting_ || after(text, R"("to_move":)").substr(0, 1) != "0") return;
-    const auto legal = after(text, R"("legal_moves":[")");
+    if (waiting_ || !after(text, R"(to_move":)").starts_with("0")) return;
+    const auto legal = after(text, R"(legal_moves":[")");
     if (legal.empty()) return;
     move_id_ = ++next_id_;
     waiting_ = true;
     std::string move = R"({"type":"move","game_id":")" + game_id_ + R"(","move":")" +
                        std::string(1, legal[0]) + R"(","id":)" + std::to_string(move_id_) + "}";
-    // Paced: the next move no sooner than 1/rate after the previous one.
-    const auto due = last_move_ + interval_;
-    if (interval_.count() > 0 && Clock::now() < due) {
-      pace_.expires_at(due);
-      pace_.async_wait([self = shared_from_this(), move = std::move(move)](beast::error_code ec) {
-        if (!ec) self->send_move(move);
-      });
-      return;
+    // Paced: the move goes in its slot, or at once if its slot has passed
+    // (the round trip is then timed from now, when the move could first go).
+    if (interval_.count() > 0) {
+      const auto slot = next_slot_;
+      next_slot_ += interval_;
+      if (Clock::now() < slot) {
+        pacer_.at(slot, [self = shared_from_this(), move = std::move(move)]() mutable {
+          self->send_move(std::move(move));
+        });
+        return;
+      }
     }
     send_move(std::move(move));
   }
 
   void send_move(std::string move) {
-    sent_ = last_move_ = Clock::now();
+    sent_ = Clock::now();
     send(std::move(move));
   }
 
   websocket::stream<beast::tcp_stream> ws_;
-  net::steady_timer pace_;
+  Pacer& pacer_;
   Clock::duration interval_{0};
-  Clock::time_point last_move_{};
+  Clock::time_point next_slot_{};
   Totals& totals_;
   unsigned short port_;
   beast::flat_buffer buffer_;
@@ -276,6 +338,33 @@ double cpu_seconds(pid_t pid) {
   return (user + system) / static_cast<double>(sysconf(_SC_CLK_TCK));
 }
 
+// Times the threads of process `pid` have slept (voluntary context switches). A
+// thread that never sleeps is saturated, whatever its CPU time says: on this
+// VM a busy thread gets well under a full core.
+double voluntary_switches(pid_t pid) {
+  double total = 0;
+  const std::string tasks = "/proc/" + std::to_string(pid) + "/task";
+  for (const auto& task : std::filesystem::directory_iterator(tasks)) {
+    std::ifstream status(task.path() / "status");
+    std::string line;
+    while (std::getline(status, line)) {
+      if (line.rfind("voluntary_ctxt_switches:", 0) == 0) total += std::atof(line.c_str() + 24);
+    }
+  }
+  return total;
+}
+
+// One line per measured move: when it was sent (ms into the measurement) and
+// its round trip (us), to see how the latency moves over time.
+void write_trace(const std::string& path, const Totals& totals, Clock::time_point start) {
+  std::ofstream out(path);
+  for (std::size_t i = 0; i < totals.sent_at.size(); ++i) {
+    out << std::chrono::duration<double, std::milli>(totals.sent_at[i] - start).count() << ' '
+        << totals.latencies_us[i] << '\n';
+  }
+  if (!out) std::cerr << "server_load: cannot write " << path << "\n";
+}
+
 double percentile(std::vector<double>& values, double p) {
   if (values.empty()) return 0;
   const auto k = static_cast<std::size_t>(p * static_cast<double>(values.size() - 1));
@@ -303,11 +392,14 @@ int main(int argc, char** argv) {
       options.seconds = std::atof(argv[i + 1]);
     else if (flag == "--rate")
       options.rate = std::atof(argv[i + 1]);
+    else if (flag == "--trace")
+      options.trace = argv[i + 1];
     else if (flag == "--server-threads")
       options.server_threads = std::atoi(argv[i + 1]);
     else {
-      std::cerr << "usage: server_load [--tabula PATH] [--connections N] [--seconds S] "
-                   "[--server-threads N] [--rate MOVES_PER_S_PER_CONNECTION] [--no-db]\n";
+      std::cerr
+          << "usage: server_load [--tabula PATH] [--connections N] [--seconds S] "
+             "[--server-threads N] [--rate MOVES_PER_S_PER_CONNECTION] [--no-db] [--trace FILE]\n";
       return 2;
     }
   }
@@ -316,12 +408,13 @@ int main(int argc, char** argv) {
           .string();
   const auto [pid, port] = spawn_server(options, db);
   net::io_context io;
+  Pacer pacer(io);
   Totals totals;
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const long rss_before = rss_kib(pid);
   std::vector<std::shared_ptr<Player>> players;
   for (int i = 0; i < options.connections; ++i) {
-    players.push_back(std::make_shared<Player>(io, totals, port, options.rate));
+    players.push_back(std::make_shared<Player>(io, pacer, totals, port, options.rate));
     players.back()->start();
   }
   // Open and greet every connection, then measure the idle server.
@@ -345,11 +438,14 @@ int main(int argc, char** argv) {
   const std::int64_t moves_before = totals.moves, games_before = totals.games;
   const auto start = Clock::now();
   const double server_cpu_before = cpu_seconds(pid), client_cpu_before = cpu_seconds(getpid());
+  const double server_sleeps_before = voluntary_switches(pid);
   io.run_for(std::chrono::milliseconds(static_cast<long>(options.seconds * 1000)));
   const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
   totals.playing = false;
   totals.stop = true;
   const double server_cpu = cpu_seconds(pid) - server_cpu_before;
+  const double server_sleeps = voluntary_switches(pid) - server_sleeps_before;
+  if (!options.trace.empty()) write_trace(options.trace, totals, start);
   const double client_cpu = cpu_seconds(getpid()) - client_cpu_before;
   const double moves = static_cast<double>(totals.moves - moves_before);
   std::printf("load: %.0f client moves/s (%.0f with the AI's replies), %.0f games/s over %.1f s\n",
@@ -361,8 +457,11 @@ int main(int argc, char** argv) {
       percentile(totals.latencies_us, 0.50) / 1000, percentile(totals.latencies_us, 0.90) / 1000,
       percentile(totals.latencies_us, 0.99) / 1000, percentile(totals.latencies_us, 0.999) / 1000,
       totals.latencies_us.size());
-  std::printf("cpu: server %.2f cores, this client %.2f cores (of %ld)\n", server_cpu / elapsed,
-              client_cpu / elapsed, sysconf(_SC_NPROCESSORS_ONLN));
+  std::printf(
+      "cpu: server %.2f cores, this client %.2f cores (of %ld); server threads slept %.0f "
+      "times/s\n",
+      server_cpu / elapsed, client_cpu / elapsed, sysconf(_SC_NPROCESSORS_ONLN),
+      server_sleeps / elapsed);
   kill(pid, SIGTERM);
   int status = 0;
   waitpid(pid, &status, 0);
