@@ -46,6 +46,13 @@ json hello(WsClient& client, const std::string& name) {
   return welcome;
 }
 
+// The request that plays the first legal move of `started` (a game_started reply).
+json first_move(const json& started) {
+  return {{"type", "move"},
+          {"game_id", started["game_id"]},
+          {"move", started["state"]["legal_moves"][0]}};
+}
+
 // A random legal move of `state`.
 std::string random_move(const json& state, std::mt19937& rng) {
   const auto& moves = state["legal_moves"];
@@ -417,10 +424,7 @@ TEST(Limits, AFrameOverTheSizeLimitGetsTooLargeAndACloseFrame) {
   EXPECT_EQ(again.request({{"type", "hello"}, {"protocol", 1}, {"token", token}})["type"],
             "welcome");
   const json started = again.request({{"type", "new_game"}, {"game", "tictactoe"}});
-  EXPECT_EQ(again.request({{"type", "move"},
-                           {"game_id", started["game_id"]},
-                           {"move", started["state"]["legal_moves"][0]}})["type"],
-            "state");
+  EXPECT_EQ(again.request(first_move(started))["type"], "state");
 }
 
 TEST(Limits, RateLimitRefusesThenAFloodCloses) {
@@ -445,10 +449,7 @@ TEST(Limits, RateLimitRefusesThenAFloodCloses) {
     EXPECT_GE(served, 15);
     // After a pause the same connection plays again.
     std::this_thread::sleep_for(std::chrono::milliseconds(1100));
-    EXPECT_EQ(client.request({{"type", "move"},
-                              {"game_id", started["game_id"]},
-                              {"move", started["state"]["legal_moves"][0]}})["type"],
-              "state");
+    EXPECT_EQ(client.request(first_move(started))["type"], "state");
   }
   WsClient flooder(server->port());
   for (int i = 0; i < 100; ++i) flooder.send({{"type", "list_games"}});
@@ -545,8 +546,7 @@ TEST(Server, AnAiSearchDoesNotHoldUpTheIoThread) {
       {{"type", "new_game"}, {"game", "checkers"}, {"opponent", "ai"}, {"side", "first"}});
   ASSERT_EQ(started["type"], "game_started") << started.dump();
   const std::string game_id = started["game_id"];
-  const json moved = client.request(
-      {{"type", "move"}, {"game_id", game_id}, {"move", started["state"]["legal_moves"][0]}});
+  const json moved = client.request(first_move(started));
   ASSERT_EQ(moved["type"], "state") << moved.dump();
   const auto asked = std::chrono::steady_clock::now();
   const json listed = client.request({{"type", "list_games"}});
