@@ -13,7 +13,8 @@
 // - async_write_some(): what Beast writes itself (the handshake response, pongs,
 //   pings, the close frame). It is reported done as soon as it is buffered.
 // Either schedules a flush, posted to the strand so that every frame of the
-// current turn joins it; one write is in flight at a time, and what piles up
+// current turn joins it (or made by end_turn(), see there); one write is in
+// flight at a time, and what piles up
 // meanwhile goes out when it ends. A failed write fails every later one, so the
 // WebSocket sees the broken connection. Teardown (after the close handshake)
 // waits until everything pending is on the wire.
@@ -105,6 +106,15 @@ class BatchingStream {
         token, buffers);
   }
 
+  // A session that serves a message it has read brackets the work with these:
+  // what it writes meanwhile only gathers, and end_turn() flushes it, so the
+  // common reply needs no posted flush (a trip through the strand per request).
+  void begin_turn() { state_->in_turn = true; }
+  void end_turn() {
+    state_->in_turn = false;
+    if (!state_->flush_posted) flush();
+  }
+
   // Calls `done` once nothing is pending or in flight (at once if so now).
   void when_drained(std::function<void()> done) {
     if (drained()) {
@@ -120,7 +130,7 @@ class BatchingStream {
   struct State {
     BatchingStream* owner = nullptr;
     std::string pending, in_flight;
-    bool writing = false, flush_posted = false, failed = false;
+    bool writing = false, flush_posted = false, failed = false, in_turn = false;
     boost::beast::error_code error;
     std::function<void()> on_drained;
   };
@@ -131,7 +141,8 @@ class BatchingStream {
 
   void schedule_flush() {
     State& state = *state_;
-    if (state.writing || state.flush_posted) return;  // a write in flight takes it next
+    // A write in flight takes it next; a turn in progress, when it ends.
+    if (state.writing || state.flush_posted || state.in_turn) return;
     state.flush_posted = true;
     boost::asio::post(get_executor(), [keep = state_] {
       keep->flush_posted = false;

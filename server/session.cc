@@ -119,17 +119,23 @@ class WebSocketSession final : public Client,
       return;
     }
     if (closing_) return;
+    auto& stream = ws_.next_layer();
+    stream.begin_turn();
+    const bool read_on = take_message();
+    stream.end_turn();  // the replies go out before the next read begins
+    if (read_on) read();
+  }
+
+  // Handles what on_read brought; false once the connection is being closed.
+  bool take_message() {
     if (buffer_.size() > context_.options.max_frame_bytes) {
       queue_error(protocol::ErrorCode::kTooLarge,
                   "frame over the size limit of " +
                       std::to_string(context_.options.max_frame_bytes) + " bytes");
       close(websocket::close_code::too_big, "frame too large");
-      return;
+      return false;
     }
-    if (!ws_.is_message_done()) {
-      read();
-      return;
-    }
+    if (!ws_.is_message_done()) return true;
     // A flat_buffer is one piece: the message is read where it lies.
     const std::string_view text(static_cast<const char*>(buffer_.data().data()), buffer_.size());
     const bool binary = !ws_.got_text();
@@ -150,10 +156,10 @@ class WebSocketSession final : public Client,
       case RateDecision::kClose:
         log_line("connection " + peer_ + ": flood, closing");
         close(websocket::close_code::policy_error, "rate limit exceeded");
-        return;
+        return false;
     }
     buffer_.consume(buffer_.size());
-    read();
+    return true;
   }
 
   // Parses a frame, hands the request to the lobby; replies come back via send().
