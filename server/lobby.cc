@@ -30,6 +30,9 @@ struct Lobby::Game {
   std::unique_ptr<DynState> state;
   std::vector<std::string> moves;
   std::array<std::string, 2> seats;  // "" open, kAiSeat, or a player id
+  // The player in each seat that has one, found once when the seat is taken:
+  // every state names the seats and goes to their connections.
+  std::array<std::shared_ptr<Player>, 2> players;
   std::shared_ptr<Ai> ai;
   std::string model;
   std::string status = "ongoing";
@@ -47,6 +50,12 @@ struct Lobby::Game {
     return -1;
   }
   bool has_open_seat() const { return seats[0].empty() || seats[1].empty(); }
+  // A player's name is fixed when the player is made, so no lock is needed.
+  std::string seat_name(int seat) const {
+    if (seats[seat].empty()) return "(open)";
+    if (seats[seat] == kAiSeat) return "AI";
+    return players[seat] ? players[seat]->name : seats[seat];
+  }
 };
 
 namespace {
@@ -204,8 +213,11 @@ Result<int> Lobby::restore() {
     }
     {
       std::lock_guard lock(mutex_);
-      for (const std::string& seat : game->seats) {
-        if (const auto it = players_.find(seat); it != players_.end()) ++it->second->active_games;
+      for (int seat = 0; seat < 2; ++seat) {
+        if (const auto it = players_.find(game->seats[seat]); it != players_.end()) {
+          game->players[seat] = it->second;
+          ++it->second->active_games;
+        }
       }
       games_[game->id] = game;
     }
@@ -323,6 +335,7 @@ void Lobby::new_game(const std::shared_ptr<Client>& client, const protocol::NewG
   game->rules = game_rules;
   game->state = game_rules->initial_state();
   game->seats[you] = player->id;
+  game->players[you] = player;
   std::lock_guard game_lock(game->mutex);  // before the game is visible to others
   {
     std::lock_guard lock(mutex_);
@@ -344,8 +357,8 @@ void Lobby::new_game(const std::shared_ptr<Client>& client, const protocol::NewG
     stored.seats = game->seats;
     store_->save_game(stored);
   }
-  log_line("game " + game->id + " " + request.game + " started: " + seat_name(game->seats[0]) +
-           " vs " + seat_name(game->seats[1]));
+  log_line("game " + game->id + " " + request.game + " started: " + game->seat_name(0) + " vs " +
+           game->seat_name(1));
   // An AI that answers at once opens before the reply, so game_started shows the
   // position to answer; a searching AI's opening follows in a state message.
   play_ai_moves(game);
@@ -459,6 +472,7 @@ void Lobby::join(const std::shared_ptr<Client>& client, const protocol::Join& re
     ++player->active_games;
   }
   game->seats[seat] = player->id;
+  game->players[seat] = player;
   if (store_) store_->set_seat(game->id, seat, player->id);
   log_line("game " + game->id + ": " + player->id + " (" + player->name + ") joined");
   reply(client, protocol::game_started(view(*game), seat, false, id));
@@ -529,14 +543,6 @@ LobbyStats Lobby::stats() {
   return stats;
 }
 
-std::string Lobby::seat_name(const std::string& seat) {
-  if (seat.empty()) return "(open)";
-  if (seat == kAiSeat) return "AI";
-  std::lock_guard lock(mutex_);
-  const auto it = players_.find(seat);
-  return it == players_.end() ? seat : it->second->name;
-}
-
 protocol::StateView Lobby::view(const Game& game) {
   protocol::StateView view;
   const DynGame& rules = *game.rules;
@@ -553,8 +559,8 @@ protocol::StateView Lobby::view(const Game& game) {
       view.legal_moves.push_back(rules.move_to_text(*game.state, move));
     }
   }
-  for (const std::string& seat : game.seats) {
-    view.players.push_back(seat.empty() ? protocol::SeatView{} : seat_name(seat));
+  for (int seat = 0; seat < 2; ++seat) {
+    view.players.push_back(game.seats[seat].empty() ? protocol::SeatView{} : game.seat_name(seat));
   }
   view.ai = game.last_ai;
   return view;
@@ -605,13 +611,13 @@ void Lobby::finish(Game& game, const std::string& status, int winner, const std:
   game.reason = reason;
   if (store_) store_->finish_game(game.id, status, winner, reason);
   log_line("game " + game.id + " over: " +
-           (status == "draw" ? std::string("draw")
-                             : seat_name(game.seats[winner]) + " wins" +
-                                   (reason.empty() ? "" : " (" + reason + ")")) +
+           (status == "draw"
+                ? std::string("draw")
+                : game.seat_name(winner) + " wins" + (reason.empty() ? "" : " (" + reason + ")")) +
            " after " + std::to_string(game.moves.size()) + " moves");
   std::lock_guard lock(mutex_);
-  for (const std::string& seat : game.seats) {
-    if (const auto it = players_.find(seat); it != players_.end()) --it->second->active_games;
+  for (const auto& player : game.players) {
+    if (player) --player->active_games;
   }
   finished_.push_back(game.id);
   while (static_cast<int>(finished_.size()) > options_.finished_games_kept) {
@@ -625,11 +631,10 @@ void Lobby::broadcast(Game& game, Client* requester, const protocol::RequestId& 
   const protocol::StateView state = view(game);
   std::vector<std::shared_ptr<Client>> recipients;
   {
-    std::lock_guard lock(mutex_);
-    for (const std::string& seat : game.seats) {
-      if (const auto it = players_.find(seat); it != players_.end()) {
-        if (auto client = it->second->client.lock()) recipients.push_back(std::move(client));
-      }
+    std::lock_guard lock(mutex_);  // a resume may be changing a player's connection
+    for (const auto& player : game.players) {
+      if (!player) continue;
+      if (auto client = player->client.lock()) recipients.push_back(std::move(client));
     }
   }
   std::erase_if(game.watchers, [](const auto& weak) { return weak.expired(); });

@@ -124,7 +124,6 @@ class Lobby {
   // gets the copy with the request's id instead.
   void broadcast(Game& game, Client* requester = nullptr, const protocol::RequestId& id = {},
                  const Client* skip = nullptr);
-  std::string seat_name(const std::string& seat);
 
   LobbyOptions options_;
   GameStore* store_;
