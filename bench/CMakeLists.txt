@@ -5,6 +5,8 @@ add_executable(checkers_bench checkers_bench.cc)
 target_link_libraries(checkers_bench PRIVATE tabula_checkers benchmark::benchmark)
 add_executable(learner_bench learner_bench.cc)
 target_link_libraries(learner_bench PRIVATE tabula_games benchmark::benchmark)
+add_executable(protocol_bench protocol_bench.cc)
+target_link_libraries(protocol_bench PRIVATE tabula_server_core benchmark::benchmark)
 # The game server's load generator (a Beast client; figures in docs/benchmarks.md, "Server").
 if(TARGET tabula_server)
   add_executable(server_load server_load.cc)
