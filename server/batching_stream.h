@@ -14,10 +14,10 @@
 //   pings, the close frame). It is reported done as soon as it is buffered.
 // Either schedules a flush, posted to the strand so that every frame of the
 // current turn joins it (or made by end_turn(), see there); one write is in
-// flight at a time, and what piles up
-// meanwhile goes out when it ends. A failed write fails every later one, so the
-// WebSocket sees the broken connection. Teardown (after the close handshake)
-// waits until everything pending is on the wire.
+// flight at a time, and what piles up meanwhile goes out when it ends. A failed
+// write fails every later one, so the WebSocket sees the broken connection.
+// Teardown (after the close handshake) waits until everything pending is on the
+// wire.
 //
 // Everything runs on the stream's executor (the session's strand).
 #pragma once
