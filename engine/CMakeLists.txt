@@ -8,6 +8,7 @@ add_library(tabula_engine STATIC
   model.cc
   evaluate.cc
   model_io.cc
+  ratings.cc
 )
 target_include_directories(tabula_engine PUBLIC ${PROJECT_SOURCE_DIR})
 
@@ -31,3 +32,6 @@ add_dependencies(store_test tabula)
 
 # Alpha-beta (search.h) on a game solved in closed form, defined in the test.
 tabula_test(search_test SOURCES search_test.cc LIBS tabula_engine)
+
+# Tournament ratings (pure): cutechess match stats, Bradley-Terry, Glicko-2.
+tabula_test(ratings_test SOURCES ratings_test.cc LIBS tabula_engine)
