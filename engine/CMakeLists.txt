@@ -9,6 +9,8 @@ add_library(tabula_engine STATIC
   evaluate.cc
   model_io.cc
   ratings.cc
+  matching.cc
+  pairing.cc
 )
 target_include_directories(tabula_engine PUBLIC ${PROJECT_SOURCE_DIR})
 
@@ -35,3 +37,6 @@ tabula_test(search_test SOURCES search_test.cc LIBS tabula_engine)
 
 # Tournament ratings (pure): cutechess match stats, Bradley-Terry, Glicko-2.
 tabula_test(ratings_test SOURCES ratings_test.cc LIBS tabula_engine)
+# Tournament schedules and Swiss pairing; the blossom matching they rely on.
+tabula_test(matching_test SOURCES matching_test.cc LIBS tabula_engine)
+tabula_test(pairing_test SOURCES pairing_test.cc LIBS tabula_engine)
