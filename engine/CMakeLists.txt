@@ -11,6 +11,7 @@ add_library(tabula_engine STATIC
   ratings.cc
   matching.cc
   pairing.cc
+  standings.cc
 )
 target_include_directories(tabula_engine PUBLIC ${PROJECT_SOURCE_DIR})
 
@@ -40,3 +41,4 @@ tabula_test(ratings_test SOURCES ratings_test.cc LIBS tabula_engine)
 # Tournament schedules and Swiss pairing; the blossom matching they rely on.
 tabula_test(matching_test SOURCES matching_test.cc LIBS tabula_engine)
 tabula_test(pairing_test SOURCES pairing_test.cc LIBS tabula_engine)
+tabula_test(standings_test SOURCES standings_test.cc LIBS tabula_engine)
