@@ -38,5 +38,5 @@ tabula_test(server_test SOURCES server_test.cc LIBS tabula_ws_client)
 # the real `tabula serve` stopped by a signal.
 tabula_test(external_clients_test SOURCES external_clients_test.cc LIBS tabula_ws_client)
 target_compile_definitions(external_clients_test PRIVATE TABULA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  TABULA_BINARY="$<TARGET_FILE:tabula>")
+  TABULA_BINARY="$<TARGET_FILE:tabula>" TABULA_SCREENSHOT_DIR="${PROJECT_BINARY_DIR}/browser-screenshots")
 add_dependencies(external_clients_test tabula)

@@ -78,7 +78,8 @@ TEST(ExternalClients, HeadlessChromiumPlaysOnTheWebPage) {
   auto server = start_server();
   const std::string url = "http://127.0.0.1:" + std::to_string(server->port()) + "/";
   for (const char* side : {"first", "second"}) {
-    const Output out = run("node " + dir + "/play_tictactoe.mjs " + url + " " + side);
+    const Output out =
+        run("node " + dir + "/play_tictactoe.mjs " + url + " " + side + " " TABULA_SCREENSHOT_DIR);
     ASSERT_EQ(out.exit_code, 0) << out.text;
     EXPECT_NE(out.text.find("result: "), std::string::npos) << out.text;
     EXPECT_EQ(out.text.find("result: win"), std::string::npos) << "the page beat the AI:\n"

@@ -12,5 +12,12 @@ add_dependencies(gridworld_cli_test tabula)
 if(TARGET tabula_server)
   tabula_test(gridworld_browser_test SOURCES gridworld_browser_test.cc
     LIBS tabula_server tabula_test_process)
-  target_compile_definitions(gridworld_browser_test PRIVATE TABULA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_compile_definitions(gridworld_browser_test PRIVATE TABULA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    TABULA_SCREENSHOT_DIR="${PROJECT_BINARY_DIR}/browser-screenshots")
+  # The web client in Chromium against `tabula serve` (tests/browser/*.mjs).
+  tabula_test(web_client_browser_test SOURCES web_client_browser_test.cc
+    LIBS tabula_checkers tabula_test_process)
+  target_compile_definitions(web_client_browser_test PRIVATE TABULA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    TABULA_SCREENSHOT_DIR="${PROJECT_BINARY_DIR}/browser-screenshots")
+  add_dependencies(web_client_browser_test tabula)
 endif()

@@ -1,11 +1,13 @@
 // Drives the robot-football page (clients/web/gridworld.html) in Debian's headless
 // Chromium against a real server: trains, steps through the replay and checks
-// what the page shows against the textbook. Usage: node gridworld.mjs BASE_URL
-// Exits 0 with "gridworld page: ok ..." or 1 with the reason.
+// what the page shows against the textbook. Usage: node gridworld.mjs BASE_URL [SHOTS_DIR]
+// (a screenshot of the page goes there). Exits 0 with "gridworld page: ok ..." or 1 with the reason.
 // tests/gridworld_browser_test.cc runs it.
 import { launchChromium } from "./chromium.mjs";
+import { screenshots } from "./harness.mjs";
 
-const [base] = process.argv.slice(2);
+const [base, shots] = process.argv.slice(2);
+const shot = screenshots(shots);
 if (!base) {
   console.error("usage: node gridworld.mjs BASE_URL");
   process.exit(2);
@@ -80,6 +82,8 @@ try {
   check(Math.abs(Number(a7) - 6.4) < 1e-12, `Q(A7, DOWN) = ${a7}, not 6.4`);
   const points = await page.getAttribute("#plot-length .series", "data-points");
   check(points === "150", `episode-length plot has ${points} points`);
+
+  await shot(page, "gridworld");
 
   // Play at speed, an episode at a time, from the start.
   await page.click("#reset");

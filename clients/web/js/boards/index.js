@@ -1,11 +1,12 @@
 // Board renderers by game name. A game's module exports render(container, state,
-// options) and seatNames; adding checkers is one more entry here.
+// options) and seatNames.
 import * as tictactoe from "./tictactoe.js";
+import * as checkers from "./checkers.js";
+import * as text from "./text.js";
 
-export const boards = { tictactoe };
+export const boards = { tictactoe, checkers };
 
+// The game's board, or the plain text one for a game without its own.
 export function boardFor(game) {
-  const board = boards[game];
-  if (!board) throw new Error(`no board for ${game}`);
-  return board;
+  return boards[game] ?? text;
 }

@@ -31,9 +31,9 @@ function build(container) {
     cells.push({ rect, cross, nought, label });
   }
   container.replaceChildren(svg);
-  container.addEventListener("click", (event) => {
+  svg.addEventListener("click", (event) => {
     const rect = event.target.closest?.("rect.playable");
-    if (rect && container.contains(rect)) container.tabulaOnMove?.(rect.dataset.move);
+    if (rect) container.tabulaOnMove?.(rect.dataset.move);
   });
   return cells;
 }

@@ -1,0 +1,87 @@
+// A whole checkers game on the web page against the server's AI, by clicks:
+// random legal moves (probing, now and then, a piece that may not move because
+// a capture is mandatory elsewhere), multi-jumps square by square or by their
+// landing square, to the end, whose result and reason the page must show. The
+// first moves are typed in PDN. The game's PDN is downloaded to pdn=PATH.
+// Usage: node checkers_ai.mjs binary=TABULA [shots=DIR] [pdn=PATH] [seed=N]
+import { args, check, main, newPage, random, screenshots, startServer } from "./harness.mjs";
+import { checkBoard, clickMove, isMultiJump, moveList, waitTurn } from "./checkers-page.mjs";
+
+const { binary, shots, pdn, seed = "7" } = args();
+const shot = screenshots(shots);
+
+main("checkers vs AI", async (browser) => {
+  const server = await startServer(binary, { extra: ["--ai-movetime", "0.01", "--no-train"] });
+  try {
+    const rng = random(Number(seed));
+    const page = await newPage(browser, "player");
+    await page.goto(server.url);
+    await page.waitForSelector("#connection[data-state=open]");
+    await page.fill("#name", "clicker");
+    await page.selectOption("#game", "checkers");
+    await shot(page, "lobby");
+    await page.click("#new-game");
+    await page.waitForSelector("#board svg[data-board=checkers]");
+    check(await page.getAttribute("#board svg", "data-white-below") === "false", "Black plays from the bottom");
+    check(await waitTurn(page), "the game ended before it began");
+
+    // Typed moves: an illegal one is refused in words, a legal one is played.
+    await page.fill("#move-input", "11-18");
+    await page.press("#move-input", "Enter");
+    await page.waitForFunction(() => document.getElementById("notice").textContent.includes("illegal_move"));
+    await page.fill("#move-input", "11-15");
+    await page.press("#move-input", "Enter");
+    await page.waitForFunction(() => document.querySelectorAll("#moves li").length >= 1);
+    check((await moveList(page))[0] === "11-15", `typed 11-15, the list says ${(await moveList(page))[0]}`);
+
+    // No learned checkers model on this server: the overlay says so.
+    await page.check("#show-values");
+    await page.waitForSelector("#values-box[data-state=none]");
+    const none = (await page.textContent("#values-note")).trim();
+    check(none.startsWith("No values for checkers yet"), `values note: ${none}`);
+
+    let mine = 1, captures = 0, multi = 0, stepwise = 0;
+    const notices = [];
+    while (await waitTurn(page)) {
+      const move = await clickMove(page, rng, { probe: true, multi: rng.next() < 0.5 });
+      mine += 1;
+      if (move.notice) notices.push(move);
+      if (move.text.includes("x")) captures += 1;
+      if (isMultiJump(move.text)) { multi += 1; if (move.stepwise) stepwise += 1; }
+      if (mine === 6) {
+        await page.click(`#board rect.sq.movable`);
+        await shot(page, "checkers-selected");
+      }
+      check(mine < 200, "no end after 200 moves");
+    }
+    await page.waitForSelector("#result:not([hidden])");
+    const result = (await page.textContent("#result")).trim();
+    const reason = await page.getAttribute("#result", "data-reason");
+    // The AI's win (or a draw) with its reason in words.
+    const words = { "": /no (move|pieces) left|40-move rule|repetition/, forty_move: /40-move rule/, repetition: /repetition/ };
+    check((words[reason] ?? /./).test(result), `result "${result}" (reason ${reason}) gives no reason`);
+    check(/^(You lose\.|Draw\.|You win!)/.test(result), `result: ${result}`);
+    await checkBoard(page, "player");
+    // A piece that may not move because of a capture elsewhere says so, and then
+    // the move played is a capture. (How often that happens depends on the AI;
+    // checkers_friends.mjs plays a game where it must.)
+    const forced = notices.filter((n) => n.notice.includes("capture is mandatory"));
+    for (const n of forced) check(n.text.includes("x"), `"${n.notice}" but then ${n.text} was legal`);
+    for (const n of notices.filter((n) => !n.notice.includes("capture is mandatory"))) {
+      check(/has no legal move/.test(n.notice) && !n.text.includes("x"), `notice "${n.notice}" before ${n.text}`);
+    }
+    check((await moveList(page)).some((m) => m.includes("x")), "a whole game without a capture");
+    await shot(page, "checkers-over");
+
+    if (pdn) {
+      const [download] = await Promise.all([page.waitForEvent("download"), page.click("#download-pdn")]);
+      await download.saveAs(pdn);
+    }
+    check(page.errors.length === 0, page.errors.join("; "));
+    const plies = (await moveList(page)).length;
+    return `${plies} plies, ${captures} captures of ours, ${multi} multi-jumps (${stepwise} square by square), ` +
+      `${forced.length} forced-capture notices; "${result}"`;
+  } finally {
+    await server.stop();
+  }
+});
