@@ -98,8 +98,8 @@ struct FieldRatings {
 
 // The Bradley-Terry model on the Elo scale: P(a beats b) = expected_score(Ra - Rb),
 // with a draw worth half a win to each side (the likelihood of a game is
-// p^s (1-p)^(1-s), as BayesElo's and Ordo's draw-free models). Fitted by Newton's
-// method on the concave log-likelihood, to 1e-9 Elo.
+// p^s (1-p)^(1-s); BayesElo instead models draws with a draw parameter). Fitted by
+// Newton's method on the concave log-likelihood, to 1e-9 Elo.
 //
 // Existence: the maximum-likelihood estimate exists and is unique iff for every split
 // of the field into two non-empty groups each group scored something against the
@@ -108,9 +108,9 @@ struct FieldRatings {
 // Assumption 1). Then the result is that estimate, exactly. Otherwise (a perfect or
 // zero score, disconnected pools, an entrant without games) the fit adds, for every
 // entrant, `prior_draws` virtual draws against a virtual opponent fixed at rating 0
-// (BayesElo's "prior" of virtual draws, Coulom 2005-2008; Ordo's treatment of perfect
-// scores is likewise a weak prior), which keeps every rating finite, and sets
-// `regularised`.
+// (the idea of BayesElo's "prior" command, virtual draws, R. Coulom), which keeps
+// every rating finite, and sets `regularised`. Bayesian in effect: the result is
+// then the posterior mode under that prior, not a maximum-likelihood estimate.
 //
 // Normalisation: ratings average 0, or the anchor entrant has the anchor rating and
 // everything shifts with it. Errors come from the inverse of the observed Fisher
