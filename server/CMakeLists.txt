@@ -8,6 +8,7 @@ add_library(tabula_server_core STATIC
   game_store.cc
   lobby.cc
   log.cc
+  models_api.cc
   protocol.cc
   static_files.cc
   tokens.cc
@@ -27,7 +28,7 @@ target_compile_definitions(tabula_server PRIVATE TABULA_WEB_ROOT="${PROJECT_SOUR
 target_compile_definitions(tabula_server PUBLIC BOOST_ASIO_NO_DEPRECATED)
 
 tabula_test(server_core_test SOURCES protocol_test.cc static_files_test.cc game_store_test.cc
-  rate_limit_test.cc log_test.cc LIBS tabula_server_core)
+  rate_limit_test.cc log_test.cc models_api_test.cc LIBS tabula_server_core)
 
 # End-to-end: the real server on loopback, driven by a Beast client.
 add_library(tabula_ws_client STATIC ws_client.cc)

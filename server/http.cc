@@ -5,6 +5,7 @@
 
 #include "engine/registry.h"
 #include "games/gridworld/trace.h"
+#include "server/models_api.h"
 #include "server/static_files.h"
 
 namespace tabula::server {
@@ -59,6 +60,11 @@ http::message_generator answer_http(ServerContext& context, HttpRequest&& reques
     }
     return respond(request, http::status::ok, "application/json",
                    protocol::api_games(games, context.lobby->list_games()));
+  }
+  if (path == "/api/models") {  // the web client's training page and model choice
+    auto models = models_json(context.options.db_path);
+    if (!models) return http_text(request, http::status::internal_server_error, models.error());
+    return respond(request, http::status::ok, "application/json", std::move(*models));
   }
   if (path == "/api/gridworld/trace") {  // the robot-football page's recorded run (issue 6)
     auto trace = gridworld::trace_json(target.substr(path.size()));

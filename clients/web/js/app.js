@@ -218,11 +218,24 @@ function renderMyGames() {
 
 const feed = new LobbyFeed(connection, renderLists);
 
+let models = [];  // GET /api/models: the learned models the AI can play with
+
 function updateSides() {
-  const names = seatNames($("game").value);
+  const game = $("game").value;
+  const names = seatNames(game);
   $("side").options[0].textContent = `first (${names[0]})`;
   $("side").options[1].textContent = `second (${names[1]})`;
   $("model-field").hidden = $("opponent").value !== "ai";
+  $("models").replaceChildren(...models.filter((m) => m.game === game).map((m) =>
+    Object.assign(document.createElement("option"), { value: m.name, textContent: `${m.episodes} games trained` })));
+}
+
+async function loadModels() {
+  try {
+    const response = await fetch("/api/models");
+    if (response.ok) models = (await response.json()).models;
+  } catch { /* no list: the model field still takes a name */ }
+  updateSides();
 }
 
 async function loadGames() {
@@ -299,4 +312,5 @@ $("join-name").value = $("name").value;
 updateSides();
 route = parseRoute();
 loadGames();
+loadModels();
 connection.keepOpen();

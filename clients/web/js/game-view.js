@@ -3,7 +3,7 @@
 // again, rematch, PDN). show(state) redraws everything from the server's state;
 // moves go to the server, which answers with the next state.
 import { boardFor } from "./boards/index.js";
-import { gameTitle, seatNames, seatLabel, resultWords, turnWords, aiLine, sourceWords } from "./words.js";
+import { gameTitle, seatNames, seatLabel, resultWords, turnWords, aiLine, sourceWords, clockText } from "./words.js";
 import { gamePdn } from "./pdn.js";
 
 const $ = (id) => document.getElementById(id);
@@ -19,7 +19,9 @@ export class GameView {
     this.settings = null;   // how the game was started, for "play again"
     this.turned = false;    // the viewer turned the board
     this.values = null;     // {position, analysis} or {position, error}
+    this.clockAt = 0;       // when the shown state arrived (its clock counts from then)
     this.wire();
+    setInterval(() => this.drawClocks(), 100);
   }
 
   wire() {
@@ -102,6 +104,7 @@ export class GameView {
     if (!state || state.game_id !== this.id) return;
     const moved = this.state && this.state.moves.length !== state.moves.length;
     this.state = state;
+    this.clockAt = performance.now();
     if (moved) this.notice("");
     this.draw();
     this.refreshValues();
@@ -160,20 +163,48 @@ export class GameView {
     $("share").hidden = !(player && open >= 0 && !over);
     if (!$("share").hidden) $("share-link").value = `${location.origin}/?join=${this.id}`;
 
+    $("game-context").hidden = !state.tournament;
+    if (state.tournament) {
+      const link = Object.assign(document.createElement("a"), {
+        href: `/tournaments.html?name=${encodeURIComponent(state.tournament)}`, textContent: state.tournament });
+      $("game-context").replaceChildren("Tournament ", link, state.round ? `, round ${state.round}` : "",
+        state.start ? ` — from the opening ${state.start.split(";")[0]}` : "");
+    }
+    this.drawClocks();
     $("ai-note").textContent = aiLine(state.ai);
     $("ai-note").dataset.source = state.ai?.source ?? "";
     this.drawMoves();
     this.drawValues();
   }
 
+  // Timed games: each seat's clock and the time left for this move, counting
+  // down from the moment the state arrived (the server's clock decides).
+  drawClocks() {
+    const state = this.state;
+    const box = $("clocks");
+    box.hidden = !state?.clock;
+    if (box.hidden) return;
+    const { move_ms: moveMs, left_ms: left } = state.clock;
+    const running = state.status === "ongoing" && state.to_move !== null;
+    const spent = running ? performance.now() - this.clockAt : 0;
+    const names = seatNames(state.game);
+    const seats = (left ?? []).map((ms, seat) =>
+      `${names[seat]} ${clockText(seat === state.to_move && running ? ms - spent : ms)}`);
+    const move = running && moveMs !== undefined ? `${names[state.to_move]} to move: ${clockText(moveMs - spent)} left` : "";
+    box.textContent = [...seats, move].filter(Boolean).join(" · ");
+  }
+
   drawMoves() {
-    const { moves, game } = this.state;
+    const { moves, game, start } = this.state;
+    const offset = start?.startsWith("W") ? 1 : 0;  // a checkers opening with White to move
     $("moves").dataset.game = game;
     $("moves").replaceChildren(...moves.map((move, ply) => {
       const item = document.createElement("li");
       item.textContent = move;
       item.dataset.ply = String(ply + 1);
-      if (game === "checkers" && ply % 2 === 0) item.dataset.number = `${ply / 2 + 1}.`;
+      const half = ply + offset;
+      if (game === "checkers" && half % 2 === 0) item.dataset.number = `${half / 2 + 1}.`;
+      if (game === "checkers" && half === 1) Object.assign(item.dataset, { number: "1…", white: "" });
       return item;
     }));
   }

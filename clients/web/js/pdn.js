@@ -1,7 +1,7 @@
 // A checkers game as PDN text (Portable Draughts Notation 3.0, English draughts,
 // GameType 21), built from what the server sent: its players and its moves in
 // their PDN text. Results: "1-0" Black (the first mover) wins, "0-1" White wins,
-// "1/2-1/2" a draw, "*" unfinished.
+// "1/2-1/2" a draw, "*" unfinished or aborted.
 
 const quote = (text) => String(text ?? "?").replaceAll("\\", "\\\\").replaceAll('"', '\\"');
 
@@ -20,9 +20,17 @@ export function gamePdn(state, { date = new Date(), event = "Tabula" } = {}) {
     ["Result", result], ["GameType", "21"],
   ];
   if (state.game_id) tags.push(["Site", `game ${state.game_id}`]);
+  if (state.tournament) tags.push(["Round", String(state.round ?? "?")], ["Tournament", state.tournament]);
+  // A game from another start (a tournament's opening): SetUp and FEN, and when
+  // White moves first the numbers start with "1...".
+  const start = state.start ? state.start.split(";")[0] : null;
+  if (start) tags.push(["SetUp", "1"], ["FEN", start]);
+  const whiteFirst = start?.startsWith("W") ?? false;
   const tokens = [];
   state.moves.forEach((move, ply) => {
-    if (ply % 2 === 0) tokens.push(`${ply / 2 + 1}.`);
+    const half = ply + (whiteFirst ? 1 : 0);
+    if (half % 2 === 0) tokens.push(`${half / 2 + 1}.`);
+    else if (ply === 0) tokens.push("1...");
     tokens.push(move);
   });
   tokens.push(result);

@@ -27,6 +27,7 @@ function reasonWords(state) {
     case "disconnect": return `${colour} lost by leaving the game (disconnected)`;
     case "forty_move": return "draw by the 40-move rule";
     case "repetition": return "draw by threefold repetition";
+    case "cancelled": return "the tournament was cancelled";
     case null: case undefined: case "": break;
     default: return `ended: ${state.reason}`;
   }
@@ -45,9 +46,10 @@ function reasonWords(state) {
 }
 
 // The result for the viewer: `you` is the viewer's seat, or null for a spectator.
-// {outcome: "win"|"loss"|"draw"|"", headline, reason}
+// {outcome: "win"|"loss"|"draw"|"aborted"|"", headline, reason}
 export function resultWords(state, you) {
   const reason = reasonWords(state);
+  if (state.status === "aborted") return { outcome: "aborted", headline: "Game aborted, no result.", reason };
   if (state.status === "draw") return { outcome: "draw", headline: "Draw.", reason };
   const winner = seatLabel(state, state.winner);
   if (you === null || you === undefined) return { outcome: "", headline: `${winner} wins.`, reason };
@@ -76,4 +78,11 @@ export const sourceWords = (source) => SOURCES[source] ?? source;
 export function aiLine(ai) {
   if (!ai) return "";
   return `The AI answered from ${sourceWords(ai.source)}${ai.agent ? ` (${ai.agent})` : ""}.`;
+}
+
+// A clock in minutes and seconds: 65300 -> "1:05.3".
+export function clockText(ms) {
+  const tenths = Math.max(0, Math.floor(ms / 100));
+  const minutes = Math.floor(tenths / 600);
+  return `${minutes}:${String(Math.floor((tenths % 600) / 10)).padStart(2, "0")}.${tenths % 10}`;
 }

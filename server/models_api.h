@@ -1,0 +1,18 @@
+// GET /api/models: the learned models in the server's database with their
+// training runs, for the web client's training page and its choice of AI model
+// (docs/protocol.md, "HTTP"). Pure: reads the SQLite file, no sockets.
+#pragma once
+
+#include <string>
+
+#include "engine/result.h"
+
+namespace tabula::server {
+
+// {"models":[{"name","game","episodes","states","entries","created_at",
+// "updated_at","runs":[{"started_at","ended_at","episodes_start","episodes",
+// "opponent","status","metrics":[...]}]}]}, the models by name, each one's runs
+// oldest first. No database ("" or a file that does not exist): no models.
+Result<std::string> models_json(const std::string& db_path);
+
+}  // namespace tabula::server

@@ -1,0 +1,67 @@
+// GET /api/models against a real database: what `tabula train` wrote (two runs
+// of one model, checkpointed) is what the endpoint lists.
+#include "server/models_api.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "engine/registry.h"
+#include "engine/training.h"
+#include "tests/scratch_dir.h"
+
+namespace tabula::server {
+namespace {
+
+TEST(ModelsApi, ListsEachModelWithItsRunsAndTheirCheckpoints) {
+  const tabula::testing::ScratchDir dir("tabula_models_api_");
+  const std::string db = dir.file("models.db");
+  auto game = make_game("tictactoe");
+  ASSERT_TRUE(game.ok()) << game.error();
+  TrainOptions options;
+  options.db_path = db;
+  options.model = "ttt";
+  options.checkpoint_every = 1000;
+  options.episodes = 3000;
+  ASSERT_TRUE(train_model(**game, options).ok());
+  options.episodes = 5000;  // a second run resumes the model
+  ASSERT_TRUE(train_model(**game, options).ok());
+
+  auto text = models_json(db);
+  ASSERT_TRUE(text.ok()) << text.error();
+  const auto json = nlohmann::json::parse(*text);
+  ASSERT_EQ(json["models"].size(), 1u) << *text;
+  const auto& model = json["models"][0];
+  EXPECT_EQ(model["name"], "ttt");
+  EXPECT_EQ(model["game"], "tictactoe");
+  EXPECT_EQ(model["episodes"], 5000);
+  EXPECT_GT(model["states"].get<int>(), 0);
+  ASSERT_EQ(model["runs"].size(), 2u);
+  EXPECT_EQ(model["runs"][0]["episodes_start"], 0);
+  EXPECT_EQ(model["runs"][0]["episodes"], 3000);
+  EXPECT_EQ(model["runs"][1]["episodes_start"], 3000);
+  EXPECT_EQ(model["runs"][1]["episodes"], 2000);
+  EXPECT_EQ(model["runs"][1]["status"], "finished");
+  // One metrics object per checkpoint, the last at the model's total.
+  const auto& last = model["runs"][1]["metrics"];
+  ASSERT_EQ(last.size(), 2u);
+  EXPECT_EQ(last[1]["episodes"], 5000);
+  EXPECT_EQ(last[1]["states"], model["states"]);
+  EXPECT_EQ(model["runs"][0]["metrics"].size(), 3u);
+}
+
+TEST(ModelsApi, NoDatabaseIsNoModelsAndABadFileIsAnErrorNamingIt) {
+  EXPECT_EQ(*models_json(""), R"({"models":[]})");
+  const tabula::testing::ScratchDir dir("tabula_models_api_");
+  EXPECT_EQ(*models_json(dir.file("missing.db")), R"({"models":[]})");
+  const std::string bad = dir.file("bad.db");
+  std::ofstream(bad) << "not a database";
+  auto text = models_json(bad);
+  ASSERT_FALSE(text.ok());
+  EXPECT_NE(text.error().find("bad.db"), std::string::npos) << text.error();
+}
+
+}  // namespace
+}  // namespace tabula::server
