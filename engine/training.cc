@@ -224,6 +224,7 @@ Result<TrainReport> train_model(const DynGame& game, const TrainOptions& options
     return true;
   };
 
+  if (progress) progress(snapshot(false));  // where the run starts
   while (done < options.episodes && !stopped()) {
     // Rounds start at multiples of `round`, whatever episode the run began at.
     const std::int64_t count = std::min(round - done % round, options.episodes - done);

@@ -37,7 +37,8 @@ struct TrainOptions {
   const std::atomic<bool>* stop = nullptr;  // checkpoint and return early when set
 };
 
-// A checkpoint or a progress tick.
+// A checkpoint or a progress tick: one when the run starts (run_episodes 0), one
+// after each round, one after each checkpoint.
 struct TrainProgress {
   std::int64_t episodes = 0;  // the model's total so far
   std::int64_t target = 0;

@@ -9,6 +9,10 @@ tabula_test(cli_test SOURCES cli_test.cc LIBS tabula_test_process nlohmann_json:
 add_dependencies(cli_test tabula)
 tabula_test(gridworld_cli_test SOURCES gridworld_cli_test.cc LIBS tabula_test_process nlohmann_json::nlohmann_json)
 add_dependencies(gridworld_cli_test tabula)
+# The progress display through the real binary, on a pseudo-terminal (forkpty: -lutil).
+tabula_test(progress_cli_test SOURCES progress_cli_test.cc
+  LIBS tabula_test_process nlohmann_json::nlohmann_json util)
+add_dependencies(progress_cli_test tabula)
 if(TARGET tabula_server)
   tabula_test(gridworld_browser_test SOURCES gridworld_browser_test.cc
     LIBS tabula_server tabula_test_process)

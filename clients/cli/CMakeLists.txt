@@ -1,7 +1,12 @@
 # Each subcommand is one cmd_*.cc that registers itself (commands.h).
 file(GLOB command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cc)
+# The shared progress display (progress.h), also used by its test and bench/.
+add_library(tabula_progress STATIC progress.cc)
+target_include_directories(tabula_progress PUBLIC ${PROJECT_SOURCE_DIR})
+tabula_test(progress_test SOURCES progress_test.cc LIBS tabula_progress)
+
 add_executable(tabula main.cc common.cc remote_play.cc ${command_sources})
-target_link_libraries(tabula PRIVATE tabula_games CLI11::CLI11)
+target_link_libraries(tabula PRIVATE tabula_games tabula_progress CLI11::CLI11)
 if(TARGET tabula_server)
   target_link_libraries(tabula PRIVATE tabula_server tabula_ws_client)
 endif()

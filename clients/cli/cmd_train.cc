@@ -1,5 +1,5 @@
 // `tabula train`: self-play (or fixed-opponent) Q-learning into a model in the
-// SQLite store. A progress bar on a terminal, one line per checkpoint otherwise.
+// SQLite store, with the shared progress display (progress.h) on stderr.
 // SIGINT/SIGTERM stop the run at the end of the current round with a checkpoint,
 // so the same command later continues where it stopped.
 #include <csignal>
@@ -7,12 +7,14 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "clients/cli/commands.h"
 #include "clients/cli/common.h"
+#include "clients/cli/progress.h"
 #include "engine/training.h"
 
 namespace tabula::cli {
@@ -45,30 +47,12 @@ std::string human_rate(double per_second) {
   return out.str();
 }
 
-void print_progress(const TrainProgress& p, bool terminal) {
-  if (!terminal) {
-    if (!p.checkpoint) return;
-    std::cout << "checkpoint: " << p.episodes << "/" << p.target << " episodes, "
-              << human_rate(p.episodes_per_second) << " episodes/s, " << p.states << " states, "
-              << p.entries << " entries, epsilon " << std::setprecision(3) << p.epsilon
-              << ", mean length " << std::setprecision(3) << p.mean_plies << std::endl;
-    return;
-  }
-  // Redraw at most ten times a second.
-  static double last_draw = -1;
-  if (!p.checkpoint && p.seconds - last_draw < 0.1) return;
-  last_draw = p.seconds;
-  constexpr int kWidth = 30;
-  const double done =
-      p.target > 0 ? static_cast<double>(p.episodes) / static_cast<double>(p.target) : 1;
-  const int filled = static_cast<int>(done * kWidth);
-  const double left = p.episodes_per_second > 0
-                          ? static_cast<double>(p.target - p.episodes) / p.episodes_per_second
-                          : 0;
-  std::cout << "\r[" << std::string(filled, '#') << std::string(kWidth - filled, '.') << "] "
-            << p.episodes << "/" << p.target << "  " << human_rate(p.episodes_per_second)
-            << " ep/s  " << p.entries << " entries  ETA " << std::fixed << std::setprecision(1)
-            << left << " s   " << std::defaultfloat << std::flush;
+// The progress line's free text: where the schedule and the table are.
+std::string progress_detail(const TrainProgress& p) {
+  std::ostringstream out;
+  out << "epsilon " << std::fixed << std::setprecision(2) << p.epsilon << ", " << p.states
+      << " states";
+  return out.str();
 }
 
 }  // namespace
@@ -127,13 +111,27 @@ void add_train_command(CLI::App& app) {
                                                                   : EpsilonSchedule::kLinear;
     if (auto problem = check_train_options(train)) throw UsageError(*problem);
     auto game = require_game(options->game, options->params);
-    const bool terminal = !options->json && stdout_is_terminal();
     StopOnSignal stop_on_signal;
     train.stop = &g_stop;
+    // Made at the first tick, which says where a resumed model starts.
+    std::optional<Progress> progress;
+    TrainProgress last;
     auto report = train_model(*game, train, [&](const TrainProgress& p) {
-      if (!options->json) print_progress(p, terminal);
+      if (!progress) {
+        progress.emplace(ProgressOptions{.unit = "episodes",
+                                         .total = p.target,
+                                         .initial = p.episodes - p.run_episodes,
+                                         .label = "train",
+                                         .quiet = options->json});
+      }
+      progress->update(p.episodes, [&] { return progress_detail(p); });
+      last = p;
     });
-    if (terminal) std::cout << "\n";
+    if (progress && report) {
+      progress->set_detail(progress_detail(last));
+      progress->finish();
+    }
+    progress.reset();  // ends the line before an error message
     if (!report) throw RunError(report.error());
     if (options->json) {
       std::cout << nlohmann::json{{"model", report->model},

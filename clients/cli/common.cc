@@ -1,7 +1,5 @@
 #include "clients/cli/common.h"
 
-#include <unistd.h>
-
 #include "engine/registry.h"
 
 namespace tabula::cli {
@@ -25,10 +23,6 @@ std::string trim(const std::string& text) {
   if (first == std::string::npos) return "";
   const auto last = text.find_last_not_of(" \t\r\n");
   return text.substr(first, last - first + 1);
-}
-
-bool stdout_is_terminal() {
-  return isatty(STDOUT_FILENO) == 1;
 }
 
 }  // namespace tabula::cli

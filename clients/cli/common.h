@@ -32,7 +32,4 @@ void add_game_options(CLI::App& command, std::string& game, std::vector<std::str
 // `text` without leading and trailing spaces, tabs and line ends (typed input).
 std::string trim(const std::string& text);
 
-// True when standard output is a terminal (progress bars, prompts).
-bool stdout_is_terminal();
-
 }  // namespace tabula::cli
