@@ -34,6 +34,14 @@ main("checkers vs AI", async (browser) => {
     await page.waitForFunction(() => document.querySelectorAll("#moves li").length >= 1);
     check((await moveList(page))[0] === "11-15", `typed 11-15, the list says ${(await moveList(page))[0]}`);
 
+    // A second tab of the same browser (the same player) lists the game as one
+    // of ours; the first tab still gets the AI's moves.
+    const tab = await page.context().newPage();
+    await tab.goto(server.url);
+    const id = await page.getAttribute("#game-view", "data-game-id");
+    await tab.waitForSelector(`#my-games li[data-game-id="${id}"]`);
+    await tab.close();
+
     // No learned checkers model on this server: the overlay says so.
     await page.check("#show-values");
     await page.waitForSelector("#values-box[data-state=none]");

@@ -74,6 +74,10 @@ export class GameView {
     this.settings = settings;
     this.state = null;
     this.show(state);
+    // A player watches its own game too: the server sends a player's states to
+    // the connection that said hello last, so a second tab of this browser
+    // would otherwise take them from this one.
+    if (you !== null) this.connection.watch(id).catch(() => {});
   }
 
   close() {
