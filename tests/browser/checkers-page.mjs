@@ -26,12 +26,19 @@ export async function drawnPieces(page) {
     (g.dataset.king && !g.querySelector(".crown") ? "(no crown)" : "")))).sort();
 }
 
-// The board shows exactly the pieces of the position the server sent.
+// The board shows exactly the pieces of the position the server sent, and
+// marks the last move's squares.
 export async function checkBoard(page, who) {
   const position = await page.getAttribute("#board svg", "data-position");
   const drawn = await drawnPieces(page);
   check(JSON.stringify(drawn) === JSON.stringify(fenPieces(position)),
     `${who}: the board shows ${drawn.join(" ")} but the position is ${position}`);
+  const last = (await moveList(page)).at(-1);
+  if (last) {
+    const marked = await page.$$eval("#board rect.sq.last", (rects) => rects.map((r) => Number(r.dataset.square)));
+    const ends = [squaresOf(last)[0], squaresOf(last).at(-1)];
+    check(ends.every((s) => marked.includes(s)), `${who}: last move ${last}, marked ${marked.join(",")}`);
+  }
   return position;
 }
 

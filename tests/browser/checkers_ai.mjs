@@ -23,6 +23,20 @@ main("checkers vs AI", async (browser) => {
     await page.click("#new-game");
     await page.waitForSelector("#board svg[data-board=checkers]");
     check(await page.getAttribute("#board svg", "data-white-below") === "false", "Black plays from the bottom");
+    const box = (square) => page.$eval(`#board rect.sq[data-square="${square}"]`, (r) => r.getBoundingClientRect().toJSON());
+    check((await box(1)).y > (await box(32)).y, "Black's squares 1-4 at the bottom");
+    await page.click("#flip");
+    check((await box(1)).y < (await box(32)).y, "turned: 1-4 at the top");
+    await page.click("#flip");
+    // Square numbers on demand; the board's size follows the slider.
+    const numbers = () => page.$$eval("#board text.number", (texts) => texts.filter((t) => getComputedStyle(t).display !== "none").length);
+    check(await numbers() === 0, "no square numbers until asked");
+    await page.check("#show-numbers");
+    check(await numbers() === 32, "32 square numbers");
+    const width = (await page.$eval("#board", (b) => b.getBoundingClientRect().width));
+    await page.$eval("#board-size", (range) => { range.value = "600"; range.dispatchEvent(new Event("input")); });
+    const wider = (await page.$eval("#board", (b) => b.getBoundingClientRect().width));
+    check(Math.abs(wider - 600) < 1 && wider > width, `board ${width} px, then ${wider} px`);
     check(await waitTurn(page), "the game ended before it began");
 
     // Typed moves: an illegal one is refused in words, a legal one is played.
@@ -70,6 +84,7 @@ main("checkers vs AI", async (browser) => {
     check((words[reason] ?? /./).test(result), `result "${result}" (reason ${reason}) gives no reason`);
     check(/^(You lose\.|Draw\.|You win!)/.test(result), `result: ${result}`);
     await checkBoard(page, "player");
+    check(Number(await page.getAttribute("#board svg", "data-animated")) > 0, "no move was animated");
     // A piece that may not move because of a capture elsewhere says so, and then
     // the move played is a capture. (How often that happens depends on the AI;
     // checkers_friends.mjs plays a game where it must.)

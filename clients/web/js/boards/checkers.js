@@ -106,6 +106,7 @@ function animate(view, node, move, whiteBelow, before) {
     view.pieces.append(ghost);
     return ghost;
   });
+  view.svg.dataset.animated = String(Number(view.svg.dataset.animated ?? 0) + 1);
   const duration = STEP_MS * (points.length - 1);
   const motion = node.animate(frames, { duration, easing: "ease-in-out" });
   const fades = ghosts.map((ghost, i) => ghost.animate([{ opacity: 1 }, { opacity: 0 }],
