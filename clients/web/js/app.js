@@ -216,7 +216,7 @@ function renderMyGames() {
   renderLists(lastList);
 }
 
-const feed = new LobbyFeed(connection, renderLists);
+const feed = new LobbyFeed(connection, renderLists, showError);
 
 let models = [];  // GET /api/models: the learned models the AI can play with
 
@@ -233,8 +233,11 @@ function updateSides() {
 async function loadModels() {
   try {
     const response = await fetch("/api/models");
-    if (response.ok) models = (await response.json()).models;
-  } catch { /* no list: the model field still takes a name */ }
+    if (!response.ok) throw new Error(`GET /api/models: ${response.status} ${(await response.text()).trim()}`);
+    models = (await response.json()).models;
+  } catch (error) {
+    showError(error);  // the model field still takes a name
+  }
   updateSides();
 }
 
@@ -275,6 +278,7 @@ window.addEventListener("popstate", () => applyRoute());
 
 connection.on("open", () => setConnection("open", "connected"));
 connection.on("close", ({ code, reason }) => {
+  myGames.clear();  // the server says again which games are ours when we are back
   setConnection("closed", `disconnected${reason ? ` (${reason})` : code === 1006 ? " (the server went away)" : ""}, reconnecting…`);
   $("new-game").disabled = true;
 });
@@ -298,12 +302,15 @@ connection.on("ready", async () => {
     firstReady = false;
     await applyRoute();
   } else if (view.id) {
-    // Back after a disconnection: a resumed game was redrawn by its
-    // game_started; any other (watched, or over meanwhile) is asked for again.
-    if (!myGames.has(view.id)) {
-      try { view.show(await connection.watch(view.id)); } catch (error) { showError(error); }
+    // Back after a disconnection: a resumed game came with its game_started;
+    // the shown game is watched again on the new connection either way (a game
+    // watched, or over meanwhile, has no game_started).
+    try {
+      view.show(await connection.watch(view.id));
+      view.notice("Reconnected.");
+    } catch (error) {
+      showError(error);
     }
-    view.notice("Reconnected.");
   }
 });
 

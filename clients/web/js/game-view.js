@@ -77,7 +77,7 @@ export class GameView {
     // A player watches its own game too: the server sends a player's states to
     // the connection that said hello last, so a second tab of this browser
     // would otherwise take them from this one.
-    if (you !== null) this.connection.watch(id).catch(() => {});
+    if (you !== null) this.connection.watch(id).catch((error) => this.notice(error.message));
   }
 
   close() {

@@ -7,9 +7,10 @@
 const POLL_MS = 2000;
 
 export class LobbyFeed {
-  constructor(connection, onList) {
+  constructor(connection, onList, onError) {
     this.connection = connection;
     this.onList = onList;
+    this.onError = onError;
     this.timer = null;
     this.mode = null;  // "push" or "poll", once known
     connection.on("game_list", (list) => {
@@ -34,7 +35,7 @@ export class LobbyFeed {
     }
     this.mode = "poll";
     await this.poll();
-    this.timer = setInterval(() => this.poll().catch(() => {}), POLL_MS);
+    this.timer = setInterval(() => this.poll().catch((error) => { if (this.connection.connected) this.onError(error); }), POLL_MS);
   }
 
   async poll() {

@@ -111,7 +111,12 @@ export class Connection {
 
   receive(text) {
     let message;
-    try { message = JSON.parse(text); } catch { return; }
+    try {
+      message = JSON.parse(text);
+    } catch {
+      this.emit("server_error", new Error(`the server sent a frame that is not JSON: ${String(text).slice(0, 80)}`));
+      return;
+    }
     if (message.id !== undefined && this.pending.has(message.id)) {
       const { resolve, reject } = this.pending.get(message.id);
       this.pending.delete(message.id);
