@@ -1,5 +1,6 @@
 # English draughts: see games/checkers/checkers.h (issue 4).
-add_library(tabula_checkers STATIC checkers.cc movegen.cc notation.cc pdn.cc)
+add_library(tabula_checkers STATIC checkers.cc movegen.cc notation.cc pdn.cc
+  endgame_index.cc endgame_build.cc endgame_db.cc)
 target_link_libraries(tabula_checkers PUBLIC tabula_engine)
 
 tabula_test(checkers_movegen_test SOURCES movegen_test.cc LIBS tabula_checkers)
@@ -13,3 +14,7 @@ target_compile_definitions(checkers_pdn_test PRIVATE
 # Drives the real `tabula` binary (tests/process.h).
 tabula_test(checkers_cli_test SOURCES cli_test.cc LIBS tabula_test_process)
 add_dependencies(checkers_cli_test tabula)
+# Endgame databases (issue 13): the index against Schaeffer et al.'s counts, the
+# values against an independent forward search.
+tabula_test(checkers_endgame_test SOURCES endgame_test.cc LIBS tabula_checkers)
+tabula_test(checkers_endgame_slow_test SOURCES endgame_slow_test.cc LIBS tabula_checkers LABELS slow)

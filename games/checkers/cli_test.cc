@@ -1,14 +1,17 @@
-// `tabula perft` and `tabula play` on checkers, run as a user runs them: the
-// perft contract (total alone on the last line, --divide per first move in PDN),
-// and bad input with clear messages.
+// `tabula perft`, `tabula play` and `tabula endgame` on checkers, run as a user
+// runs them: the perft contract (total alone on the last line, --divide per
+// first move in PDN), the endgame file and probe lines (one output line per
+// input line, errors in place), and bad input with clear messages.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "tests/process.h"
+#include "tests/scratch_dir.h"
 
 namespace tabula::testing {
 namespace {
@@ -69,6 +72,52 @@ TEST(CheckersCli, PlayAgainstAlphabetaShowsNumbersAndSurvivesBadMoves) {
   EXPECT_NE(r.out.find("alphabeta plays "), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("29    30    31    32"), std::string::npos)
       << "square numbers beside the board";
+}
+
+TEST(CheckersCli, EndgameBuildWritesTheFileAndProbeReadsFensFromStdin) {
+  ScratchDir dir("endgame_cli");
+  const std::string file = dir.file("eg/checkers-3.edb");
+  const auto built = tabula({"endgame", "build", "--pieces", "3", "--out", file, "--threads", "2"});
+  ASSERT_EQ(built.exit_code, 0) << built.err;
+  // 120 + 6,972 + 261,224 positions (Schaeffer et al. 2007, Table 1).
+  EXPECT_NE(built.out.find("wrote " + file + ": 3 pieces, 34 signatures, 268316 positions"),
+            std::string::npos)
+      << built.out;
+  EXPECT_TRUE(std::filesystem::exists(file));
+  EXPECT_FALSE(std::filesystem::exists(file + ".parts")) << "the parts are removed at the end";
+
+  const auto probed = tabula({"endgame", "probe", "--db", file},
+                             "W:WK29:BK22\n\nB:WK30:B25,K29\nnot a fen\nB:W21,22:B1,2\nB:W:BK5\n");
+  EXPECT_EQ(probed.exit_code, 1) << "a bad line fails the run at the end";
+  const auto lines = lines_of(probed.out);
+  ASSERT_EQ(lines.size(), 5u) << probed.out;
+  EXPECT_EQ(lines[0], "W:WK29:BK22 loss 2");
+  EXPECT_EQ(lines[1], "B:WK30:B25,K29 loss 0");
+  EXPECT_EQ(lines[2].rfind("not a fen error: bad FEN 'not a fen'", 0), 0u) << lines[2];
+  EXPECT_EQ(lines[3], "B:W21,22:B1,2 error: position 'B:W21,22:B1,2' has 4 pieces; the database " +
+                          file + " holds 1 to 3");
+  EXPECT_EQ(lines[4], "B:W:BK5 win 1");
+
+  // The directory form finds checkers-3.edb.
+  const auto one = tabula({"endgame", "probe", "--db", dir.file("eg"), "--fen", "W:WK29:BK22"});
+  ASSERT_EQ(one.exit_code, 0) << one.err;
+  EXPECT_EQ(one.out, "W:WK29:BK22 loss 2\nbest moves: 29-25\n");
+}
+
+TEST(CheckersCli, EndgameProbeWithoutADatabaseOrWithABadFenFails) {
+  ScratchDir dir("endgame_cli_errors");
+  const auto none = tabula({"endgame", "probe", "--db", dir.file(""), "--fen", "W:WK29:BK22"});
+  EXPECT_EQ(none.exit_code, 1);
+  EXPECT_NE(none.err.find("no endgame database in"), std::string::npos) << none.err;
+  EXPECT_NE(none.err.find("tabula endgame build"), std::string::npos) << none.err;
+
+  const auto missing = tabula({"endgame", "probe", "--db", dir.file("x.edb"), "--fen", "W:WK1:B5"});
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_NE(missing.err.find(dir.file("x.edb") + ": cannot open"), std::string::npos)
+      << missing.err;
+
+  const auto pieces = tabula({"endgame", "build", "--pieces", "9"});
+  EXPECT_EQ(pieces.exit_code, 2) << pieces.err;
 }
 
 }  // namespace
