@@ -31,6 +31,8 @@ struct AgentOptions {
   std::string db_path;    // where learned models live
   int depth = 0;          // search depth limit (0: the agent's default)
   double movetime = 0.0;  // search time limit in seconds (0: the agent's default)
+  // alphabeta: exact values (engine/oracle.h) from this directory; "": none.
+  std::string oracle_dir;
 };
 
 // The agent `spec` names for `game` (which must outlive it), or an error listing

@@ -11,6 +11,7 @@
 #include "engine/agent.h"
 #include "engine/dyn_game.h"
 #include "engine/game.h"
+#include "engine/oracle.h"
 #include "engine/search.h"
 #include "engine/solver.h"
 #include "engine/training_impl.h"
@@ -57,12 +58,15 @@ class DynSolverOf final : public DynSolver {
 };
 
 // The `alphabeta` agent: iterative deepening to options.depth (default: no
-// limit) within options.movetime seconds (default 1 s unless a depth is given).
+// limit) within options.movetime seconds (default 1 s unless a depth is given),
+// with the game's oracle from options.oracle_dir when it has one (HasOracle).
 template <HasEvaluation G>
 class SearchAgentOf final : public Agent {
  public:
-  SearchAgentOf(std::shared_ptr<const G> game, const AgentOptions& options)
-      : game_(std::move(game)), search_(*game_) {
+  SearchAgentOf(std::shared_ptr<const G> game, const AgentOptions& options,
+                std::shared_ptr<const Oracle<typename G::State>> oracle)
+      : game_(std::move(game)), oracle_(std::move(oracle)), search_(*game_) {
+    search_.set_oracle(oracle_.get());
     limits_.depth = options.depth;
     limits_.seconds = options.movetime > 0 ? options.movetime : options.depth > 0 ? 0.0 : 1.0;
   }
@@ -73,6 +77,7 @@ class SearchAgentOf final : public Agent {
 
  private:
   std::shared_ptr<const G> game_;
+  std::shared_ptr<const Oracle<typename G::State>> oracle_;
   AlphaBeta<G> search_;
   SearchLimits limits_;
 };
@@ -171,7 +176,16 @@ class DynGameOf final : public DynGame {
   }
   Result<std::unique_ptr<Agent>> make_search_agent(const AgentOptions& options) const override {
     if constexpr (HasEvaluation<G>) {
-      return std::unique_ptr<Agent>(std::make_unique<SearchAgentOf<G>>(game_, options));
+      std::shared_ptr<const Oracle<State>> oracle;
+      if constexpr (HasOracle<G>) {
+        if (!options.oracle_dir.empty()) {
+          auto opened = game_->open_oracle(options.oracle_dir);
+          if (!opened) return make_error(opened.error());
+          oracle = std::move(opened).value();
+        }
+      }
+      return std::unique_ptr<Agent>(
+          std::make_unique<SearchAgentOf<G>>(game_, options, std::move(oracle)));
     } else {
       (void)options;
       return make_error("alphabeta opponent unavailable: " + std::string(G::kName) +

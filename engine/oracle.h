@@ -4,7 +4,12 @@
 // slowest loss inside the oracle's positions.
 #pragma once
 
+#include <concepts>
+#include <memory>
 #include <optional>
+#include <string>
+
+#include "engine/result.h"
 
 namespace tabula {
 
@@ -18,6 +23,16 @@ class Oracle {
   // negative when it loses, 0 for a draw. Thread-compatible: const calls from
   // several threads at once are safe.
   virtual std::optional<int> probe(const State& state) const = 0;
+};
+
+// Optional, for a game whose search can use an oracle kept in files: its oracle
+// from the directory `dir`, nullptr (not an error) when `dir` holds none; an
+// error names a file that is there but bad.
+template <class G>
+concept HasOracle = requires(const G& game, const std::string& dir) {
+  {
+    game.open_oracle(dir)
+    } -> std::same_as<Result<std::shared_ptr<const Oracle<typename G::State>>>>;
 };
 
 }  // namespace tabula

@@ -13,6 +13,13 @@
 // from apply() (the final result when it ends the game) scaled to kWinScore minus
 // the ply, so faster wins score higher, plus the successor's value (negated when
 // the other player moves next); at the depth limit evaluate() stands in.
+//
+// An oracle (engine/oracle.h, e.g. an endgame database) is asked at every node
+// below the root before the table: its plies to the end become the score of a
+// win found by search at that distance, so the root plays the fastest win and
+// the slowest loss it knows. Its values are taken as exact even where the
+// game's own draw rules (a 40-move count the state carries) would end the game
+// sooner.
 #pragma once
 
 #include <chrono>
@@ -23,6 +30,7 @@
 #include <vector>
 
 #include "engine/game.h"
+#include "engine/oracle.h"
 
 namespace tabula {
 
@@ -56,6 +64,9 @@ class AlphaBeta {
   // server may hold one per game in progress).
   explicit AlphaBeta(const G& game, int table_bits = 18)
       : game_(game), table_(std::size_t{1} << table_bits), mask_(table_.size() - 1) {}
+
+  // Exact values to use below the root; nullptr: none. Not owned.
+  void set_oracle(const Oracle<State>* oracle) { oracle_ = oracle; }
 
   SearchResult search(const State& root, SearchLimits limits) {
     SearchResult result;
@@ -101,11 +112,22 @@ class AlphaBeta {
     return v > kWinScore / 2 ? v - ply : v < -kWinScore / 2 ? v + ply : v;
   }
 
+  // The oracle's signed plies to the end at `ply`, scored like the search's own
+  // result: the game's last move is made at ply + |plies| - 1.
+  static double oracle_score(int plies, int ply) {
+    if (plies == 0) return 0.0;
+    const double win = kWinScore - (ply + std::abs(plies) - 1);
+    return plies > 0 ? win : -win;
+  }
+
   double negamax(const State& s, int depth, double alpha, double beta, int ply, Move* best_out) {
     if ((++nodes_ & 1023) == 0 && has_deadline_ && may_stop_ && Clock::now() >= deadline_) {
       stopped_ = true;
     }
     if (stopped_) return 0.0;
+    if (oracle_ && ply > 0) {
+      if (const auto plies = oracle_->probe(s)) return oracle_score(*plies, ply);
+    }
     if (depth == 0) return game_.evaluate(s);
 
     const std::uint64_t hash = game_.hash(s);
@@ -160,6 +182,7 @@ class AlphaBeta {
   }
 
   const G& game_;
+  const Oracle<State>* oracle_ = nullptr;
   std::vector<Entry> table_;
   std::size_t mask_;
   Rng rng_{0};  // deterministic games ignore it

@@ -38,6 +38,7 @@ Result<std::shared_ptr<Ai>> Ai::create(const DynGame& game, const std::string& m
   }
   ai->agent_options_.db_path = options.db_path;
   ai->agent_options_.movetime = options.search_movetime;
+  ai->agent_options_.oracle_dir = options.endgame_dir;
   for (const char* spec : {solvable(game.name()) ? "minimax" : "alphabeta", "random"}) {
     auto agent = make_agent(game, spec, ai->agent_options_);
     if (agent) {

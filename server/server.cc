@@ -66,6 +66,7 @@ Result<StartInfo> Server::start() {
   lobby_options.max_games_per_player = s.options.max_games_per_connection;
   lobby_options.ai.db_path = s.options.db_path;
   lobby_options.ai.search_movetime = s.options.ai_movetime;
+  lobby_options.ai.endgame_dir = s.options.endgame_dir;
   s.lobby = std::make_unique<Lobby>(lobby_options, s.store.get());
   auto restored = s.lobby->restore();
   if (!restored) return make_error(restored.error());

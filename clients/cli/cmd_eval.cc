@@ -12,6 +12,7 @@
 #include "clients/cli/common.h"
 #include "engine/agent.h"
 #include "engine/evaluate.h"
+#include "games/checkers/endgame_eval.h"
 #include "games/gridworld/report.h"
 
 namespace tabula::cli {
@@ -47,6 +48,7 @@ void add_eval_command(CLI::App& app) {
     bool json = false;
     bool optimality = false;
     AgentOptions agent;
+    std::string endgame = "data/endgame";
   };
   auto options = std::make_shared<Options>();
   options->agent.db_path = "data/tabula.db";
@@ -55,7 +57,8 @@ void add_eval_command(CLI::App& app) {
   command->add_option("--model", options->model, "Model name")->required();
   command
       ->add_option("--vs", options->vs,
-                   "random, minimax, exhaustive, value-iteration (gridworld), or a model name")
+                   "random, minimax, exhaustive, value-iteration (gridworld), endgame-db "
+                   "(checkers endgame models), or a model name")
       ->capture_default_str();
   command->add_option("--games", options->games, "Games per seat")
       ->check(CLI::Range(std::int64_t{1}, std::int64_t{100'000'000}))
@@ -67,6 +70,8 @@ void add_eval_command(CLI::App& app) {
   command->add_flag("--optimality", options->optimality,
                     "Fraction of reachable positions where the greedy move is optimal (solver)");
   command->add_flag("--json", options->json, "Print one JSON object");
+  command->add_option("--endgame", options->endgame, "Endgame databases for --vs endgame-db")
+      ->capture_default_str();
   command->callback([options] {
     auto game = require_game(options->game, options->params);
     if (options->vs == "value-iteration") {  // the optimum planned with the model (issue 6)
@@ -74,6 +79,17 @@ void add_eval_command(CLI::App& app) {
         throw UsageError("--vs value-iteration needs a game that exposes its model (gridworld)");
       auto report = gridworld::eval_vs_value_iteration(*game, options->agent.db_path,
                                                        options->model, options->json);
+      if (!report) throw RunError(report.error());
+      std::cout << *report;
+      return;
+    }
+    if (options->vs == "endgame-db") {  // exact endgame values (issue 13)
+      const auto params = options->params.empty()
+                              ? stored_params(options->agent.db_path, options->model)
+                              : options->params;
+      auto report =
+          checkers::eval_vs_endgame_db(*require_game(options->game, params), options->agent.db_path,
+                                       options->model, options->endgame, options->json);
       if (!report) throw RunError(report.error());
       std::cout << *report;
       return;

@@ -9,9 +9,25 @@
 #include "clients/cli/common.h"
 #include "clients/cli/remote_play.h"
 #include "engine/agent.h"
+#include "games/checkers/checkers.h"
+#include "games/checkers/endgame_db.h"
 
 namespace tabula::cli {
-namespace {}  // namespace
+namespace {
+
+// Checkers' alphabeta plays endgames perfectly with the database; say how to
+// get it when there is none.
+void note_missing_endgame(const DynGame& game, const std::string& dir) {
+  if (game.name() != checkers::Checkers::kName || dir.empty()) return;
+  auto db = checkers::EndgameDb::open_in(dir);
+  if (db && !*db) {
+    std::cerr << "note: no endgame database in " << dir
+              << "; `tabula endgame build --pieces 4` (seconds) lets alphabeta play endgames "
+                 "of up to 4 pieces perfectly\n";
+  }
+}
+
+}  // namespace
 
 void add_play_command(CLI::App& app) {
   struct Options {
@@ -25,6 +41,7 @@ void add_play_command(CLI::App& app) {
   };
   auto options = std::make_shared<Options>();
   options->agent.db_path = "data/tabula.db";
+  options->agent.oracle_dir = "data/endgame";
   auto* command = app.add_subcommand("play", "Play a game in the terminal against an AI");
   add_game_options(*command, options->game, options->params);
   command->add_option("--vs", options->vs, "Opponent: random, minimax, or a game's own (see docs)");
@@ -34,6 +51,10 @@ void add_play_command(CLI::App& app) {
   command->add_option("--db", options->agent.db_path, "Database with learned models");
   command->add_option("--depth", options->agent.depth, "Search depth limit of a search opponent");
   command->add_option("--movetime", options->agent.movetime, "Search time limit (seconds)");
+  command
+      ->add_option("--endgame", options->agent.oracle_dir,
+                   "Endgame databases for the alphabeta opponent (checkers; \"\": none)")
+      ->capture_default_str();
   command->add_option("--server", options->remote.server,
                       "Play on a running server instead: ws://HOST:PORT/ws");
   command
@@ -53,6 +74,7 @@ void add_play_command(CLI::App& app) {
     }
     auto agent = make_agent(*game, options->vs, options->agent);
     if (!agent) throw UsageError(agent.error());
+    if (options->vs == "alphabeta") note_missing_endgame(*game, options->agent.oracle_dir);
     Rng rng(options->seed);
     const int human = options->side == "first"    ? 0
                       : options->side == "second" ? 1

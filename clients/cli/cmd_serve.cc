@@ -9,6 +9,7 @@
 #include "clients/cli/common.h"
 #include "engine/registry.h"
 #include "engine/training.h"
+#include "games/checkers/endgame_db.h"
 #include "server/ai.h"
 #include "server/server.h"
 
@@ -33,6 +34,21 @@ void train_default_model(const std::string& db_path) {
   if (!report) throw RunError(report.error());
   std::cout << "Trained '" << name << "': " << report->states << " states in " << report->seconds
             << " s." << std::endl;
+}
+
+// The search AI's endgame database: checked once here, so a bad file stops the
+// start with its reason instead of surfacing in a game.
+void check_endgame(const std::string& dir) {
+  if (dir.empty()) return;
+  auto db = checkers::EndgameDb::open_in(dir);
+  if (!db) throw RunError(db.error() + " (rebuild it: tabula endgame build)");
+  if (*db) {
+    std::cout << "Checkers endgames: " << (*db)->path() << " (up to " << (*db)->max_pieces()
+              << " pieces, played perfectly)." << std::endl;
+  } else {
+    std::cout << "No checkers endgame database in " << dir
+              << " (tabula endgame build --pieces 4 makes one in seconds)." << std::endl;
+  }
 }
 
 }  // namespace
@@ -72,6 +88,11 @@ void add_serve_command(CLI::App& app) {
                    "Seconds per move of the search AI (where there is no learned entry)")
       ->check(CLI::Range(0.001, 60.0))
       ->capture_default_str();
+  options->endgame_dir = "data/endgame";
+  command
+      ->add_option("--endgame", options->endgame_dir,
+                   "Checkers endgame databases for the search AI (\"\": none)")
+      ->capture_default_str();
   auto train = std::make_shared<bool>(true);
   command->add_flag("!--no-train", *train,
                     "Do not train a tic-tac-toe model when the database has none");
@@ -82,6 +103,7 @@ void add_serve_command(CLI::App& app) {
       if (!folder.empty()) std::filesystem::create_directories(folder, ignored);
       if (*train) train_default_model(options->db_path);
     }
+    check_endgame(options->endgame_dir);
     server::Server server(*options);
     auto started = server.start();
     if (!started) throw RunError(started.error());

@@ -16,24 +16,6 @@
 #include "games/gridworld/report.h"
 
 namespace tabula::cli {
-namespace {
-
-// The --param assignments the model was trained with, from the database.
-std::vector<std::string> stored_params(const std::string& db_path, const std::string& model) {
-  auto store = Store::open(db_path, sql::Database::Access::kRead);
-  if (!store) throw RunError(store.error());
-  auto info = (*store)->find_model(model);
-  if (!info) throw RunError(info.error());
-  if (!*info) throw RunError(db_path + ": no model named '" + model + "'");
-  std::vector<std::string> params;
-  const auto object = nlohmann::json::parse((*info)->game_params, nullptr, false);
-  if (object.is_object())
-    for (const auto& [key, value] : object.items())
-      params.push_back(key + "=" + (value.is_string() ? value.get<std::string>() : value.dump()));
-  return params;
-}
-
-}  // namespace
 
 void add_show_command(CLI::App& app) {
   struct Options {

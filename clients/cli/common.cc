@@ -1,6 +1,9 @@
 #include "clients/cli/common.h"
 
+#include <nlohmann/json.hpp>
+
 #include "engine/registry.h"
+#include "engine/store.h"
 
 namespace tabula::cli {
 
@@ -11,6 +14,20 @@ std::unique_ptr<DynGame> require_game(const std::string& name,
   auto game = make_game(name, *parsed);
   if (!game) throw UsageError(game.error());
   return std::move(game).value();
+}
+
+std::vector<std::string> stored_params(const std::string& db_path, const std::string& model) {
+  auto store = Store::open(db_path, sql::Database::Access::kRead);
+  if (!store) throw RunError(store.error());
+  auto info = (*store)->find_model(model);
+  if (!info) throw RunError(info.error());
+  if (!*info) throw RunError(db_path + ": no model named '" + model + "'");
+  std::vector<std::string> params;
+  const auto object = nlohmann::json::parse((*info)->game_params, nullptr, false);
+  if (object.is_object())
+    for (const auto& [key, value] : object.items())
+      params.push_back(key + "=" + (value.is_string() ? value.get<std::string>() : value.dump()));
+  return params;
 }
 
 void add_game_options(CLI::App& command, std::string& game, std::vector<std::string>& params) {

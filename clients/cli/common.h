@@ -26,6 +26,10 @@ struct RunError : std::runtime_error {
 std::unique_ptr<DynGame> require_game(const std::string& name,
                                       const std::vector<std::string>& params = {});
 
+// The --param assignments model `model` in `db_path` was trained with
+// (RunError if there is no such model).
+std::vector<std::string> stored_params(const std::string& db_path, const std::string& model);
+
 // Adds the `--game` option (required) and the repeatable `--param NAME=VALUE`.
 void add_game_options(CLI::App& command, std::string& game, std::vector<std::string>& params);
 

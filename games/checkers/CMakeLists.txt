@@ -1,6 +1,6 @@
 # English draughts: see games/checkers/checkers.h (issue 4).
 add_library(tabula_checkers STATIC checkers.cc movegen.cc notation.cc pdn.cc
-  endgame_index.cc endgame_build.cc endgame_db.cc)
+  endgame_index.cc endgame_build.cc endgame_db.cc endgame_eval.cc)
 target_link_libraries(tabula_checkers PUBLIC tabula_engine)
 
 tabula_test(checkers_movegen_test SOURCES movegen_test.cc LIBS tabula_checkers)
@@ -18,3 +18,7 @@ add_dependencies(checkers_cli_test tabula)
 # values against an independent forward search.
 tabula_test(checkers_endgame_test SOURCES endgame_test.cc LIBS tabula_checkers)
 tabula_test(checkers_endgame_slow_test SOURCES endgame_slow_test.cc LIBS tabula_checkers LABELS slow)
+# The Q-learner from endgame starts against the database (through the registry).
+tabula_test(checkers_endgame_learning_test SOURCES endgame_learning_test.cc LIBS tabula_games)
+tabula_test(checkers_endgame_learning_slow_test SOURCES endgame_learning_slow_test.cc
+  LIBS tabula_games LABELS slow)

@@ -2,6 +2,7 @@
 
 #include <cctype>
 
+#include "games/checkers/endgame_db.h"
 #include "games/checkers/notation.h"
 
 namespace tabula::checkers {
@@ -66,23 +67,103 @@ Result<bool> parse_switch(const std::string& name, const std::string& value) {
   return make_error("checkers parameter " + name + "='" + value + "': use 1 (on) or 0 (off)");
 }
 
+// The endgame database as the search sees it.
+class EndgameOracle final : public Oracle<State> {
+ public:
+  explicit EndgameOracle(std::shared_ptr<const EndgameDb> db) : db_(std::move(db)) {}
+  std::optional<int> probe(const State& s) const override {
+    const auto value = db_->probe(s.board);
+    if (!value) return std::nullopt;
+    return value->signed_plies();
+  }
+
+ private:
+  std::shared_ptr<const EndgameDb> db_;
+};
+
 }  // namespace
+
+Result<std::shared_ptr<const Oracle<State>>> Checkers::open_oracle(const std::string& dir) const {
+  auto db = EndgameDb::open_in(dir);
+  if (!db) return make_error(db.error());
+  if (!*db) return std::shared_ptr<const Oracle<State>>();
+  return std::shared_ptr<const Oracle<State>>(std::make_shared<EndgameOracle>(std::move(*db)));
+}
 
 Result<Checkers> Checkers::create(const GameParams& params) {
   Rules rules;
+  bool draw_rules_given = false;
+  std::shared_ptr<const SignaturePositions> starts;
+  int max_steps = 0;
   for (const auto& [name, value] : params) {
+    if (name == "start") {
+      constexpr std::string_view kPrefix = "endgame:";
+      if (value.rfind(kPrefix, 0) != 0) {
+        return make_error("checkers parameter start='" + value +
+                          "': use endgame:SIGNATURES, e.g. endgame:2K1K or endgame:pieces<=3");
+      }
+      auto signatures = parse_signatures(std::string_view(value).substr(kPrefix.size()));
+      if (!signatures) return make_error("checkers parameter start: " + signatures.error());
+      starts = std::make_shared<const SignaturePositions>(std::move(signatures).value());
+      continue;
+    }
+    if (name == "max_steps") {
+      if (value.empty() || value.size() > 7 ||
+          value.find_first_not_of("0123456789") != std::string::npos || std::stoi(value) < 1) {
+        return make_error("checkers parameter max_steps='" + value + "': use 1 to 9999999");
+      }
+      max_steps = std::stoi(value);
+      continue;
+    }
     bool* target = name == "forty_move"   ? &rules.forty_move
                    : name == "repetition" ? &rules.repetition
                                           : nullptr;
     if (!target) {
       return make_error("unknown checkers parameter '" + name +
-                        "' (known: forty_move, repetition)");
+                        "' (known: forty_move, repetition, start, max_steps)");
     }
     auto on = parse_switch(name, value);
     if (!on) return make_error(on.error());
     *target = *on;
+    draw_rules_given = draw_rules_given || *on;
   }
-  return Checkers(rules);
+  Checkers game(rules);
+  if (starts) {
+    if (draw_rules_given) {
+      return make_error(
+          "checkers parameter start=endgame: plays by the board rules alone, as the endgame "
+          "database does: leave forty_move and repetition off");
+    }
+    game.rules_ = Rules{false, false};
+    for (const Signature& s : starts->signatures()) {
+      if (s.pieces() > 6 || s.black_men + s.black_kings == 0 || s.white_men + s.white_kings == 0) {
+        return make_error("checkers parameter start: " + to_string(s) +
+                          " needs pieces on both sides and 6 at most");
+      }
+    }
+    game.starts_ = std::move(starts);
+    game.max_steps_ = 100;
+  }
+  if (max_steps > 0) game.max_steps_ = max_steps;
+  return game;
+}
+
+const std::vector<Signature>& Checkers::endgame_start() const {
+  static const std::vector<Signature> kNone;
+  return starts_ ? starts_->signatures() : kNone;
+}
+
+State Checkers::sample_initial_state(Rng& rng) const {
+  if (!starts_) return initial_state();
+  // Terminal positions (the side to move has no move) are drawn again: an
+  // episode from one would teach nothing. Every signature with pieces on both
+  // sides has far more positions with a move than without.
+  for (;;) {
+    State s;
+    s.board = starts_->board(rng.next() % starts_->size());
+    s.outcome = outcome_of(s);
+    if (!is_terminal(s)) return s;
+  }
 }
 
 void Checkers::legal_moves(const State& s, Moves& out) const {

@@ -13,6 +13,18 @@
 // A move that leaves the opponent without a legal move wins even when it also
 // completes a repetition or the 80th reversible ply.
 //
+// Endgame starts, for learning endgames (issue 13):
+//   start=endgame:SIGS   every episode (sample_initial_state) starts from a
+//                        position drawn uniformly from the non-terminal
+//                        positions of the signatures SIGS, either side to move:
+//                        `2K1K`, `1K1M1K,2K1K`, `pieces<=3` (notation in
+//                        endgame_index.h). The draw rules are off by default
+//                        with it (the endgame database's values are under the
+//                        board rules) and may not be switched on.
+//   max_steps=N          the episode step limit the learner applies (default
+//                        10000; 100 with endgame starts, where a drawn
+//                        position would otherwise loop for 10000 plies).
+//
 // What the state carries for them, and the keys: a capture or a man move can
 // never be undone, so only the positions since the last one can recur and the
 // 40-move count restarts with it. The state holds that count and (repetition on)
@@ -29,11 +41,15 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "engine/game.h"
+#include "engine/oracle.h"
 #include "games/checkers/board.h"
+#include "games/checkers/endgame_index.h"
 #include "games/checkers/move_code.h"
 #include "games/checkers/movegen.h"
 
@@ -68,7 +84,7 @@ class Checkers {
   static constexpr std::string_view kName = "checkers";
   static constexpr int kNumPlayers = 2;
 
-  // Parameters: forty_move=0|1, repetition=0|1.
+  // Parameters: forty_move=0|1, repetition=0|1, start=endgame:SIGS, max_steps=N.
   static Result<Checkers> create(const GameParams& params);
   Checkers() = default;
   explicit Checkers(Rules rules) : rules_(rules) {}
@@ -76,6 +92,12 @@ class Checkers {
 
   int num_distinct_moves() const { return kNumMoveCodes; }
   State initial_state() const { return {}; }
+  // With endgame starts a uniformly random one, else the initial state (and
+  // `rng` is not used).
+  State sample_initial_state(Rng& rng) const;
+  int default_max_steps() const { return max_steps_; }
+  // The signatures of `start=endgame:...`, empty without it.
+  const std::vector<Signature>& endgame_start() const;
   int current_player(const State& s) const { return s.board.side; }
   bool is_terminal(const State& s) const { return s.outcome != kOngoing; }
   void legal_moves(const State& s, Moves& out) const;
@@ -99,6 +121,12 @@ class Checkers {
   // of Samuel's 1959 evaluation, without its learned weights).
   double evaluate(const State& s) const;
 
+  // The endgame database in `dir` (the largest checkers-N.edb, endgame_db.h) as
+  // the search's oracle: its values under the board rules, used as exact even
+  // where this game's draw rules could end a long win sooner (the published
+  // databases ignore them too). nullptr when `dir` holds none.
+  Result<std::shared_ptr<const Oracle<State>>> open_oracle(const std::string& dir) const;
+
   // Native perft over the board rules (draw rules do not cut the tree, as in the
   // published tables); 0 for depth > 0 from a finished game.
   std::uint64_t perft(const State& s, int depth, bool bulk) const {
@@ -115,8 +143,12 @@ class Checkers {
   Outcome outcome_of(const State& s) const;
 
   Rules rules_;
+  std::shared_ptr<const SignaturePositions> starts_;  // start=endgame:...
+  int max_steps_ = 10000;
 };
 
 static_assert(Game<Checkers>);
+static_assert(HasOracle<Checkers>);
+static_assert(HasRandomStart<Checkers>);
 
 }  // namespace tabula::checkers

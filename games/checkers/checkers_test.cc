@@ -6,6 +6,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <map>
 #include <set>
 #include <string>
 
@@ -282,6 +284,57 @@ TEST(CheckersRules, ParametersAreChecked) {
   auto bad = Checkers::create({{"repetition", "maybe"}});
   ASSERT_FALSE(bad.ok());
   EXPECT_THAT(bad.error(), HasSubstr("maybe"));
+}
+
+TEST(CheckersEndgameStart, EpisodesStartUniformlyOnTheSignaturesPositions) {
+  // One king against one: 992 placements with Black to move and as many with
+  // White, the non-terminal ones drawn uniformly (the draw rules are off).
+  const Checkers game = *Checkers::create({{"start", "endgame:1K1K"}});
+  EXPECT_FALSE(game.rules().forty_move);
+  EXPECT_FALSE(game.rules().repetition);
+  EXPECT_EQ(game.default_max_steps(), 100);
+  EXPECT_EQ(game.endgame_start(), (std::vector<Signature>{{0, 1, 0, 1}}));
+  const SignatureIndex index({0, 1, 0, 1});
+  std::map<std::string, int> seen;
+  Rng rng(5);
+  constexpr int kSamples = 400'000;
+  for (int n = 0; n < kSamples; ++n) {
+    const State s = game.sample_initial_state(rng);
+    ASSERT_FALSE(game.is_terminal(s));
+    ASSERT_EQ(signature_of(s.board), (Signature{0, 1, 0, 1}));
+    ++seen[game.to_text(s)];
+  }
+  int possible = 0;
+  for (std::uint64_t i = 0; i < index.size(); ++i)
+    for (const Board& b : {index.board(i), flip(index.board(i))}) possible += has_moves(b);
+  ASSERT_EQ(static_cast<int>(seen.size()), possible);
+  // Each about kSamples / possible times (~203): within 5 standard deviations.
+  const double mean = static_cast<double>(kSamples) / possible, spread = 5 * std::sqrt(mean);
+  for (const auto& [text, count] : seen) {
+    EXPECT_NEAR(count, mean, spread) << text;
+  }
+  // Without the parameter the start is the standard one and no random number is drawn.
+  const Checkers standard;
+  Rng a(1), b(1);
+  EXPECT_EQ(standard.sample_initial_state(a), standard.initial_state());
+  EXPECT_EQ(a.next(), b.next());
+}
+
+TEST(CheckersEndgameStart, BadStartsAreErrors) {
+  const auto error = [](const GameParams& params) {
+    auto game = Checkers::create(params);
+    return game.ok() ? std::string("ok") : game.error();
+  };
+  EXPECT_THAT(error({{"start", "standard"}}), ::testing::HasSubstr("use endgame:SIGNATURES"));
+  EXPECT_THAT(error({{"start", "endgame:2X1K"}}), ::testing::HasSubstr("'2X1K'"));
+  EXPECT_THAT(error({{"start", "endgame:3K0"}}), ::testing::HasSubstr("pieces on both sides"));
+  EXPECT_THAT(error({{"start", "endgame:2K1K"}, {"forty_move", "1"}}),
+              ::testing::HasSubstr("leave forty_move and repetition off"));
+  EXPECT_EQ(error({{"start", "endgame:2K1K"}, {"forty_move", "0"}}), "ok");
+  EXPECT_THAT(error({{"max_steps", "0"}}), ::testing::HasSubstr("max_steps='0'"));
+  EXPECT_EQ(
+      Checkers::create({{"start", "endgame:pieces<=3"}, {"max_steps", "30"}})->default_max_steps(),
+      30);
 }
 
 // The position after 11-15 (White to move) is, colours flipped and the board

@@ -232,6 +232,24 @@ Board SignatureIndex::board(std::uint64_t i) const {
   return {black_men | black_kings, white_men | white_kings, black_kings | white_kings, kBlack};
 }
 
+SignaturePositions::SignaturePositions(std::vector<Signature> signatures)
+    : signatures_(std::move(signatures)), offsets_{0} {
+  for (const Signature& s : signatures_) {
+    black_to_move_.emplace_back(s);
+    white_to_move_.emplace_back(s.flipped());
+    offsets_.push_back(offsets_.back() + 2 * black_to_move_.back().size());
+  }
+}
+
+Board SignaturePositions::board(std::uint64_t i) const {
+  assert(i < size());
+  const auto n = static_cast<std::size_t>(std::upper_bound(offsets_.begin(), offsets_.end(), i) -
+                                          offsets_.begin() - 1);
+  const std::uint64_t local = i - offsets_[n];
+  return local % 2 == 0 ? black_to_move_[n].board(local / 2)
+                        : flip(white_to_move_[n].board(local / 2));
+}
+
 std::uint64_t positions_with_pieces(int pieces) {
   std::uint64_t total = 0;
   for (const Signature& s : signatures_up_to(pieces))

@@ -110,6 +110,24 @@ class SignatureIndex {
   std::vector<std::uint64_t> men_offset_;
 };
 
+// The positions of a list of signatures with either side to move, numbered
+// densely: the starts of `start=endgame:...` episodes (checkers.h) and the
+// positions `tabula eval --vs endgame-db` goes through. Position 2i of a
+// signature S is S's placement i with Black to move, 2i + 1 the flip of
+// placement i of S's flip (White to move, S's material).
+class SignaturePositions {
+ public:
+  explicit SignaturePositions(std::vector<Signature> signatures);
+  const std::vector<Signature>& signatures() const { return signatures_; }
+  std::uint64_t size() const { return offsets_.back(); }
+  Board board(std::uint64_t i) const;
+
+ private:
+  std::vector<Signature> signatures_;
+  std::vector<SignatureIndex> black_to_move_, white_to_move_;  // S's index, its flip's
+  std::vector<std::uint64_t> offsets_;  // first position of each, then size()
+};
+
 // The number of positions with `pieces` pieces (side to move not counted): the
 // sum of the index sizes of its signatures.
 std::uint64_t positions_with_pieces(int pieces);

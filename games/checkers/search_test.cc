@@ -1,6 +1,7 @@
 // The generic alpha-beta (engine/search.h) on checkers: at a fixed depth its
 // score equals plain minimax over the same evaluation, it takes a forced win,
-// and it beats the random player.
+// it beats the random player, and with the endgame database as its oracle it
+// plays the database's fastest wins and slowest losses.
 #include "engine/search.h"
 
 #include <gtest/gtest.h>
@@ -8,6 +9,9 @@
 #include <algorithm>
 
 #include "games/checkers/checkers.h"
+#include "games/checkers/endgame_db.h"
+#include "games/checkers/notation.h"
+#include "tests/scratch_dir.h"
 
 namespace tabula::checkers {
 namespace {
@@ -110,6 +114,93 @@ TEST(CheckersSearch, BeatsTheRandomPlayer) {
   }
   EXPECT_EQ(losses, 0);
   EXPECT_GE(wins, 3);
+}
+
+// The 3-piece database written to a scratch directory and opened the way the
+// `alphabeta` agent opens it (Checkers::open_oracle), with the database itself
+// for the expected values.
+struct OracleFixture {
+  OracleFixture() : dir("search_oracle") {
+    EndgameBuildOptions options;
+    options.max_pieces = 3;
+    auto solved = build_endgame(options);
+    EXPECT_TRUE(solved.ok());
+    EXPECT_TRUE(write_endgame_file(dir.file(endgame_file_name(3)), *solved, 3).ok());
+    db = *EndgameDb::open(dir.file(endgame_file_name(3)));
+    oracle = *game.open_oracle(dir.file(""));
+  }
+  tabula::testing::ScratchDir dir;
+  Checkers game{Rules{false, false}};
+  std::shared_ptr<const EndgameDb> db;
+  std::shared_ptr<const Oracle<State>> oracle;
+};
+
+// The search's score of a position the database values `v` (the game's last
+// move is made at ply v.plies - 1).
+double score_of(const EndgameValue& v) {
+  const double win = Search::kWinScore - (v.plies - 1);
+  return v.outcome == EndgameOutcome::kDraw ? 0.0 : v.outcome == EndgameOutcome::kWin ? win : -win;
+}
+
+TEST(CheckersSearch, WithTheDatabaseItPlaysTheFastestWinAndTheSlowestLoss) {
+  OracleFixture f;
+  ASSERT_TRUE(f.oracle);
+  const SignatureIndex index({0, 2, 0, 1});  // two kings against one
+  Rng rng(3);
+  int wins = 0;
+  for (int n = 0; n < 40; ++n) {
+    const Board b = index.board(rng.next() % index.size());
+    const State s = *f.game.parse_state(board_to_fen(n % 2 ? flip(b) : b));
+    if (f.game.is_terminal(s)) continue;
+    const EndgameValue v = *f.db->probe(s.board);
+    Search search(f.game, 12);
+    search.set_oracle(f.oracle.get());
+    const SearchResult result = search.search(s, {8, 0.0});
+    const std::string where = f.game.to_text(s);
+    // The score says the distance, and the move keeps it.
+    EXPECT_DOUBLE_EQ(result.score, score_of(v)) << where;
+    EXPECT_EQ(f.db->after_move(s.board, f.game.native_move(s, result.best)), v) << where;
+    wins += v.outcome == EndgameOutcome::kWin;
+  }
+  EXPECT_GT(wins, 20);
+}
+
+TEST(CheckersSearch, WithTheDatabaseBothSidesPlayOutTheDistance) {
+  // Black's king and man against White's king: the winner takes the fastest
+  // win, the loser the slowest loss, so the game lasts the database's plies.
+  OracleFixture f;
+  const SignatureIndex index({1, 1, 0, 1});
+  Rng rng(11);
+  int played = 0;
+  while (played < 10) {
+    State s = *f.game.parse_state(board_to_fen(index.board(rng.next() % index.size())));
+    const EndgameValue v = *f.db->probe(s.board);
+    if (v.outcome != EndgameOutcome::kWin || v.plies < 9) continue;
+    ++played;
+    Search search(f.game, 12);
+    search.set_oracle(f.oracle.get());
+    const State start = s;
+    int plies = 0;
+    for (; !f.game.is_terminal(s) && plies < 200; ++plies) {
+      f.game.apply(s, search.search(s, {4, 0.0}).best, rng);
+    }
+    EXPECT_EQ(plies, v.plies) << f.game.to_text(start);
+    EXPECT_EQ(f.game.result(s, kBlack), 1.0) << f.game.to_text(start);
+  }
+}
+
+TEST(CheckersSearch, AboveTheDatabaseACaptureIntoItIsScoredExactly) {
+  // 4 pieces, White to move: its man on 23 must take Black's man on 18
+  // (23x14), which leaves 3 pieces, inside the database: the root's score is
+  // the database's value one ply down.
+  OracleFixture f;
+  const State s = *f.game.parse_state("W:W23,K32:B18,K1");
+  Search search(f.game, 12);
+  search.set_oracle(f.oracle.get());
+  const SearchResult result = search.search(s, {2, 0.0});
+  ASSERT_EQ(f.game.move_to_text(s, result.best), "23x14");
+  EXPECT_DOUBLE_EQ(result.score,
+                   score_of(f.db->after_move(s.board, f.game.native_move(s, result.best))));
 }
 
 }  // namespace
