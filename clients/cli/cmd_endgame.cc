@@ -17,6 +17,7 @@
 
 #include "clients/cli/commands.h"
 #include "clients/cli/common.h"
+#include "clients/cli/progress.h"
 #include "games/checkers/endgame_db.h"
 #include "games/checkers/notation.h"
 
@@ -30,29 +31,6 @@ constexpr const char* kDefaultDir = "data/endgame";
 std::atomic<bool> g_stop{false};
 extern "C" void stop_build(int) {
   g_stop.store(true);
-}
-
-void print_build_progress(const checkers::EndgameBuildProgress& p, bool terminal, int& last_tenth) {
-  const double done = p.positions_total ? static_cast<double>(p.positions_done) /
-                                              static_cast<double>(p.positions_total)
-                                        : 1.0;
-  if (terminal) {
-    constexpr int kWidth = 30;
-    const int filled = static_cast<int>(done * kWidth);
-    std::cout << "\r[" << std::string(filled, '#') << std::string(kWidth - filled, '.') << "] "
-              << p.signatures_done << "/" << p.signatures_total << " signatures, " << std::fixed
-              << std::setprecision(1) << 100 * done << "% of the positions, " << p.seconds << " s  "
-              << p.last << "        " << std::defaultfloat << std::flush;
-    return;
-  }
-  const int tenth = static_cast<int>(done * 10);
-  if (tenth == last_tenth) return;
-  last_tenth = tenth;
-  std::cout << "endgame: " << p.signatures_done << "/" << p.signatures_total << " signatures, "
-            << p.positions_done << "/" << p.positions_total << " positions, " << std::fixed
-            << std::setprecision(1) << p.seconds << " s" << std::defaultfloat
-            << (p.resumed ? " (" + std::to_string(p.resumed) + " from an earlier run)" : "")
-            << std::endl;
 }
 
 void add_build(CLI::App& endgame) {
@@ -81,10 +59,20 @@ void add_build(CLI::App& endgame) {
     build.threads = options->threads > 0
                         ? options->threads
                         : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-    const bool terminal = stdout_is_terminal();
-    int last_tenth = -1;
+    std::int64_t total = 0;
+    for (int pieces = 1; pieces <= options->pieces; ++pieces)
+      total += static_cast<std::int64_t>(checkers::positions_with_pieces(pieces));
+    Progress progress({.unit = "positions", .total = total, .label = "endgame"});
+    bool first = true;
     build.progress = [&](const checkers::EndgameBuildProgress& p) {
-      print_build_progress(p, terminal, last_tenth);
+      if (first && p.resumed > 0) {
+        progress.note("continuing: " + std::to_string(p.resumed) + " signatures done in " + path +
+                      ".parts/");
+      }
+      first = false;
+      progress.set_detail(std::to_string(p.signatures_done) + "/" +
+                          std::to_string(p.signatures_total) + " signatures " + p.last);
+      progress.update(static_cast<std::int64_t>(p.positions_done));
     };
     g_stop.store(false);
     build.stop = &g_stop;
@@ -93,7 +81,7 @@ void add_build(CLI::App& endgame) {
     auto report = checkers::build_endgame_file(path, build);
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
-    if (terminal) std::cout << "\n";
+    if (report) progress.finish();
     if (!report) {
       if (g_stop.load()) {
         throw RunError("endgame build stopped; the finished signatures are kept in " + path +
