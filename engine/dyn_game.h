@@ -65,6 +65,9 @@ class DynGame {
   virtual std::vector<Move> legal_moves(const DynState& state) const = 0;
   virtual double apply(DynState& state, Move move, Rng& rng) const = 0;
   virtual double result(const DynState& state, int player) const = 0;
+  // Why a terminal state ended: "" when the position decided it, else the
+  // rule's name ("forty_move", "repetition"; engine/game.h HasEndReason).
+  virtual std::string end_reason(const DynState& state) const = 0;
   virtual std::string move_to_text(const DynState& state, Move move) const = 0;
   virtual Result<Move> parse_move(const DynState& state, std::string_view text) const = 0;
   virtual std::string to_text(const DynState& state) const = 0;

@@ -129,6 +129,14 @@ class DynGameOf final : public DynGame {
     return std::unique_ptr<DynState>(box(std::move(state).value()));
   }
   std::string render(const DynState& s) const override { return game_->render(unbox<G>(s)); }
+  std::string end_reason(const DynState& s) const override {
+    if constexpr (HasEndReason<G>) {
+      return std::string(game_->end_reason(unbox<G>(s)));
+    } else {
+      (void)s;
+      return {};
+    }
+  }
   std::uint64_t hash(const DynState& s) const override { return game_->hash(unbox<G>(s)); }
   std::string key(const DynState& s) const override { return game_->key(unbox<G>(s)); }
   Canonical canonical(const DynState& s) const override { return game_->canonical(unbox<G>(s)); }

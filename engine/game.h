@@ -132,6 +132,15 @@ concept HasRandomStart = requires(const G& game, Rng& rng) {
   {game.sample_initial_state(rng)};
 };
 
+// Optional: a game whose rules can end it in more than one way for the same
+// result names the way: `std::string_view end_reason(const State&) const` gives
+// "" when the position decided it and a short name otherwise (checkers:
+// "forty_move", "repetition" for its draws). Shown to players with the result.
+template <class G>
+concept HasEndReason = requires(const G& game, const typename G::State& state) {
+  { game.end_reason(state) } -> std::convertible_to<std::string_view>;
+};
+
 template <Game G>
 typename G::State start_state(const G& game, Rng& rng) {
   if constexpr (HasRandomStart<G>) {

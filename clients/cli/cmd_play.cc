@@ -110,7 +110,11 @@ void add_play_command(CLI::App& app) {
     }
     std::cout << "\n" << game->render(*state);
     const double outcome = game->result(*state, human);
-    std::cout << (outcome > 0 ? "You win.\n" : outcome < 0 ? "You lose.\n" : "Draw.\n");
+    const std::string reason = reason_in_words(game->end_reason(*state));
+    std::cout << (outcome > 0   ? "You win"
+                  : outcome < 0 ? "You lose"
+                                : "Draw")
+              << (reason.empty() ? "" : " " + reason) << ".\n";
   });
 }
 

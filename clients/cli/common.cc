@@ -42,4 +42,16 @@ std::string trim(const std::string& text) {
   return text.substr(first, last - first + 1);
 }
 
+std::string reason_in_words(const std::string& reason) {
+  if (reason.empty()) return "";
+  if (reason == "forty_move") return "by the 40-move rule";
+  if (reason == "repetition") return "by threefold repetition";
+  if (reason == "resign") return "by resignation";
+  if (reason == "timeout") return "on time";
+  if (reason == "illegal_move") return "by an illegal move";
+  if (reason == "disconnect") return "by disconnection";
+  if (reason == "cancelled") return "cancelled";
+  return "(" + reason + ")";
+}
+
 }  // namespace tabula::cli

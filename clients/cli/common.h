@@ -36,4 +36,8 @@ void add_game_options(CLI::App& command, std::string& game, std::vector<std::str
 // `text` without leading and trailing spaces, tabs and line ends (typed input).
 std::string trim(const std::string& text);
 
+// A game-end reason (docs/protocol.md, `state`) in words for a result line:
+// "forty_move" -> "by the 40-move rule"; "" for none (the board decided).
+std::string reason_in_words(const std::string& reason);
+
 }  // namespace tabula::cli

@@ -145,7 +145,7 @@ void play_remote(const DynGame& game, const RemotePlayOptions& options) {
     show(game, state);
     const json winner = state["winner"];
     const std::string reason =
-        state["reason"].is_string() ? " (" + std::string(state["reason"]) + ")" : "";
+        state["reason"].is_string() ? " " + reason_in_words(state["reason"]) : "";
     std::cout << (winner.is_null() ? "Draw"
                   : winner == you  ? "You win"
                                    : "You lose")

@@ -220,6 +220,13 @@ Outcome Checkers::outcome_of(const State& s) const {
   return kOngoing;
 }
 
+std::string_view Checkers::end_reason(const State& s) const {
+  if (s.outcome != kDrawn) return {};
+  // The order of outcome_of: a third occurrence is named even on the 80th ply.
+  return rules_.repetition && !s.history.empty() && occurrences(s) >= 3 ? "repetition"
+                                                                        : "forty_move";
+}
+
 double Checkers::result(const State& s, int player) const {
   if (s.outcome != kLost) return 0.0;
   return player == s.board.side ? -1.0 : 1.0;

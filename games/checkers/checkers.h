@@ -103,6 +103,8 @@ class Checkers {
   void legal_moves(const State& s, Moves& out) const;
   double apply(State& s, Move move, Rng& rng) const;
   double result(const State& s, int player) const;
+  // "forty_move" or "repetition" for a drawn game, "" otherwise (engine/game.h).
+  std::string_view end_reason(const State& s) const;
 
   std::string move_to_text(const State& s, Move move) const;
   Result<Move> parse_move(const State& s, std::string_view text) const;
@@ -147,7 +149,7 @@ class Checkers {
   int max_steps_ = 10000;
 };
 
-static_assert(Game<Checkers>);
+static_assert(Game<Checkers> && HasEndReason<Checkers>);
 static_assert(HasOracle<Checkers>);
 static_assert(HasRandomStart<Checkers>);
 

@@ -177,10 +177,12 @@ TEST(CheckersRules, FortyMoveRuleDrawsAfter80ReversiblePlies) {
   }
   EXPECT_EQ(game.to_text(s), "W:WK28:BK1,12;79");
   const State before_last = s;
+  EXPECT_EQ(game.end_reason(before_last), "");
   EXPECT_DOUBLE_EQ(play(game, s, "28-32"), 0.0);
   EXPECT_TRUE(game.is_terminal(s));
   EXPECT_DOUBLE_EQ(game.result(s, 0), 0.0);
   EXPECT_DOUBLE_EQ(game.result(s, 1), 0.0);
+  EXPECT_EQ(game.end_reason(s), "forty_move");
   // The text keeps the count: the state comes back with the same key.
   EXPECT_EQ(game.key(position(game, game.to_text(before_last))), game.key(before_last));
 
@@ -231,6 +233,7 @@ TEST(CheckersRules, ThreefoldRepetitionDraws) {
   play(game, s, "28-32");  // third time
   EXPECT_TRUE(game.is_terminal(s));
   EXPECT_DOUBLE_EQ(game.result(s, 0), 0.0);
+  EXPECT_EQ(game.end_reason(s), "repetition");
   play(game, reparsed, "28-32");
   EXPECT_TRUE(game.is_terminal(reparsed));
 
