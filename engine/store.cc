@@ -75,6 +75,9 @@ void Statement::bind(int index, double value) {
 void Statement::bind_text(int index, std::string_view text) {
   sqlite3_bind_text(stmt_, index, text.data(), static_cast<int>(text.size()), SQLITE_TRANSIENT);
 }
+void Statement::bind_null(int index) {
+  sqlite3_bind_null(stmt_, index);
+}
 void Statement::bind_blob(int index, std::string_view bytes, Lifetime lifetime) {
   // A zero-length blob must not bind as NULL: pass a non-null pointer.
   static const char kEmpty = 0;
@@ -106,6 +109,9 @@ void Statement::reset() {
 
 std::int64_t Statement::column_int(int column) const {
   return sqlite3_column_int64(stmt_, column);
+}
+bool Statement::column_is_null(int column) const {
+  return sqlite3_column_type(stmt_, column) == SQLITE_NULL;
 }
 double Statement::column_double(int column) const {
   return sqlite3_column_double(stmt_, column);

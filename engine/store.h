@@ -63,6 +63,7 @@ class Statement {
   void bind(int index, std::int64_t value);
   void bind(int index, double value);
   void bind_text(int index, std::string_view text);
+  void bind_null(int index);
   // kStatic: the bytes stay valid until the statement is reset (no copy).
   enum class Lifetime { kCopy, kStatic };
   void bind_blob(int index, std::string_view bytes, Lifetime lifetime = Lifetime::kCopy);
@@ -72,7 +73,8 @@ class Statement {
   Result<Unit> run();
   void reset();
 
-  std::int64_t column_int(int column) const;
+  std::int64_t column_int(int column) const;  // 0 for NULL
+  bool column_is_null(int column) const;
   double column_double(int column) const;
   std::string_view column_text(int column) const;
   std::string_view column_blob(int column) const;
