@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -23,37 +24,71 @@
 
 #include "engine/result.h"
 
-namespace tabula {
-class Store;
-namespace sql {
-class Database;
-}
-}  // namespace tabula
+#include "engine/store.h"
 
 namespace tabula::server {
 
 struct StoredPlayer {
   std::string id;
   std::string name;
-  std::string token_hash;  // SHA-256 of the resume token, hex
+  std::string token_hash;       // SHA-256 of the resume token, hex
+  std::string role = "player";  // player | bot | admin | removed (server/accounts.h)
 };
 
 // A seat: empty = open, kAiSeat = the server's AI, else a player id.
 inline constexpr const char* kAiSeat = "@ai";
+
+// Where a tournament game sits in its tournament (a row of tournament_games).
+struct TournamentSlot {
+  std::int64_t tournament = 0;  // tournaments.id
+  int round = 0, pairing = 0, index = 0;
+};
+
+// A timed game's clock (docs/protocol.md, `state`): 0 = none.
+struct StoredClock {
+  std::int64_t move_ms = 0, base_ms = 0, increment_ms = 0;
+};
 
 struct StoredGame {
   std::string id;
   std::string game;   // registry name
   std::string model;  // the AI's model name ("" = default)
   std::array<std::string, 2> seats;
-  std::string status = "ongoing";  // ongoing | win | draw
+  std::string status = "ongoing";  // ongoing | win | draw | aborted
   int winner = -1;                 // -1: none
   std::string reason;
   std::vector<std::string> moves;  // in the game's text notation
+  // Tournament games:
+  std::optional<TournamentSlot> slot;
+  std::string tournament_name;  // read with the game (from tournaments), never written
+  std::string start;            // the start position's text, "" for the game's own
+  StoredClock clock;
+  std::vector<std::int64_t> move_ms;  // each move's time by the server's clock (0: untimed)
 };
+
+// Opens (or creates) `path` as Tabula's database with the server's tables
+// brought up to date: the one way into the file for the server and for the
+// commands that manage its accounts (server/accounts.h).
+Result<std::unique_ptr<Store>> open_server_database(const std::string& path);
 
 class GameStore {
  public:
+  // Statements prepared once per store (the writer thread is their only user).
+  class Statements {
+   public:
+    explicit Statements(sql::Database& db) : db_(db) {}
+    // Runs `text` (a string literal: it is the cache's key) with `bind` applied.
+    Result<bool> run(const char* text, const std::function<void(sql::Statement&)>& bind);
+    sql::Database& database() { return db_; }
+
+   private:
+    sql::Database& db_;
+    std::map<const char*, std::unique_ptr<sql::Statement>> cache_;
+  };
+  // A write for the writer thread: done in order with every other write, in
+  // the next group commit's transaction.
+  using Write = std::function<Result<bool>(Statements&)>;
+
   static Result<std::unique_ptr<GameStore>> open(const std::string& path);
   ~GameStore();  // writes everything queued
   GameStore(const GameStore&) = delete;
@@ -68,11 +103,26 @@ class GameStore {
 
   // Queued writes, done in order by the writer thread.
   void save_player(const StoredPlayer& player);
-  void save_game(const StoredGame& game);  // a new game (its moves so far too)
+  // A new game (its moves so far too); a tournament game's slot is marked
+  // started in the same transaction, so a crash leaves both or neither.
+  void save_game(const StoredGame& game);
   void set_seat(const std::string& game_id, int seat, const std::string& value);
-  void add_move(const std::string& game_id, int ply, const std::string& move);
+  // `ms`: the mover's time by the server's clock; `bot_ms`: what the mover said.
+  void add_move(const std::string& game_id, int ply, const std::string& move,
+                std::optional<std::int64_t> ms = {}, std::optional<std::int64_t> bot_ms = {});
+  // The result; a tournament game's slot gets it in the same transaction.
   void finish_game(const std::string& game_id, const std::string& status, int winner,
-                   const std::string& reason);
+                   const std::string& reason, const std::optional<TournamentSlot>& slot = {});
+
+  // Queues any write (tournament records, server/tournament_store.h).
+  void enqueue(Write write);
+  // Runs `read` on the connection now, between the writer's batches (startup
+  // loads, lookups of accounts made by the command line while the server runs).
+  template <class T>
+  Result<T> read(const std::function<Result<T>(sql::Database&)>& read) {
+    std::lock_guard lock(db_mutex_);
+    return read(*db_);
+  }
 
   // Blocks until every write queued so far is committed.
   void flush();
@@ -80,10 +130,7 @@ class GameStore {
   std::int64_t write_failures() const;
 
  private:
-  class Statements;
-  using Write = std::function<Result<bool>(Statements&)>;
   explicit GameStore(std::unique_ptr<Store> store);
-  void enqueue(Write write);
   void writer_loop();
 
   std::unique_ptr<Store> store_;
