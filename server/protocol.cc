@@ -1,7 +1,10 @@
 #include "server/protocol.h"
 
+#include "server/json_writer.h"
+
 #include <algorithm>
 #include <charconv>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 namespace tabula::server::protocol {
@@ -57,6 +60,105 @@ std::string one_of(const json& object, const char* name, const std::string& fall
                    value + "\")"};
 }
 
+// Reads an integer field in [low, high], or `fallback` when it is absent.
+std::int64_t integer_field(const json& object, const char* name, std::int64_t fallback,
+                           std::int64_t low, std::int64_t high) {
+  const auto it = object.find(name);
+  if (it == object.end() || it->is_null()) return fallback;
+  if (!it->is_number_integer()) {
+    throw FieldError{std::string("field \"") + name + "\" must be an integer"};
+  }
+  const auto out_of_range = [&](const std::string& got) {
+    return FieldError{std::string("field \"") + name + "\" must be in " + std::to_string(low) +
+                      ".." + std::to_string(high) + " (got " + got + ")"};
+  };
+  // An unsigned value past int64's range would wrap when read as signed.
+  if (it->is_number_unsigned() && it->get<std::uint64_t>() > std::uint64_t(high)) {
+    throw out_of_range(it->dump());
+  }
+  const std::int64_t value = it->get<std::int64_t>();
+  if (value < low || value > high) throw out_of_range(std::to_string(value));
+  return value;
+}
+
+// A tournament's name: it appears in URLs, file names and PDN tags.
+std::string tournament_name(const json& object) {
+  std::string name = string_field(object, "name", nullptr, 64);
+  const bool ok = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '-' ||
+           c == '_' || c == '.';
+  });
+  if (!ok) {
+    throw FieldError{"field \"name\" must be 1-64 letters, digits, '-', '_' or '.'"};
+  }
+  return name;
+}
+
+CreateTournament parse_create_tournament(const json& object) {
+  CreateTournament request;
+  request.name = tournament_name(object);
+  request.game = required(object, "game");
+  request.format = one_of(object, "format", "round_robin", {"round_robin", "gauntlet", "swiss"});
+  const auto entrants = object.find("entrants");
+  if (entrants == object.end() || !entrants->is_array()) {
+    throw FieldError{"field \"entrants\" must be an array of bot names"};
+  }
+  if (entrants->size() < 2 || entrants->size() > 256) {
+    throw FieldError{"field \"entrants\" must name 2 to 256 bots (got " +
+                     std::to_string(entrants->size()) + ")"};
+  }
+  for (const json& entrant : *entrants) {
+    if (!entrant.is_string() || entrant.get_ref<const std::string&>().empty() ||
+        entrant.get_ref<const std::string&>().size() > kMaxNameLength) {
+      throw FieldError{"field \"entrants\" must hold bot names (strings of 1-32 characters)"};
+    }
+    const auto& name = entrant.get_ref<const std::string&>();
+    if (std::find(request.entrants.begin(), request.entrants.end(), name) !=
+        request.entrants.end()) {
+      throw FieldError{"field \"entrants\" names \"" + name + "\" twice"};
+    }
+    request.entrants.push_back(name);
+  }
+  request.rounds = static_cast<int>(integer_field(object, "rounds", 1, 1, 1000));
+  request.games_per_pair = static_cast<int>(integer_field(object, "games_per_pair", 2, 1, 1000));
+  request.concurrency = static_cast<int>(integer_field(object, "concurrency", 4, 1, 256));
+  if (const auto clock = object.find("clock"); clock != object.end() && !clock->is_null()) {
+    if (!clock->is_object()) {
+      throw FieldError{"field \"clock\" must be {\"base_ms\":..,\"increment_ms\":..}"};
+    }
+    request.clock.base_ms = integer_field(*clock, "base_ms", -1, 1, 86'400'000);
+    if (request.clock.base_ms < 0) throw FieldError{"field \"clock\" needs \"base_ms\""};
+    request.clock.increment_ms = integer_field(*clock, "increment_ms", 0, 0, 3'600'000);
+  }
+  request.clock.move_ms =
+      integer_field(object, "move_time_ms", request.clock.base_ms > 0 ? 0 : 1000, 0, 3'600'000);
+  if (!request.clock.timed()) {
+    throw FieldError{"a tournament needs a clock: \"move_time_ms\" > 0 or a \"clock\""};
+  }
+  if (const auto openings = object.find("openings");
+      openings != object.end() && !openings->is_null()) {
+    if (openings->is_string()) {
+      request.openings = one_of(object, "openings", "", {"ballots", "start"});
+    } else if (openings->is_array()) {
+      if (openings->empty() || openings->size() > 10'000) {
+        throw FieldError{"field \"openings\" must list 1 to 10000 positions"};
+      }
+      for (const json& position : *openings) {
+        if (!position.is_string() || position.get_ref<const std::string&>().size() > 256) {
+          throw FieldError{"field \"openings\" must list positions as strings"};
+        }
+        request.positions.push_back(position.get<std::string>());
+      }
+      request.openings = "";
+    } else {
+      throw FieldError{"field \"openings\" must be \"ballots\", \"start\" or a list of positions"};
+    }
+  }
+  request.seed = static_cast<std::uint64_t>(
+      integer_field(object, "seed", 1, 0, std::numeric_limits<std::int64_t>::max()));
+  return request;
+}
+
 RequestBody parse_body(const std::string& type, const json& object) {
   if (type == "hello") {
     Hello hello;
@@ -81,7 +183,40 @@ RequestBody parse_body(const std::string& type, const json& object) {
     request.model = optional(object, "model", "");
     return request;
   }
-  if (type == "move") return MoveRequest{required(object, "game_id"), required(object, "move")};
+  if (type == "move") {
+    MoveRequest request{required(object, "game_id"), required(object, "move"), std::nullopt};
+    if (object.contains("ms") && !object["ms"].is_null()) {
+      request.ms = integer_field(object, "ms", 0, 0, 86'400'000);
+    }
+    return request;
+  }
+  if (type == "subscribe" || type == "unsubscribe") {
+    Subscribe request;
+    request.on = type == "subscribe";
+    const auto lobby = object.find("lobby");
+    request.lobby = lobby != object.end() && lobby->is_boolean() && lobby->get<bool>();
+    if (!request.lobby) {
+      if (!object.contains("tournament")) {
+        throw FieldError{"say which: \"tournament\":NAME or \"lobby\":true"};
+      }
+      request.tournament = string_field(object, "tournament", nullptr, 64);
+    }
+    return request;
+  }
+  if (type == "create_tournament") return parse_create_tournament(object);
+  if (type == "start_tournament") {
+    return TournamentRequest{TournamentRequest::Kind::kStart, tournament_name(object)};
+  }
+  if (type == "cancel_tournament") {
+    return TournamentRequest{TournamentRequest::Kind::kCancel, tournament_name(object)};
+  }
+  if (type == "tournament") {
+    return TournamentRequest{TournamentRequest::Kind::kGet, tournament_name(object)};
+  }
+  if (type == "export_tournament") {
+    return TournamentRequest{TournamentRequest::Kind::kExport, tournament_name(object)};
+  }
+  if (type == "list_tournaments") return ListTournaments{};
   if (type == "resign") return Resign{required(object, "game_id")};
   if (type == "watch") return Watch{required(object, "game_id")};
   if (type == "join") return Join{required(object, "game_id")};
@@ -92,121 +227,6 @@ RequestBody parse_body(const std::string& type, const json& object) {
   }
   throw type;  // caught as unknown_type by the caller
 }
-
-// Writes one JSON message front to back into a string: replies are built on
-// every move, and a DOM (a map node per key, then a dump) cost more than the
-// rest of a move. Strings that need escaping go through nlohmann's serializer,
-// so there is still one authority on JSON text.
-class Writer {
- public:
-  Writer() { out_.reserve(256); }
-
-  Writer& begin_object() { return open('{'); }
-  Writer& end_object() { return close('}'); }
-  Writer& begin_array() { return open('['); }
-  Writer& end_array() { return close(']'); }
-
-  // A key is a JSON string like any other (analysis keys are move texts).
-  Writer& key(std::string_view name) {
-    separate();
-    string(name);
-    out_ += ':';
-    need_comma_ = false;
-    return *this;
-  }
-
-  Writer& value(std::string_view text) {
-    separate();
-    string(text);
-    return done();
-  }
-  Writer& value(const char* text) { return value(std::string_view(text)); }
-  Writer& value(const std::string& text) { return value(std::string_view(text)); }
-  Writer& value(std::int64_t number) {
-    separate();
-    char digits[24];
-    const auto end = std::to_chars(digits, digits + sizeof digits, number).ptr;
-    out_.append(digits, end);
-    return done();
-  }
-  Writer& value(int number) { return value(static_cast<std::int64_t>(number)); }
-  Writer& value(double number) {
-    separate();
-    out_ += json(number).dump();  // shortest round-trip form; NaN and infinities as null
-    return done();
-  }
-  Writer& value(bool flag) {
-    separate();
-    out_ += flag ? "true" : "false";
-    return done();
-  }
-  Writer& null() {
-    separate();
-    out_ += "null";
-    return done();
-  }
-  // A seat, a winner or a side to move: null when absent (negative or empty).
-  Writer& value_or_null(int number) { return number < 0 ? null() : value(number); }
-  Writer& value_or_null(const std::string& text) { return text.empty() ? null() : value(text); }
-  Writer& value(const std::vector<std::string>& texts) {
-    begin_array();
-    for (const std::string& text : texts) value(text);
-    return end_array();
-  }
-  Writer& value(const std::vector<SeatView>& seats) {
-    begin_array();
-    for (const SeatView& seat : seats) seat ? value(*seat) : null();
-    return end_array();
-  }
-  // A request's id: already JSON text (parse_request dumped it), echoed as is.
-  Writer& id(const RequestId& id) {
-    if (id.empty()) return *this;
-    key("id");
-    separate();
-    out_ += id;
-    return done();
-  }
-
-  std::string take() { return std::move(out_); }
-
- private:
-  static bool plain(std::string_view text) {
-    return std::all_of(text.begin(), text.end(), [](char c) {
-      const auto byte = static_cast<unsigned char>(c);
-      return byte >= 0x20 && byte < 0x80 && c != '"' && c != '\\';
-    });
-  }
-  void string(std::string_view text) {
-    if (plain(text)) {
-      out_ += '"';
-      out_ += text;
-      out_ += '"';
-      return;
-    }
-    // replace: a name cut at a length limit may end inside a UTF-8 sequence.
-    out_ += json(std::string(text)).dump(-1, ' ', false, json::error_handler_t::replace);
-  }
-  void separate() {
-    if (need_comma_) out_ += ',';
-  }
-  Writer& open(char bracket) {
-    separate();
-    out_ += bracket;
-    need_comma_ = false;
-    return *this;
-  }
-  Writer& close(char bracket) {
-    out_ += bracket;
-    return done();
-  }
-  Writer& done() {
-    need_comma_ = true;
-    return *this;
-  }
-
-  std::string out_;
-  bool need_comma_ = false;
-};
 
 // The fields of a state message (a frame of its own, or nested in game_started).
 void write_state_fields(Writer& out, const StateView& view) {
@@ -226,6 +246,23 @@ void write_state_fields(Writer& out, const StateView& view) {
     out.key("agent").value(view.ai->agent);
     out.end_object();
   }
+  if (!view.tournament.empty()) {
+    out.key("tournament").value(view.tournament);
+    out.key("round").value(view.round);
+  }
+  if (!view.start.empty()) out.key("start").value(view.start);
+  if (view.clock) {
+    out.key("clock").begin_object();
+    out.key("move_ms").value(view.clock->move_ms);
+    out.key("left_ms");
+    if (view.clock->left_ms) {
+      out.begin_array().value((*view.clock->left_ms)[0]).value((*view.clock->left_ms)[1]);
+      out.end_array();
+    } else {
+      out.null();
+    }
+    out.end_object();
+  }
 }
 
 void write_game_list(Writer& out, const std::vector<GameSummary>& games) {
@@ -240,20 +277,6 @@ void write_game_list(Writer& out, const std::vector<GameSummary>& games) {
     out.end_object();
   }
   out.end_array();
-}
-
-// Starts a message of `type`; the caller adds its fields and calls end_message.
-Writer message(std::string_view type) {
-  Writer out;
-  out.begin_object();
-  out.key("type").value(type);
-  return out;
-}
-
-std::string end_message(Writer& out, const RequestId& id) {
-  out.id(id);
-  out.end_object();
-  return out.take();
 }
 
 }  // namespace
@@ -288,6 +311,10 @@ std::string_view code_name(ErrorCode code) {
       return "too_many_games";
     case ErrorCode::kBadPosition:
       return "bad_position";
+    case ErrorCode::kAlreadyExists:
+      return "already_exists";
+    case ErrorCode::kWrongStatus:
+      return "wrong_status";
   }
   return "unknown";
 }
@@ -325,19 +352,26 @@ std::variant<Request, ErrorReply> parse_request(std::string_view frame) {
     return ErrorReply{ErrorCode::kUnknownType,
                       "unknown message type \"" + name.substr(0, kMaxNameLength) +
                           "\" (known: hello, new_game, move, resign, watch, join, list_games, "
-                          "analyze)",
+                          "analyze, subscribe, unsubscribe, create_tournament, start_tournament, "
+                          "cancel_tournament, tournament, list_tournaments, export_tournament)",
                       id};
   }
 }
 
-std::string welcome(const std::string& player, const std::string& name, const std::string& token,
-                    const std::vector<std::string>& games, const RequestId& id) {
+std::string welcome(const WelcomeView& welcome, const RequestId& id) {
   Writer out = message("welcome");
   out.key("protocol").value(kVersion);
-  out.key("player").value(player);
-  out.key("name").value(name);
-  out.key("token").value(token);
-  out.key("games").value(games);
+  out.key("player").value(welcome.player);
+  out.key("name").value(welcome.name);
+  out.key("token").value(welcome.token);
+  out.key("games").value(welcome.games);
+  out.key("bot").value(welcome.bot);
+  out.key("admin").value(welcome.admin);
+  return end_message(out, id);
+}
+
+std::string ok(const RequestId& id) {
+  Writer out = message("ok");
   return end_message(out, id);
 }
 
@@ -347,6 +381,10 @@ std::string game_started(const StateView& view, int you, bool resumed, const Req
   out.key("game").value(view.game);
   out.key("you").value(you);
   if (resumed) out.key("resumed").value(true);
+  if (!view.tournament.empty()) {
+    out.key("tournament").value(view.tournament);
+    out.key("round").value(view.round);
+  }
   out.key("state").begin_object();
   out.key("type").value("state");
   write_state_fields(out, view);

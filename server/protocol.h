@@ -5,6 +5,7 @@
 // wrong. Unknown fields are ignored so that clients and servers can grow.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -17,20 +18,22 @@ namespace tabula::server::protocol {
 inline constexpr int kVersion = 1;
 
 enum class ErrorCode {
-  kBadJson,       // the frame is not JSON
-  kBadMessage,    // not an object, or a field missing / of the wrong type / out of range
-  kUnknownType,   // "type" names no request
-  kUnknownGame,   // "game" names no registered game
-  kNotFound,      // no game with this "game_id" (or no such model)
-  kIllegalMove,   // the move is not legal in the position
-  kNotYourTurn,   // the player's opponent is to move (or its seat is still open)
-  kGameOver,      // the game has ended
-  kUnauthorized,  // not allowed: no hello yet, a bad token, not a player of the game
-  kTooLarge,      // the frame is over the size limit (the connection is then closed)
-  kRateLimited,   // too many messages per second (a flood closes the connection)
-  kGameFull,      // join: the game has no open seat
-  kTooManyGames,  // new_game/join: the connection's player has the most games allowed
-  kBadPosition,   // analyze: the position text does not parse
+  kBadJson,        // the frame is not JSON
+  kBadMessage,     // not an object, or a field missing / of the wrong type / out of range
+  kUnknownType,    // "type" names no request
+  kUnknownGame,    // "game" names no registered game
+  kNotFound,       // no game with this "game_id" (or no such model)
+  kIllegalMove,    // the move is not legal in the position
+  kNotYourTurn,    // the player's opponent is to move (or its seat is still open)
+  kGameOver,       // the game has ended
+  kUnauthorized,   // not allowed: no hello yet, a bad token, not a player of the game
+  kTooLarge,       // the frame is over the size limit (the connection is then closed)
+  kRateLimited,    // too many messages per second (a flood closes the connection)
+  kGameFull,       // join: the game has no open seat
+  kTooManyGames,   // new_game/join: the connection's player has the most games allowed
+  kBadPosition,    // analyze: the position text does not parse
+  kAlreadyExists,  // create_tournament: the name is taken
+  kWrongStatus,    // start/cancel_tournament: not in a status that allows it
 };
 std::string_view code_name(ErrorCode code);
 
@@ -51,6 +54,7 @@ struct NewGame {
 struct MoveRequest {
   std::string game_id;
   std::string move;
+  std::optional<std::int64_t> ms;  // the time the mover says it spent (bots)
 };
 struct Resign {
   std::string game_id;
@@ -68,8 +72,46 @@ struct Analyze {
   std::string model;
 };
 
+// subscribe / unsubscribe: a tournament's updates, or the lobby's game list.
+struct Subscribe {
+  std::string tournament;  // "" with lobby
+  bool lobby = false;
+  bool on = true;  // false: unsubscribe
+};
+
+// A tournament game's clock: a limit per move, and/or a Fischer clock.
+struct ClockSpec {
+  std::int64_t move_ms = 0;       // 0: no per-move limit
+  std::int64_t base_ms = 0;       // 0: no clock
+  std::int64_t increment_ms = 0;  // added after each move (with a clock)
+  bool timed() const { return move_ms > 0 || base_ms > 0; }
+};
+
+struct CreateTournament {
+  std::string name;
+  std::string game;
+  std::string format = "round_robin";  // round_robin | gauntlet | swiss
+  std::vector<std::string> entrants;
+  int rounds = 1;
+  int games_per_pair = 2;
+  ClockSpec clock;  // move_time_ms is clock.move_ms
+  int concurrency = 4;
+  // "ballots", "start", or "" when `positions` lists the openings; unset: the
+  // game's default ("ballots" for checkers, "start" otherwise).
+  std::optional<std::string> openings;
+  std::vector<std::string> positions;
+  std::uint64_t seed = 1;
+};
+// start_tournament, cancel_tournament, tournament, export_tournament: by name.
+struct TournamentRequest {
+  enum class Kind { kStart, kCancel, kGet, kExport } kind = Kind::kGet;
+  std::string name;
+};
+struct ListTournaments {};
+
 using RequestBody =
-    std::variant<Hello, NewGame, MoveRequest, Resign, Watch, Join, ListGames, Analyze>;
+    std::variant<Hello, NewGame, MoveRequest, Resign, Watch, Join, ListGames, Analyze, Subscribe,
+                 CreateTournament, TournamentRequest, ListTournaments>;
 
 struct Request {
   RequestId id;
@@ -95,6 +137,12 @@ struct AiInfo {
 // A seat as clients see it: a player's name, "AI", or open (nullopt).
 using SeatView = std::optional<std::string>;
 
+// The clock in a state: the mover's time for this move, each seat's clock.
+struct ClockView {
+  std::int64_t move_ms = 0;
+  std::optional<std::array<std::int64_t, 2>> left_ms;
+};
+
 struct StateView {
   std::string game_id;
   std::string game;
@@ -107,6 +155,10 @@ struct StateView {
   std::string reason;              // "": null
   std::vector<SeatView> players;
   std::optional<AiInfo> ai;  // set when the last move was the AI's
+  std::string tournament;    // "" outside tournaments
+  int round = 0;
+  std::string start;  // the start position when not the game's own
+  std::optional<ClockView> clock;
 };
 
 struct GameSummary {
@@ -132,13 +184,96 @@ struct Analysis {
   std::string model;
 };
 
-std::string welcome(const std::string& player, const std::string& name, const std::string& token,
-                    const std::vector<std::string>& games, const RequestId& id);
+struct WelcomeView {
+  std::string player, name, token;
+  std::vector<std::string> games;
+  bool bot = false, admin = false;
+};
+std::string welcome(const WelcomeView& welcome, const RequestId& id);
+// {"type":"ok"}: the reply to requests that have nothing else to say.
+std::string ok(const RequestId& id);
 std::string game_started(const StateView& state, int you, bool resumed, const RequestId& id);
 std::string state(const StateView& state, const RequestId& id);
 std::string game_list(const std::vector<GameSummary>& games, const RequestId& id);
 std::string analysis(const Analysis& analysis, const RequestId& id);
 std::string error(ErrorCode code, const std::string& message, const RequestId& id);
+
+// ---- tournaments (docs/protocol.md, "Tournaments") ----
+
+struct TournamentGameView {
+  std::string game_id;  // "" before it starts
+  std::array<std::string, 2> players;
+  std::string opening;  // the opening's moves or position, "" from the start
+  std::string status;   // pending | ongoing | win | draw | aborted
+  int winner = -1;
+  std::string reason;
+  int moves = 0;
+};
+struct PairingView {
+  std::string a, b;  // b "" for a bye
+  std::vector<TournamentGameView> games;
+};
+struct RoundView {
+  int round = 0;
+  std::vector<PairingView> pairings;
+};
+struct StandingView {
+  int rank = 0;
+  std::string name;
+  int games = 0, wins = 0, draws = 0, losses = 0;
+  double points = 0, rating = 0, rating_error = 0;
+};
+struct PairView {
+  std::string a, b;
+  int wins = 0, draws = 0, losses = 0;
+  std::optional<double> elo, elo_error;  // null when not finite (docs/tournaments.md)
+  double los = 0.5;
+};
+struct RunningGameView {
+  std::string game_id;
+  int round = 0;
+  std::array<std::string, 2> players;
+  int moves = 0;
+};
+struct TournamentView {
+  std::string name, game, format, status;
+  std::vector<std::string> entrants;
+  int rounds = 1, games_per_pair = 2, concurrency = 1;
+  ClockSpec clock;
+  std::string openings;  // ballots | start | custom
+  std::uint64_t seed = 1;
+  std::string created_at, started_at, finished_at;  // ISO 8601 UTC, "" null
+  int round = 0, rounds_total = 0, games_played = 0, games_total = 0;
+  std::vector<StandingView> standings;
+  std::vector<PairView> pairs;
+  std::vector<std::pair<std::string, int>> reasons;  // "null" for on the board
+  std::vector<RoundView> schedule;
+  std::vector<RunningGameView> running;
+};
+struct TournamentSummary {
+  std::string name, game, format, status, created_at;
+  int entrants = 0, games_played = 0, games_total = 0;
+};
+struct ExportedGame {
+  std::string game_id;
+  int round = 0, pairing = 0, index = 0;
+  std::array<std::string, 2> players;
+  std::string start, opening;
+  std::vector<std::string> moves;
+  std::vector<std::int64_t> move_ms;
+  std::vector<std::optional<std::int64_t>> bot_ms;
+  std::string status;
+  int winner = -1;
+  std::string reason;
+  std::string started_at, finished_at;
+};
+
+std::string tournament(const TournamentView& view, const RequestId& id);
+std::string tournament_list(const std::vector<TournamentSummary>& list, const RequestId& id);
+std::string tournament_export(const std::string& name, const std::string& game,
+                              const std::vector<ExportedGame>& games, const RequestId& id);
+// The result text of a finished game: "1-0", "0-1", "1/2-1/2", or "*".
+std::string result_text(const std::string& status, int winner);
 
 // HTTP: GET /api/games (registered games as (name, description) pairs, and the
 // open and running games) and GET /healthz.

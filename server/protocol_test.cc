@@ -113,7 +113,7 @@ TEST(Protocol, RepliesAreValidJsonWhateverTheStringsHold) {
   // sequence cut short (a name truncated at its length limit) all survive as
   // JSON strings: an independent parser reads back what was meant.
   const std::string awkward = "a\"b\\c\nd\te\x01 \xc3\xa9t\xc3\xa9";
-  const auto welcome_message = json::parse(welcome("p1", awkward, "tok", {"tictactoe"}, "3"));
+  const auto welcome_message = json::parse(welcome({"p1", awkward, "tok", {"tictactoe"}}, "3"));
   EXPECT_EQ(welcome_message["name"], awkward);
   EXPECT_EQ(welcome_message["id"], 3);
   EXPECT_EQ(welcome_message["games"], json({"tictactoe"}));
@@ -155,7 +155,7 @@ TEST(Protocol, RepliesMatchNlohmannOnRandomStrings) {
   };
   for (int round = 0; round < 2000; ++round) {
     const std::string name = random_text(), token = random_text(), game = random_text();
-    const auto welcome_message = json::parse(welcome("p1", name, token, {game}, ""));
+    const auto welcome_message = json::parse(welcome({"p1", name, token, {game}}, ""));
     ASSERT_EQ(welcome_message["name"], expected(name));
     ASSERT_EQ(welcome_message["token"], expected(token));
     ASSERT_EQ(welcome_message["games"][0], expected(game));
@@ -204,6 +204,115 @@ TEST(Protocol, ErrorCodeNamesAreTheContract) {
   EXPECT_EQ(code_name(ErrorCode::kUnauthorized), "unauthorized");
   EXPECT_EQ(code_name(ErrorCode::kTooLarge), "too_large");
   EXPECT_EQ(code_name(ErrorCode::kRateLimited), "rate_limited");
+  EXPECT_EQ(code_name(ErrorCode::kAlreadyExists), "already_exists");
+  EXPECT_EQ(code_name(ErrorCode::kWrongStatus), "wrong_status");
+}
+
+TEST(Protocol, TournamentRequestsParseWithTheDocumentedDefaults) {
+  const auto create = std::get<CreateTournament>(
+      parse_ok(R"({"type":"create_tournament","name":"spring-1","game":"checkers",
+                  "entrants":["a","b","c"]})")
+          .body);
+  EXPECT_EQ(create.format, "round_robin");
+  EXPECT_EQ(create.rounds, 1);
+  EXPECT_EQ(create.games_per_pair, 2);
+  EXPECT_EQ(create.clock.move_ms, 1000);  // no clock: one second a move
+  EXPECT_EQ(create.clock.base_ms, 0);
+  EXPECT_EQ(create.concurrency, 4);
+  EXPECT_FALSE(create.openings.has_value());  // the game's default
+  EXPECT_EQ(create.seed, 1u);
+  const auto timed = std::get<CreateTournament>(
+      parse_ok(R"({"type":"create_tournament","name":"t","game":"tictactoe","format":"swiss",
+                  "entrants":["a","b"],"rounds":5,"clock":{"base_ms":60000,"increment_ms":500},
+                  "openings":["X../.../...","..../"],"seed":18446744073709551615})")
+          .body);
+  EXPECT_EQ(timed.clock.move_ms, 0);  // with a clock, no per-move limit unless asked
+  EXPECT_EQ(timed.clock.base_ms, 60000);
+  EXPECT_EQ(timed.clock.increment_ms, 500);
+  EXPECT_EQ(timed.positions.size(), 2u);
+  EXPECT_EQ(*timed.openings, "");
+  EXPECT_EQ(timed.rounds, 5);
+  const auto move = std::get<MoveRequest>(
+      parse_ok(R"({"type":"move","game_id":"g1","move":"4","ms":37})").body);
+  EXPECT_EQ(move.ms, 37);
+  const auto lobby = std::get<Subscribe>(parse_ok(R"({"type":"subscribe","lobby":true})").body);
+  EXPECT_TRUE(lobby.lobby);
+  const auto off =
+      std::get<Subscribe>(parse_ok(R"({"type":"unsubscribe","tournament":"t"})").body);
+  EXPECT_FALSE(off.on);
+  EXPECT_EQ(off.tournament, "t");
+  EXPECT_EQ(std::get<TournamentRequest>(parse_ok(R"({"type":"start_tournament","name":"t"})").body)
+                .kind,
+            TournamentRequest::Kind::kStart);
+  EXPECT_TRUE(std::holds_alternative<ListTournaments>(
+      parse_ok(R"({"type":"list_tournaments"})").body));
+}
+
+TEST(Protocol, BadTournamentRequestsSayWhatIsWrong) {
+  const std::pair<const char*, const char*> cases[] = {
+      {R"({"type":"create_tournament","name":"a b","game":"x","entrants":["a","b"]})", "name"},
+      {R"({"type":"create_tournament","name":"t","game":"x","entrants":["a"]})", "2 to 256"},
+      {R"({"type":"create_tournament","name":"t","game":"x","entrants":["a","a"]})", "twice"},
+      {R"({"type":"create_tournament","name":"t","game":"x","entrants":["a",7]})", "bot names"},
+      {R"({"type":"create_tournament","name":"t","game":"x","entrants":["a","b"],"format":"ko"})",
+       "one of"},
+      {R"({"type":"create_tournament","name":"t","game":"x","entrants":["a","b"],"rounds":0})",
+       "rounds"},
+      {R"({"type":"create_tournament","name":"t","game":"x","entrants":["a","b"],
+           "games_per_pair":1e3})", "integer"},
+      {R"({"type":"create_tournament","name":"t","game":"x","entrants":["a","b"],
+           "move_time_ms":0})", "needs a clock"},
+      {R"({"type":"create_tournament","name":"t","game":"x","entrants":["a","b"],
+           "clock":{"increment_ms":5}})", "base_ms"},
+      {R"({"type":"create_tournament","name":"t","game":"x","entrants":["a","b"],
+           "openings":"all"})", "one of"},
+      {R"({"type":"create_tournament","name":"t","game":"x","entrants":["a","b"],
+           "seed":-1})", "seed"},
+      {R"({"type":"create_tournament","name":"t","game":"x","entrants":["a","b"],
+           "concurrency":99999999999999999999})", "concurrency"},
+      {R"({"type":"move","game_id":"g","move":"1","ms":-5})", "ms"},
+      {R"({"type":"subscribe"})", "lobby"},
+  };
+  for (const auto& [frame, words] : cases) {
+    const ErrorReply error = parse_error(frame);
+    EXPECT_EQ(error.code, ErrorCode::kBadMessage) << frame;
+    EXPECT_NE(error.message.find(words), std::string::npos) << frame << ": " << error.message;
+  }
+}
+
+TEST(Protocol, TheTournamentObjectHasEveryDocumentedField) {
+  TournamentView view;
+  view.name = "spring";
+  view.game = "checkers";
+  view.format = "swiss";
+  view.status = "running";
+  view.entrants = {"a", "b", "c"};
+  view.clock = {100, 0, 0};
+  view.standings.push_back({1, "a", 1, 1, 0, 0, 1.0, 95.0, 80.0});
+  view.pairs.push_back({"a", "b", 1, 0, 0, std::nullopt, std::nullopt, 1.0});
+  view.reasons = {{"null", 1}};
+  view.schedule.push_back({1, {{"a", "b", {{"g1", {"a", "b"}, "9-13 21-17 5-9", "win", 0, "", 40}}},
+                               {"c", "", {}}}});
+  const json t = json::parse(tournament(view, "5"));
+  for (const char* field : {"name", "game", "format", "status", "entrants", "rounds",
+                            "games_per_pair", "move_time_ms", "clock", "concurrency", "openings",
+                            "seed", "created_at", "started_at", "finished_at", "round",
+                            "rounds_total", "games_played", "games_total", "standings", "pairs",
+                            "reasons", "schedule", "running"}) {
+    EXPECT_TRUE(t.contains(field)) << field;
+  }
+  EXPECT_EQ(t["id"], 5);
+  EXPECT_TRUE(t["clock"].is_null());
+  EXPECT_EQ(t["move_time_ms"], 100);
+  EXPECT_TRUE(t["pairs"][0]["elo"].is_null());  // all wins: no finite Elo
+  EXPECT_EQ(t["standings"][0]["rating_error"], 80.0);
+  EXPECT_EQ(t["schedule"][0]["pairings"][1]["bye"], true);
+  EXPECT_TRUE(t["schedule"][0]["pairings"][1]["b"].is_null());
+  EXPECT_TRUE(t["schedule"][0]["pairings"][0]["games"][0]["reason"].is_null());
+  EXPECT_EQ(t["reasons"]["null"], 1);
+  EXPECT_EQ(result_text("win", 1), "0-1");
+  EXPECT_EQ(result_text("draw", -1), "1/2-1/2");
+  EXPECT_EQ(result_text("aborted", -1), "*");
 }
 
 }  // namespace
