@@ -1,12 +1,21 @@
 // A few worker threads that run posted jobs in order of posting, for work too
-// slow for an I/O thread (an AI search with a time bound). The destructor stops
-// taking jobs, drops the ones not started and joins the workers.
+// slow for an I/O thread (an AI search with a time bound), and jobs due at a
+// time (a move clock running out, a disconnect's grace period, a coalesced
+// update). The destructor stops taking jobs, drops the ones not started and
+// joins the workers.
+//
+// Delayed jobs cannot be cancelled: a job that may have become moot (the move
+// was played in time) checks when it runs, e.g. by a generation counter. That
+// keeps the queue free of handles and the common case (the move came) free.
 #pragma once
 
+#include <chrono>
 #include <condition_variable>
+#include <cstdint>
 #include <deque>
 #include <functional>
 #include <mutex>
+#include <queue>
 #include <thread>
 #include <vector>
 
@@ -14,6 +23,8 @@ namespace tabula::server {
 
 class WorkQueue {
  public:
+  using Clock = std::chrono::steady_clock;
+
   explicit WorkQueue(unsigned threads) {
     for (unsigned i = 0; i < threads; ++i) workers_.emplace_back([this] { run(); });
   }
@@ -22,6 +33,7 @@ class WorkQueue {
       std::lock_guard lock(mutex_);
       stopping_ = true;
       jobs_.clear();
+      timed_ = {};
     }
     ready_.notify_all();
     for (std::thread& worker : workers_) worker.join();
@@ -38,16 +50,54 @@ class WorkQueue {
     ready_.notify_one();
   }
 
+  // Runs `job` at `when` (at once if that has passed), after the jobs posted
+  // before it falls due.
+  void post_at(Clock::time_point when, std::function<void()> job) {
+    bool earliest;
+    {
+      std::lock_guard lock(mutex_);
+      if (stopping_) return;
+      earliest = timed_.empty() || when < timed_.top().when;
+      timed_.push({when, next_sequence_++, std::move(job)});
+    }
+    // Only a new earliest deadline changes how long a worker must sleep.
+    if (earliest) ready_.notify_one();
+  }
+
  private:
+  struct Timed {
+    Clock::time_point when;
+    std::uint64_t sequence;  // equal deadlines run in the order posted
+    std::function<void()> job;
+    bool operator>(const Timed& other) const {
+      return when != other.when ? when > other.when : sequence > other.sequence;
+    }
+  };
+
   void run() {
     for (;;) {
       std::function<void()> job;
       {
         std::unique_lock lock(mutex_);
-        ready_.wait(lock, [this] { return stopping_ || !jobs_.empty(); });
-        if (stopping_) return;
-        job = std::move(jobs_.front());
-        jobs_.pop_front();
+        for (;;) {
+          if (stopping_) return;
+          if (!timed_.empty() && timed_.top().when <= Clock::now()) {
+            // priority_queue::top is const: the job is moved out before pop.
+            job = std::move(const_cast<Timed&>(timed_.top()).job);
+            timed_.pop();
+            break;
+          }
+          if (!jobs_.empty()) {
+            job = std::move(jobs_.front());
+            jobs_.pop_front();
+            break;
+          }
+          if (timed_.empty()) {
+            ready_.wait(lock);
+          } else {
+            ready_.wait_until(lock, timed_.top().when);
+          }
+        }
       }
       job();
     }
@@ -56,6 +106,8 @@ class WorkQueue {
   std::mutex mutex_;
   std::condition_variable ready_;
   std::deque<std::function<void()>> jobs_;
+  std::priority_queue<Timed, std::vector<Timed>, std::greater<>> timed_;
+  std::uint64_t next_sequence_ = 0;
   bool stopping_ = false;
   std::vector<std::thread> workers_;
 };
