@@ -4,17 +4,32 @@
 find_package(OpenSSL REQUIRED)  # libcrypto's SHA-256 for stored resume tokens
 
 add_library(tabula_server_core STATIC
+  accounts.cc
   ai.cc
   game_store.cc
   lobby.cc
+  lobby_tournament.cc
   log.cc
   models_api.cc
+  move_clock.cc
   protocol.cc
+  protocol_tournaments.cc
   static_files.cc
   tokens.cc
+  tournament_plan.cc
+  tournaments.cc
 )
 target_link_libraries(tabula_server_core PUBLIC tabula_games SQLite::SQLite3
   nlohmann_json::nlohmann_json PRIVATE OpenSSL::Crypto)
+# The checkers three-move ballots (data/three-move-openings.txt), embedded like
+# the schema: tournaments draw their openings from them by default.
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+  ${PROJECT_SOURCE_DIR}/data/three-move-openings.txt)
+file(READ ${PROJECT_SOURCE_DIR}/data/three-move-openings.txt TABULA_BALLOTS_TXT)
+file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/generated/server/ballots_txt.h
+  CONTENT "// Generated from data/three-move-openings.txt by server/CMakeLists.txt.\n#pragma once\nnamespace tabula::server {\ninline constexpr const char* kBallotsText = R\"tabula_ballots(@TABULA_BALLOTS_TXT@)tabula_ballots\";\n}\n"
+  @ONLY)
+target_include_directories(tabula_server_core PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 
 add_library(tabula_server STATIC
   http.cc
@@ -28,12 +43,13 @@ target_compile_definitions(tabula_server PRIVATE TABULA_WEB_ROOT="${PROJECT_SOUR
 target_compile_definitions(tabula_server PUBLIC BOOST_ASIO_NO_DEPRECATED)
 
 tabula_test(server_core_test SOURCES protocol_test.cc static_files_test.cc game_store_test.cc
-  rate_limit_test.cc log_test.cc models_api_test.cc LIBS tabula_server_core)
+  rate_limit_test.cc log_test.cc models_api_test.cc move_clock_test.cc LIBS tabula_server_core)
 
 # End-to-end: the real server on loopback, driven by a Beast client.
 add_library(tabula_ws_client STATIC ws_client.cc)
 target_link_libraries(tabula_ws_client PUBLIC tabula_server)
 tabula_test(server_test SOURCES server_test.cc LIBS tabula_ws_client)
+tabula_test(tournament_test SOURCES tournament_test.cc LIBS tabula_ws_client)
 
 # Independent clients: Python websockets (the example bot), headless Chromium, and
 # the real `tabula serve` stopped by a signal.

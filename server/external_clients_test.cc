@@ -16,7 +16,12 @@
 #include <filesystem>
 #include <string>
 
+#include <sqlite3.h>
+
+#include <map>
+
 #include "server/server.h"
+#include "server/test_bot.h"
 #include "server/ws_client.h"
 #include "tests/scratch_dir.h"
 
@@ -148,7 +153,8 @@ struct ServeProcess {
   std::string first_line;
 };
 
-ServeProcess spawn_serve(const std::string& db) {
+ServeProcess spawn_serve(const std::string& db, unsigned short port = 0,
+                         std::vector<std::string> extra = {}) {
   int out[2];
   if (pipe(out) != 0) return {};
   ServeProcess process;
@@ -158,8 +164,13 @@ ServeProcess spawn_serve(const std::string& db) {
     const int null = open("/dev/null", O_WRONLY);
     dup2(null, STDERR_FILENO);
     close(out[0]);
-    execl(TABULA_BINARY, TABULA_BINARY, "serve", "--port", "0", "--db", db.c_str(),
-          static_cast<char*>(nullptr));
+    std::vector<std::string> args = {TABULA_BINARY,        "serve", "--port",
+                                     std::to_string(port), "--db",  db};
+    args.insert(args.end(), extra.begin(), extra.end());
+    std::vector<char*> argv;
+    for (auto& arg : args) argv.push_back(arg.data());
+    argv.push_back(nullptr);
+    execv(TABULA_BINARY, argv.data());
     _exit(127);
   }
   close(out[1]);
@@ -227,6 +238,113 @@ TEST(ServeCommand, SigtermClosesClientsAndExitsZeroAndTheGameResumes) {
   kill(second.pid, SIGINT);
   EXPECT_EQ(wait_exit(second.pid, 5), 0);
   for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
+}
+
+}  // namespace
+}  // namespace tabula::server
+
+namespace tabula::server {
+namespace {
+
+// The last line of a command's output (a token printed alone on its line).
+std::string last_line(const std::string& text) {
+  std::string trimmed = text;
+  while (!trimmed.empty() && trimmed.back() == '\n') trimmed.pop_back();
+  return trimmed.substr(trimmed.rfind('\n') + 1);
+}
+
+std::string query_one(const std::string& db, const std::string& sql) {
+  sqlite3* handle = nullptr;
+  std::string value;
+  if (sqlite3_open_v2(db.c_str(), &handle, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK) {
+    sqlite3_stmt* statement = nullptr;
+    if (sqlite3_prepare_v2(handle, sql.c_str(), -1, &statement, nullptr) == SQLITE_OK &&
+        sqlite3_step(statement) == SQLITE_ROW) {
+      value = reinterpret_cast<const char*>(sqlite3_column_text(statement, 0));
+    }
+    sqlite3_finalize(statement);
+  }
+  sqlite3_close(handle);
+  return value;
+}
+
+using nlohmann::json;
+
+TEST(ServeCommand, SigkillMidTournamentThenARestartFinishesItWithEveryGameOnce) {
+  const tabula::testing::ScratchDir scratch("tabula_external_clients_");
+  const std::string db = scratch.file("tabula.db");
+  const std::string tabula = TABULA_BINARY;
+  // Accounts as a user makes them, with the command line.
+  std::map<std::string, std::string> tokens;
+  for (const char* name : {"ann", "bob", "cid", "dot"}) {
+    const Output added = run(tabula + " bot add " + name + " --json --db " + db);
+    ASSERT_EQ(added.exit_code, 0) << added.text;
+    tokens[name] = nlohmann::json::parse(added.text)["token"];
+  }
+  const Output admin_token = run(tabula + " admin token --db " + db);
+  ASSERT_EQ(admin_token.exit_code, 0) << admin_token.text;
+  const std::vector<std::string> flags = {"--no-train", "--disconnect-grace", "3"};
+  ServeProcess first = spawn_serve(db, 0, flags);
+  ASSERT_GT(first.port, 0) << "tabula serve printed no URL";
+  std::vector<std::unique_ptr<TestBot>> bots;
+  for (const auto& [name, token] : tokens) {
+    bots.push_back(std::make_unique<TestBot>(first.port, token, Behaviour::kFirstMove,
+                                             std::chrono::milliseconds(15)));
+  }
+  {
+    WsClient admin(first.port);
+    ASSERT_EQ(hello_with(admin, last_line(admin_token.text))["admin"], true);
+    const json created = admin.request({{"type", "create_tournament"},
+                                        {"name", "kill"},
+                                        {"game", "tictactoe"},
+                                        {"entrants", {"ann", "bob", "cid", "dot"}},
+                                        {"games_per_pair", 4},
+                                        {"move_time_ms", 2000},
+                                        {"concurrency", 2}});
+    ASSERT_EQ(created["games_total"], 24) << created;
+    ASSERT_EQ(admin.request({{"type", "start_tournament"}, {"name", "kill"}})["status"], "running");
+    // Killed outright once a few games are in, with others running.
+    for (int i = 0; i < 500; ++i) {
+      if (admin.request({{"type", "tournament"}, {"name", "kill"}})["games_played"] >= 3) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
+  ASSERT_EQ(kill(first.pid, SIGKILL), 0);
+  waitpid(first.pid, nullptr, 0);
+  const int played_before = std::stoi(
+      query_one(db, "SELECT COUNT(*) FROM tournament_games WHERE status IN ('win', 'draw')"));
+  EXPECT_LT(played_before, 24);
+
+  ServeProcess second = spawn_serve(db, first.port, flags);
+  ASSERT_EQ(second.port, first.port) << second.first_line;
+  json t;
+  {
+    WsClient admin(second.port);
+    hello_with(admin, last_line(admin_token.text));
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (std::chrono::steady_clock::now() < deadline) {
+      t = admin.request({{"type", "tournament"}, {"name", "kill"}});
+      if (t["status"] != "running") break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+  }
+  bots.clear();
+  kill(second.pid, SIGTERM);
+  EXPECT_EQ(wait_exit(second.pid, 10), 0);
+  ASSERT_EQ(t["status"], "finished") << t.dump(1);
+  EXPECT_EQ(t["games_played"], 24);
+  // Every slot has one game and one result; no game was played twice.
+  EXPECT_EQ(query_one(db, "SELECT COUNT(*) FROM tournament_games WHERE status IN ('win','draw')"),
+            "24");
+  EXPECT_EQ(query_one(db, "SELECT COUNT(DISTINCT game) FROM tournament_games"), "24");
+  EXPECT_EQ(query_one(db, "SELECT COUNT(*) FROM games WHERE tournament != 0"), "24");
+  EXPECT_EQ(query_one(db,
+                      "SELECT COUNT(*) FROM games WHERE tournament != 0 AND status = "
+                      "'ongoing'"),
+            "0");
+  EXPECT_EQ(query_one(db, "PRAGMA integrity_check"), "ok");
+  // Nobody lost by disconnect: the bots came back within the grace period.
+  EXPECT_EQ(t["reasons"].value("disconnect", 0), 0) << t["reasons"];
 }
 
 }  // namespace

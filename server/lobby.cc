@@ -1,5 +1,7 @@
 #include "server/lobby.h"
 
+#include "server/lobby_state.h"
+
 #include <algorithm>
 #include <array>
 #include <charconv>
@@ -14,49 +16,6 @@
 namespace tabula::server {
 
 using protocol::ErrorCode;
-
-struct Lobby::Player {
-  std::string id;
-  std::string name;
-  std::string token_hash;
-  std::weak_ptr<Client> client;  // the connection that speaks for the player now
-  int active_games = 0;
-};
-
-struct Lobby::Game {
-  std::mutex mutex;
-  std::string id;
-  const DynGame* rules = nullptr;
-  std::unique_ptr<DynState> state;
-  std::vector<std::string> moves;
-  std::array<std::string, 2> seats;  // "" open, kAiSeat, or a player id
-  // The player in each seat that has one, found once when the seat is taken:
-  // every state names the seats and goes to their connections.
-  std::array<std::shared_ptr<Player>, 2> players;
-  std::shared_ptr<Ai> ai;
-  std::string model;
-  std::string status = "ongoing";
-  int winner = -1;
-  std::string reason;
-  std::vector<std::weak_ptr<Client>> watchers;
-  std::optional<protocol::AiInfo> last_ai;
-  bool ai_searching = false;  // a search for the AI's move is queued or running
-  Rng rng;
-
-  bool over() const { return status != "ongoing"; }
-  int seat_of(const std::string& player_id) const {
-    for (int seat = 0; seat < 2; ++seat)
-      if (seats[seat] == player_id) return seat;
-    return -1;
-  }
-  bool has_open_seat() const { return seats[0].empty() || seats[1].empty(); }
-  // A player's name is fixed when the player is made, so no lock is needed.
-  std::string seat_name(int seat) const {
-    if (seats[seat].empty()) return "(open)";
-    if (seats[seat] == kAiSeat) return "AI";
-    return players[seat] ? players[seat]->name : seats[seat];
-  }
-};
 
 namespace {
 
@@ -166,6 +125,7 @@ Result<int> Lobby::restore() {
       last_game_number_ = std::max(last_game_number_.load(), stored);
     }
   }
+  const auto now = std::chrono::steady_clock::now();
   {
     std::lock_guard lock(mutex_);
     for (const StoredPlayer& stored : *players) {
@@ -173,7 +133,12 @@ Result<int> Lobby::restore() {
       player->id = stored.id;
       player->name = stored.name;
       player->token_hash = stored.token_hash;
-      players_by_token_[stored.token_hash] = stored.id;
+      player->role = stored.role == "bot"     ? Role::kBot
+                     : stored.role == "admin" ? Role::kAdmin
+                                              : Role::kPlayer;
+      player->away_since = now;  // nobody is connected to a server that just started
+      if (stored.role != "removed") players_by_token_[stored.token_hash] = stored.id;
+      if (player->role == Role::kBot) bots_by_name_[stored.name] = stored.id;
       players_[stored.id] = std::move(player);
     }
   }
@@ -188,9 +153,22 @@ Result<int> Lobby::restore() {
     game->id = stored.id;
     game->rules = game_rules;
     game->state = game_rules->initial_state();
+    if (!stored.start.empty()) {
+      auto start = game_rules->parse_state(stored.start);
+      if (!start) {
+        log_line("restore: game " + stored.id + ": " + start.error() + ", skipped");
+        continue;
+      }
+      game->state = std::move(start).value();
+      game->start = stored.start;
+    }
     game->seats = stored.seats;
     game->model = stored.model;
     game->rng = Rng(rng_seed_ ^ std::hash<std::string>{}(stored.id));
+    game->slot = stored.slot;
+    game->tournament = stored.tournament_name;
+    game->clock = MoveClock(stored.clock);
+    const int first_mover = game_rules->current_player(*game->state);
     bool replayed = true;
     for (const std::string& text : stored.moves) {
       auto parsed = game_rules->parse_move(*game->state, text);
@@ -203,6 +181,9 @@ Result<int> Lobby::restore() {
       game->moves.push_back(text);
     }
     if (!replayed) continue;
+    game->move_ms = stored.move_ms;
+    game->bot_ms.assign(stored.move_ms.size(), std::nullopt);
+    game->clock.replay(stored.move_ms, first_mover);
     if (game->seat_of(kAiSeat) >= 0) {
       auto ai = ai_for(*game_rules, stored.model);
       if (!ai) {
@@ -224,8 +205,11 @@ Result<int> Lobby::restore() {
     std::lock_guard game_lock(game->mutex);
     if (game_rules->is_terminal(*game->state)) {
       // The last move was written but not the result: finish it now.
-      const double first = game_rules->result(*game->state, 0);
-      finish(*game, first == 0 ? "draw" : "win", first > 0 ? 0 : first < 0 ? 1 : -1, "");
+      finish_by_rules(*game);
+    } else if (game->in_tournament()) {
+      // Nobody is connected yet: each seat has the grace period to come back,
+      // and the mover's clock starts when it does.
+      for (int seat = 0; seat < 2; ++seat) arm_grace(game, seat);
     } else {
       play_ai_moves(game);  // the server stopped between a move and the AI's reply
     }
@@ -254,9 +238,33 @@ void Lobby::handle(const std::shared_ptr<Client>& client, const protocol::Reques
           reply(client, protocol::game_list(list_games(), request.id));
         } else if constexpr (std::is_same_v<T, protocol::Analyze>) {
           analyze(client, body, request.id);
+        } else if constexpr (std::is_same_v<T, protocol::Subscribe>) {
+          if (body.lobby) {
+            subscribe_lobby(client, body.on, request.id);
+          } else {
+            to_tournaments(client, request);
+          }
+        } else {  // the tournament requests
+          to_tournaments(client, request);
         }
       },
       request.body);
+}
+
+void Lobby::to_tournaments(const std::shared_ptr<Client>& client,
+                           const protocol::Request& request) {
+  TournamentHost* host = tournaments_.load();
+  if (!host) {
+    fail(client, ErrorCode::kNotFound, "this server hosts no tournaments", request.id);
+    return;
+  }
+  bool admin = false;
+  if (!client->player_id.empty()) {
+    std::lock_guard lock(mutex_);
+    const auto it = players_.find(client->player_id);
+    admin = it != players_.end() && it->second->role == Role::kAdmin;
+  }
+  host->handle(client, request, admin);
 }
 
 void Lobby::hello(const std::shared_ptr<Client>& client, const protocol::Hello& hello,
@@ -266,14 +274,25 @@ void Lobby::hello(const std::shared_ptr<Client>& client, const protocol::Hello& 
   std::vector<std::shared_ptr<Game>> resumed;
   if (hello.token) {
     const std::string hash = sha256_hex(*hello.token);
-    std::lock_guard lock(mutex_);
-    const auto it = players_by_token_.find(hash);
-    if (it == players_by_token_.end()) {
+    {
+      std::lock_guard lock(mutex_);
+      if (const auto it = players_by_token_.find(hash); it != players_by_token_.end()) {
+        player = players_.at(it->second);
+      }
+    }
+    if (!player) {
+      player = account_player(hash);
+    } else if (player->role != Role::kPlayer && !account_still_valid(*player, hash)) {
+      player = nullptr;
+    }
+    if (!player) {
       fail(client, ErrorCode::kUnauthorized, "hello: unknown resume token", id);
       return;
     }
-    player = players_.at(it->second);
+    std::lock_guard lock(mutex_);
     player->client = client;
+    player->away_since.reset();
+    ++player->away_generation;
     token = *hello.token;
     for (const auto& [game_id, game] : games_) resumed.push_back(game);  // filtered below
   } else {
@@ -291,13 +310,81 @@ void Lobby::hello(const std::shared_ptr<Client>& client, const protocol::Hello& 
   client->player_id = player->id;
   log_line("player " + player->id + " (" + player->name + ") " +
            (hello.token ? "resumed" : "joined"));
-  reply(client, protocol::welcome(player->id, player->name, token, playable_, id));
+  reply(client, protocol::welcome({player->id, player->name, token, playable_,
+                                   player->role == Role::kBot, player->role == Role::kAdmin},
+                                  id));
   // A resumed player gets each of its unfinished games again, seat and state.
   for (const auto& game : resumed) {
     std::lock_guard game_lock(game->mutex);
-    if (game->over() || game->seat_of(player->id) < 0) continue;
-    reply(client, protocol::game_started(view(*game), game->seat_of(player->id), true, {}));
+    const int seat = game->seat_of(player->id);
+    if (game->over() || seat < 0) continue;
+    seat_returned(game, seat);
+    reply(client, protocol::game_started(view(*game), seat, true, {}));
   }
+}
+
+std::shared_ptr<Lobby::Player> Lobby::account_player(const std::string& token_hash) {
+  if (!store_) return nullptr;
+  auto account = store_->read<std::optional<Account>>(
+      [&](sql::Database& db) { return find_account(db, token_hash); });
+  if (!account) {
+    log_line("hello: cannot read accounts: " + account.error());
+    return nullptr;
+  }
+  if (!*account) return nullptr;
+  std::lock_guard lock(mutex_);
+  auto& player = players_[(*account)->id];
+  if (!player) {
+    player = std::make_shared<Player>();
+    player->id = (*account)->id;
+    player->name = (*account)->name;
+    player->role = (*account)->role;
+    player->away_since = std::chrono::steady_clock::now();
+  }
+  // A bot given a new token (tabula tournament run) keeps its player.
+  if (!player->token_hash.empty()) players_by_token_.erase(player->token_hash);
+  player->token_hash = token_hash;
+  players_by_token_[token_hash] = player->id;
+  if (player->role == Role::kBot) bots_by_name_[player->name] = player->id;
+  return player;
+}
+
+bool Lobby::account_still_valid(const Player& player, const std::string& token_hash) {
+  if (!store_) return true;
+  auto account = store_->read<std::optional<Account>>(
+      [&](sql::Database& db) { return find_account(db, token_hash); });
+  const bool valid = account && *account && (*account)->id == player.id;
+  if (!valid) {
+    std::lock_guard lock(mutex_);
+    players_by_token_.erase(token_hash);
+  }
+  return valid;
+}
+
+Result<std::string> Lobby::bot_player(const std::string& name) {
+  {
+    std::lock_guard lock(mutex_);
+    if (const auto it = bots_by_name_.find(name); it != bots_by_name_.end()) return it->second;
+  }
+  if (!store_) return make_error("no bot called '" + name + "' (the server keeps no database)");
+  auto account =
+      store_->read<std::optional<Account>>([&](sql::Database& db) { return find_bot(db, name); });
+  if (!account) return make_error(account.error());
+  if (!*account) {
+    return make_error("no bot called '" + name + "' (add it: tabula bot add " + name + ")");
+  }
+  std::lock_guard lock(mutex_);
+  auto& player = players_[(*account)->id];
+  if (!player) {
+    // Known by name only until it says hello: away from now on.
+    player = std::make_shared<Player>();
+    player->id = (*account)->id;
+    player->name = (*account)->name;
+    player->role = Role::kBot;
+    player->away_since = std::chrono::steady_clock::now();
+  }
+  bots_by_name_[name] = player->id;
+  return player->id;
 }
 
 void Lobby::new_game(const std::shared_ptr<Client>& client, const protocol::NewGame& request,
@@ -359,6 +446,7 @@ void Lobby::new_game(const std::shared_ptr<Client>& client, const protocol::NewG
   }
   log_line("game " + game->id + " " + request.game + " started: " + game->seat_name(0) + " vs " +
            game->seat_name(1));
+  lobby_changed();
   // An AI that answers at once opens before the reply, so game_started shows the
   // position to answer; a searching AI's opening follows in a state message.
   play_ai_moves(game);
@@ -398,10 +486,20 @@ void Lobby::move(const std::shared_ptr<Client>& client, const protocol::MoveRequ
   auto parsed = game->rules->parse_move(*game->state, request.move);
   if (!parsed) {
     fail(client, ErrorCode::kIllegalMove, "move: " + parsed.error(), id);
+    if (game->in_tournament()) {  // in a tournament an illegal move loses
+      if (game->clock.running()) game->clock.finish_turn(std::chrono::steady_clock::now());
+      finish(*game, "win", 1 - seat, "illegal_move");
+      broadcast(*game);
+    }
+    return;
+  }
+  if (!clock_move(*game, seat, request.ms)) {  // too late: the game is lost on time
+    broadcast(*game, client.get(), id);
     return;
   }
   apply_move(*game, *parsed);
   game->last_ai.reset();
+  start_turn(game);
   broadcast(*game, client.get(), id);
   play_ai_moves(game);
 }
@@ -475,6 +573,7 @@ void Lobby::join(const std::shared_ptr<Client>& client, const protocol::Join& re
   game->players[seat] = player;
   if (store_) store_->set_seat(game->id, seat, player->id);
   log_line("game " + game->id + ": " + player->id + " (" + player->name + ") joined");
+  lobby_changed();
   reply(client, protocol::game_started(view(*game), seat, false, id));
   broadcast(*game, nullptr, {}, client.get());
 }
@@ -563,6 +662,16 @@ protocol::StateView Lobby::view(const Game& game) {
     view.players.push_back(game.seats[seat].empty() ? protocol::SeatView{} : game.seat_name(seat));
   }
   view.ai = game.last_ai;
+  if (game.slot) {
+    view.tournament = game.tournament;
+    view.round = game.slot->round;
+  }
+  view.start = game.start;
+  if (game.clock.timed()) {
+    const auto left =
+        game.over() ? std::int64_t{0} : game.clock.remaining_ms(std::chrono::steady_clock::now());
+    view.clock = protocol::ClockView{std::max<std::int64_t>(left, 0), game.clock.left_ms()};
+  }
   return view;
 }
 
@@ -570,12 +679,24 @@ std::string Lobby::apply_move(Game& game, Move move) {
   std::string text = game.rules->move_to_text(*game.state, move);
   game.rules->apply(*game.state, move, game.rng);
   game.moves.push_back(text);
-  if (store_) store_->add_move(game.id, static_cast<int>(game.moves.size()) - 1, text);
-  if (game.rules->is_terminal(*game.state)) {
-    const double first = game.rules->result(*game.state, 0);
-    finish(game, first == 0 ? "draw" : "win", first > 0 ? 0 : first < 0 ? 1 : -1, "");
+  if (store_) {
+    // A timed game's clock_move has just recorded this move's times.
+    const bool timed = game.move_ms.size() == game.moves.size();
+    store_->add_move(game.id, static_cast<int>(game.moves.size()) - 1, text,
+                     timed ? std::optional(game.move_ms.back()) : std::nullopt,
+                     timed ? game.bot_ms.back() : std::nullopt);
   }
+  if (game.rules->is_terminal(*game.state)) finish_by_rules(game);
   return text;
+}
+
+void Lobby::finish_by_rules(Game& game) {
+  const double first = game.rules->result(*game.state, 0);
+  finish(game, first == 0 ? "draw" : "win",
+         first > 0   ? 0
+         : first < 0 ? 1
+                     : -1,
+         game.rules->end_reason(*game.state));
 }
 
 void Lobby::play_ai_moves(const std::shared_ptr<Game>& game) {
@@ -609,21 +730,27 @@ void Lobby::finish(Game& game, const std::string& status, int winner, const std:
   game.status = status;
   game.winner = winner;
   game.reason = reason;
-  if (store_) store_->finish_game(game.id, status, winner, reason);
-  log_line("game " + game.id + " over: " +
-           (status == "draw"
-                ? std::string("draw")
-                : game.seat_name(winner) + " wins" + (reason.empty() ? "" : " (" + reason + ")")) +
+  if (store_) store_->finish_game(game.id, status, winner, reason, game.slot);
+  const std::string why = reason.empty() ? "" : " (" + reason + ")";
+  log_line("game " + game.id +
+           " over: " + (status == "win" ? game.seat_name(winner) + " wins" + why : status + why) +
            " after " + std::to_string(game.moves.size()) + " moves");
-  std::lock_guard lock(mutex_);
-  for (const auto& player : game.players) {
-    if (player) --player->active_games;
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& player : game.players) {
+      if (player) --player->active_games;
+    }
+    finished_.push_back(game.id);
+    while (static_cast<int>(finished_.size()) > options_.finished_games_kept) {
+      games_.erase(finished_.front());
+      finished_.pop_front();
+    }
   }
-  finished_.push_back(game.id);
-  while (static_cast<int>(finished_.size()) > options_.finished_games_kept) {
-    games_.erase(finished_.front());
-    finished_.pop_front();
+  if (TournamentHost* host = tournaments_.load(); game.slot && host) {
+    host->game_over(
+        {game.id, *game.slot, status, winner, reason, game.moves, game.move_ms, game.bot_ms});
   }
+  lobby_changed();
 }
 
 void Lobby::broadcast(Game& game, Client* requester, const protocol::RequestId& id,

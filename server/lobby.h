@@ -10,10 +10,18 @@
 // game. Order: a game's mutex may be held while taking mutex_, never the
 // reverse. Frames for a game are queued under the game's mutex, so every client
 // sees a game's states in order.
+//
+// Tournament games (docs/protocol.md, "Tournaments") are games like the others
+// with three more rules, kept in lobby_tournament.cc: the server's clock
+// (server/move_clock.h), an illegal move loses, and a seat whose player has been
+// gone longer than the grace period loses. The tournament director
+// (server/tournaments.h) starts them and hears of their ends through
+// TournamentHost; the lobby never calls it under a game's mutex except to post.
 #pragma once
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <deque>
 #include <map>
@@ -26,13 +34,14 @@
 
 #include "engine/dyn_game.h"
 #include "engine/result.h"
+#include "server/accounts.h"
 #include "server/ai.h"
+#include "server/game_store.h"
+#include "server/move_clock.h"
 #include "server/protocol.h"
 #include "server/work_queue.h"
 
 namespace tabula::server {
-
-class GameStore;
 
 // One connection as the lobby sees it.
 class Client {
@@ -48,7 +57,43 @@ class Client {
 struct LobbyOptions {
   int max_games_per_player = 16;   // ongoing games one player may sit in at once
   int finished_games_kept = 1024;  // finished games still answered (game_over, watch)
+  double disconnect_grace = 5.0;   // seconds a tournament player may be away
   AiOptions ai;
+};
+
+// A tournament game for the lobby to start.
+struct TournamentGameSpec {
+  TournamentSlot slot;
+  std::string tournament;              // its name, shown in the game's frames
+  std::string game;                    // registry name
+  std::array<std::string, 2> players;  // the bots' player ids, seat 0 first
+  std::string start;                   // start position text, "" for the game's own
+  StoredClock clock;
+};
+
+// How a tournament game ended, for the director.
+struct GameOver {
+  std::string game_id;
+  TournamentSlot slot;
+  std::string status;  // win | draw | aborted
+  int winner = -1;
+  std::string reason;
+  // The record, for exports: moves from the start position, each move's time
+  // by the server's clock and by the bot's own word.
+  std::vector<std::string> moves;
+  std::vector<std::int64_t> move_ms;
+  std::vector<std::optional<std::int64_t>> bot_ms;
+};
+
+// The tournament director as the lobby sees it (server/tournaments.h): it
+// answers the tournament requests and hears of every tournament game's end.
+// Both calls only queue work: they may come under a game's mutex.
+class TournamentHost {
+ public:
+  virtual ~TournamentHost() = default;
+  virtual void handle(const std::shared_ptr<Client>& client, const protocol::Request& request,
+                      bool admin) = 0;
+  virtual void game_over(GameOver over) = 0;
 };
 
 struct LobbyStats {
@@ -68,6 +113,24 @@ class Lobby {
 
   // Answers one request of `client`.
   void handle(const std::shared_ptr<Client>& client, const protocol::Request& request);
+  // `client`'s connection has closed (its session calls this once).
+  void disconnected(const std::shared_ptr<Client>& client);
+  // The server is shutting down: nobody is counted as away from here on, and
+  // no clock or grace period runs out.
+  void stop() { stopping_ = true; }
+
+  // --- for the tournament director (server/tournaments.h) ---
+  void set_tournament_host(TournamentHost* host) { tournaments_ = host; }
+  GameStore* store() const { return store_; }
+  // The player id of the bot called `name` (read from the store the first time).
+  Result<std::string> bot_player(const std::string& name);
+  // Starts a tournament game and sends it to both bots; returns its id.
+  Result<std::string> start_tournament_game(const TournamentGameSpec& spec);
+  // Ends an unfinished game without a result: status "aborted", `reason`.
+  void abort_game(const std::string& game_id, const std::string& reason);
+  // Moves played so far in a game in memory, -1 if there is none.
+  int moves_played(const std::string& game_id);
+  const DynGame* rules(const std::string& name) const;
 
   // Open and running games (list_games, GET /api/games).
   std::vector<protocol::GameSummary> list_games();
@@ -95,6 +158,16 @@ class Lobby {
             const protocol::RequestId& id);
   void analyze(const std::shared_ptr<Client>& client, const protocol::Analyze& request,
                const protocol::RequestId& id);
+  void subscribe_lobby(const std::shared_ptr<Client>& client, bool on,
+                       const protocol::RequestId& id);
+  // Hands a tournament request to the director, saying whether the client is an admin.
+  void to_tournaments(const std::shared_ptr<Client>& client, const protocol::Request& request);
+  // hello with a token the lobby does not know: a bot or admin made by the
+  // command line (server/accounts.h), or null after answering unauthorized.
+  std::shared_ptr<Player> account_player(const std::string& token_hash);
+  // A bot's or admin's account is checked against the store at every hello,
+  // so a removed bot is refused at once; false if it is gone.
+  bool account_still_valid(const Player& player, const std::string& token_hash);
 
   // Game ids: "g" and 16 hex digits of the creation time in milliseconds and a
   // sequence number. They sort by creation, so the game tables grow at their
@@ -103,7 +176,6 @@ class Lobby {
   // watch a game); moving in one takes the player's seat.
   std::uint64_t next_game_number();
   static std::string game_id(std::uint64_t number);
-  const DynGame* rules(const std::string& name) const;
   Result<std::shared_ptr<Ai>> ai_for(const DynGame& rules, const std::string& model);
   std::shared_ptr<Game> find_game(const std::string& game_id);
   // The game, or null after answering not_found to `request`.
@@ -120,6 +192,23 @@ class Lobby {
   // the search ends, unless the game moved on meanwhile, e.g. a resignation).
   void play_ai_moves(const std::shared_ptr<Game>& game);
   void finish(Game& game, const std::string& status, int winner, const std::string& reason);
+  // The rules ended the game: its result and their reason.
+  void finish_by_rules(Game& game);
+  // Tournament games (lobby_tournament.cc), with the game's mutex held:
+  // the mover's turn clock starts (if it is here) and a timer is armed for it.
+  void start_turn(const std::shared_ptr<Game>& game);
+  // The running turn loses on time at `when`, unless the move comes first.
+  void arm_turn_timer(const std::shared_ptr<Game>& game,
+                      std::chrono::steady_clock::time_point when);
+  // A timed move arrived: false if it came too late (the game is then lost).
+  bool clock_move(Game& game, int seat, std::optional<std::int64_t> bot_ms);
+  // Arms the grace timer of a seat whose player is away.
+  void arm_grace(const std::shared_ptr<Game>& game, int seat);
+  // The player in `seat` came back: its turn resumes.
+  void seat_returned(const std::shared_ptr<Game>& game, int seat);
+  // The lobby's game list changed: subscribers get it (coalesced).
+  void lobby_changed();
+  void publish_lobby();
   // Sends the game's state to its players and spectators; `requester` (if any)
   // gets the copy with the request's id instead.
   void broadcast(Game& game, Client* requester = nullptr, const protocol::RequestId& id = {},
@@ -139,6 +228,15 @@ class Lobby {
   std::deque<std::string> finished_;                                        // oldest first
   std::map<std::pair<std::string, std::string>, std::shared_ptr<Ai>> ais_;  // (game, model)
   std::mutex ai_mutex_;  // creating an Ai loads a model: kept off mutex_
+  std::unordered_map<std::string, std::string> bots_by_name_;  // bot name -> player id
+  std::atomic<TournamentHost*> tournaments_{nullptr};
+  std::atomic<bool> stopping_{false};
+  // Lobby subscribers and the coalescing of their updates (mutex_).
+  std::vector<std::weak_ptr<Client>> lobby_watchers_;
+  bool lobby_publish_queued_ = false;
+  std::chrono::steady_clock::time_point last_lobby_publish_{};
+  // Clocks, grace periods and coalesced updates fall due here.
+  WorkQueue timers_{1};
   // Last member, so it is destroyed (its workers joined) before what jobs use.
   WorkQueue ai_jobs_{std::max(1u, std::thread::hardware_concurrency())};
 };

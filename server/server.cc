@@ -13,6 +13,7 @@
 #include "server/listener.h"
 #include "server/lobby.h"
 #include "server/log.h"
+#include "server/tournaments.h"
 
 namespace tabula::server {
 
@@ -29,6 +30,14 @@ struct Server::Impl {
       options.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     }
   }
+  // The director goes before the lobby: the lobby must not tell it anything
+  // from then on (a start that failed half way never ran stop()).
+  ~Impl() {
+    if (lobby) {
+      lobby->stop();
+      lobby->set_tournament_host(nullptr);
+    }
+  }
 
   ServerOptions options;
   // The hint tells Asio how many threads run it (as Beast's examples do): with
@@ -37,6 +46,7 @@ struct Server::Impl {
   std::optional<net::executor_work_guard<net::io_context::executor_type>> work;
   std::unique_ptr<GameStore> store;
   std::unique_ptr<Lobby> lobby;
+  std::unique_ptr<Tournaments> tournaments;  // destroyed before the lobby it calls
   std::shared_ptr<ServerContext> context;
   std::shared_ptr<Listener> listener;
   std::vector<std::thread> threads;
@@ -67,9 +77,17 @@ Result<StartInfo> Server::start() {
   lobby_options.ai.db_path = s.options.db_path;
   lobby_options.ai.search_movetime = s.options.ai_movetime;
   lobby_options.ai.endgame_dir = s.options.endgame_dir;
+  lobby_options.disconnect_grace = s.options.disconnect_grace;
   s.lobby = std::make_unique<Lobby>(lobby_options, s.store.get());
+  s.tournaments = std::make_unique<Tournaments>(*s.lobby, s.store.get());
+  s.lobby->set_tournament_host(s.tournaments.get());
+  // The tournaments first: the games the lobby restores may end at once, and
+  // their results must find their tournament.
+  auto running = s.tournaments->restore();
+  if (!running) return make_error(running.error());
   auto restored = s.lobby->restore();
   if (!restored) return make_error(restored.error());
+  s.tournaments->resume();
 
   s.context = std::make_shared<ServerContext>();
   s.context->options = s.options;
@@ -95,6 +113,10 @@ void Server::stop() {
   if (!s.started || s.stopped) return;
   s.stopped = true;
   log_line("shutting down: closing connections");
+  // No tournament game starts or is forfeited from here on: the bots are
+  // being disconnected by the shutdown, not leaving.
+  s.tournaments->stop();
+  s.lobby->stop();
   s.context->stopping = true;
   s.listener->stop();
   std::vector<std::shared_ptr<Closable>> sessions;

@@ -116,6 +116,7 @@ class WebSocketSession final : public Client,
   void on_read(beast::error_code ec, std::size_t) {
     if (ec) {  // closed, timed out or reset: the session ends with its last handler
       closed_ = true;
+      gone();
       return;
     }
     if (closing_) return;
@@ -183,7 +184,19 @@ class WebSocketSession final : public Client,
     if (closing_ || closed_) return;
     closing_ = true;
     ws_.async_close(websocket::close_reason(code, reason),
-                    [self = shared_from_this()](beast::error_code) { self->closed_ = true; });
+                    [self = shared_from_this()](beast::error_code) {
+                      self->closed_ = true;
+                      self->gone();
+                    });
+  }
+
+  // Tells the lobby once that this connection is over (a tournament bot's
+  // grace period starts). On the strand, with no lobby lock held: never from
+  // the destructor, which may run wherever the last reference is dropped.
+  void gone() {
+    if (gone_) return;
+    gone_ = true;
+    context_.lobby->disconnected(shared_from_this());
   }
 
   // On the strand. The frame joins the stream's pending buffer (see
@@ -193,6 +206,8 @@ class WebSocketSession final : public Client,
     if (ws_.next_layer().pending_bytes() > kMaxPendingBytes) {
       log_line("connection " + peer_ + ": not reading its frames, dropped");
       closed_ = true;
+      // Posted: queue() may run inside the lobby, under a game's lock.
+      net::post(ws_.get_executor(), [self = shared_from_this()] { self->gone(); });
       beast::error_code ignored;
       beast::get_lowest_layer(ws_).socket().close(ignored);
       return;
@@ -209,6 +224,7 @@ class WebSocketSession final : public Client,
   std::atomic<int> posted_frames_{0};  // sent from other threads, not yet queued
   bool closing_ = false;               // a close frame is queued: serve nothing more
   bool closed_ = false;                // the stream is done: queue nothing more
+  bool gone_ = false;                  // the lobby has been told the connection ended
 };
 
 class HttpSession final : public Closable, public std::enable_shared_from_this<HttpSession> {

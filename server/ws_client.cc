@@ -1,10 +1,12 @@
 #include "server/ws_client.h"
 
+#include <sys/socket.h>
 #include <boost/asio/connect.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
+
 #include <chrono>
 #include <stdexcept>
 
@@ -104,6 +106,12 @@ void WsClient::send_text(const std::string& text) {
   const auto ec =
       impl_->run([&](auto handler) { impl_->ws.async_write(net::buffer(text), handler); });
   if (ec) throw std::runtime_error("send: " + ec.message());
+}
+
+void WsClient::abort() {
+  // A shutdown(2) on the descriptor touches no Asio state: the blocked
+  // operation sees the end of the stream and fails.
+  ::shutdown(beast::get_lowest_layer(impl_->ws).socket().native_handle(), SHUT_RDWR);
 }
 
 json WsClient::receive() {

@@ -44,6 +44,10 @@ class WsClient {
   // Reads until the server closes; returns its close frame.
   CloseInfo wait_close();
   void close();
+  // Shuts the socket down from any thread: a receive() blocked in another
+  // thread fails at once (a bot thread told to stop). Nothing else is safe to
+  // call concurrently with the client's own thread.
+  void abort();
 
  private:
   struct Impl;

@@ -88,6 +88,11 @@ void add_serve_command(CLI::App& app) {
                    "Seconds per move of the search AI (where there is no learned entry)")
       ->check(CLI::Range(0.001, 60.0))
       ->capture_default_str();
+  command
+      ->add_option("--disconnect-grace", options->disconnect_grace,
+                   "Seconds a tournament bot may be disconnected before it forfeits its games")
+      ->check(CLI::Range(0.0, 3600.0))
+      ->capture_default_str();
   options->endgame_dir = "data/endgame";
   command
       ->add_option("--endgame", options->endgame_dir,

@@ -1,0 +1,328 @@
+// Tournaments end to end: the real server on a loopback port with a real
+// SQLite file, bots as WebSocket clients (threads of the test, each with its
+// own connection, speaking protocol v1 as an outside bot would). The bots'
+// behaviour is the ground truth: a bot that never answers can only lose on
+// time, one that sends an illegal move only by illegal_move, one that leaves
+// only by disconnect; every pairing of the schedule ends with one result.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <map>
+#include <set>
+#include <thread>
+
+#include "server/accounts.h"
+#include "server/game_store.h"
+#include "server/server.h"
+#include "server/test_bot.h"
+#include "server/ws_client.h"
+#include "tests/scratch_dir.h"
+
+namespace tabula::server {
+namespace {
+
+using nlohmann::json;
+using namespace std::chrono_literals;
+
+ServerOptions options_for(const std::string& db) {
+  ServerOptions options;
+  options.port = 0;
+  options.db_path = db;
+  options.threads = 2;
+  options.log = std::getenv("TABULA_TEST_LOG") != nullptr;
+  options.max_messages_per_second = 100000;
+  options.shutdown_grace = 2;
+  options.disconnect_grace = 0.5;
+  return options;
+}
+
+std::unique_ptr<Server> start(const ServerOptions& options) {
+  auto server = std::make_unique<Server>(options);
+  auto started = server->start();
+  if (!started) throw std::runtime_error(started.error());
+  return server;
+}
+
+// Bot accounts and an admin token, made as `tabula bot add` and `tabula admin
+// token` make them.
+struct Accounts {
+  std::map<std::string, std::string> bot_tokens;
+  std::string admin_token;
+};
+Accounts make_accounts(const std::string& db, const std::vector<std::string>& bots) {
+  auto store = open_server_database(db);
+  if (!store) throw std::runtime_error(store.error());
+  Accounts accounts;
+  for (const auto& name : bots) {
+    auto issued = add_bot((*store)->database(), name);
+    if (!issued) throw std::runtime_error(issued.error());
+    accounts.bot_tokens[name] = issued->token;
+  }
+  auto admin = add_admin((*store)->database());
+  if (!admin) throw std::runtime_error(admin.error());
+  accounts.admin_token = admin->token;
+  return accounts;
+}
+
+json create_request(const std::string& name, const std::string& game,
+                    const std::vector<std::string>& entrants) {
+  return {{"type", "create_tournament"}, {"name", name},         {"game", game},
+          {"format", "round_robin"},     {"entrants", entrants}, {"games_per_pair", 2},
+          {"move_time_ms", 400},         {"concurrency", 8},     {"seed", 3}};
+}
+
+// Polls the tournament until it has finished (or the deadline passes).
+json wait_finished(WsClient& client, const std::string& name, std::chrono::seconds limit) {
+  const auto deadline = std::chrono::steady_clock::now() + limit;
+  json t;
+  while (std::chrono::steady_clock::now() < deadline) {
+    t = client.request({{"type", "tournament"}, {"name", name}});
+    if (t["status"] == "finished" || t["status"] == "cancelled") return t;
+    std::this_thread::sleep_for(50ms);
+  }
+  return t;
+}
+
+// Every game of every pairing, with the pairing's names.
+std::vector<json> all_games(const json& t) {
+  std::vector<json> games;
+  for (const auto& round : t["schedule"]) {
+    for (const auto& pairing : round["pairings"]) {
+      for (const auto& game : pairing["games"]) games.push_back(game);
+    }
+  }
+  return games;
+}
+
+TEST(Tournament, OnlyAdminsRunTournamentsAndBotsMoveOnlyInTheirOwnGames) {
+  testing::ScratchDir dir("tabula-tournament-");
+  const std::string db = dir.file("t.db");
+  const Accounts accounts = make_accounts(db, {"alpha", "beta", "gamma"});
+  auto server = start(options_for(db));
+
+  WsClient anonymous(server->port());
+  const json refused = anonymous.request(create_request("t1", "tictactoe", {"alpha", "beta"}));
+  EXPECT_EQ(refused["code"], "unauthorized") << refused;
+  WsClient bot(server->port());
+  const json bot_welcome = hello_with(bot, accounts.bot_tokens.at("gamma"));
+  EXPECT_EQ(bot_welcome["bot"], true);
+  EXPECT_EQ(bot_welcome["admin"], false);
+  EXPECT_EQ(bot.request(create_request("t1", "tictactoe", {"alpha", "beta"}))["code"],
+            "unauthorized");
+
+  WsClient admin(server->port());
+  const json admin_welcome = hello_with(admin, accounts.admin_token);
+  EXPECT_EQ(admin_welcome["admin"], true);
+  const json created = admin.request(create_request("t1", "tictactoe", {"alpha", "beta"}));
+  ASSERT_EQ(created["type"], "tournament") << created;
+  EXPECT_EQ(created["status"], "created");
+  EXPECT_EQ(created["games_total"], 2);
+  EXPECT_EQ(admin.request(create_request("t1", "tictactoe", {"alpha", "beta"}))["code"],
+            "already_exists");
+  EXPECT_EQ(admin.request(create_request("t2", "tictactoe", {"alpha", "nobody"}))["code"],
+            "not_found");
+  for (const char* type : {"start_tournament", "cancel_tournament"}) {
+    EXPECT_EQ(anonymous.request({{"type", type}, {"name", "t1"}})["code"], "unauthorized");
+    EXPECT_EQ(bot.request({{"type", type}, {"name", "t1"}})["code"], "unauthorized");
+  }
+  // Anyone may read.
+  EXPECT_EQ(anonymous.request({{"type", "tournament"}, {"name", "t1"}})["status"], "created");
+  EXPECT_EQ(anonymous.request({{"type", "list_tournaments"}})["tournaments"].size(), 1u);
+
+  // alpha and beta play; gamma, a bot too, cannot move in their game.
+  WsClient alpha(server->port());
+  hello_with(alpha, accounts.bot_tokens.at("alpha"));
+  ASSERT_EQ(admin.request({{"type", "start_tournament"}, {"name", "t1"}})["status"], "running");
+  const json started = alpha.receive_type("game_started");
+  EXPECT_EQ(started["tournament"], "t1");
+  EXPECT_EQ(started["round"], 1);
+  EXPECT_EQ(started["state"]["clock"]["move_ms"].is_number(), true) << started;
+  const json intruder = bot.request({{"type", "move"},
+                                     {"game_id", started["game_id"]},
+                                     {"move", started["state"]["legal_moves"][0]}});
+  EXPECT_EQ(intruder["code"], "unauthorized") << intruder;
+  EXPECT_EQ(admin.request({{"type", "start_tournament"}, {"name", "t1"}})["code"], "wrong_status");
+  const json cancelled = admin.request({{"type", "cancel_tournament"}, {"name", "t1"}});
+  EXPECT_EQ(cancelled["status"], "cancelled");
+}
+
+TEST(Tournament, ARoundRobinWithMisbehavingBotsFinishesWithEveryPairingOnce) {
+  testing::ScratchDir dir("tabula-tournament-");
+  const std::string db = dir.file("t.db");
+  const std::vector<std::string> names = {"steady", "other",    "silent",
+                                          "cheat",  "deserter", "returner"};
+  const Accounts accounts = make_accounts(db, names);
+  auto server = start(options_for(db));
+  const auto port = server->port();
+  std::vector<std::unique_ptr<TestBot>> bots;
+  bots.push_back(std::make_unique<TestBot>(port, accounts.bot_tokens.at("steady")));
+  bots.push_back(std::make_unique<TestBot>(port, accounts.bot_tokens.at("other")));
+  bots.push_back(
+      std::make_unique<TestBot>(port, accounts.bot_tokens.at("silent"), Behaviour::kSilent));
+  bots.push_back(
+      std::make_unique<TestBot>(port, accounts.bot_tokens.at("cheat"), Behaviour::kIllegal));
+  bots.push_back(
+      std::make_unique<TestBot>(port, accounts.bot_tokens.at("deserter"), Behaviour::kDesert));
+  bots.push_back(
+      std::make_unique<TestBot>(port, accounts.bot_tokens.at("returner"), Behaviour::kReturn));
+  std::this_thread::sleep_for(200ms);  // the bots say hello
+
+  WsClient admin(port);
+  hello_with(admin, accounts.admin_token);
+  WsClient watcher(port);
+  const json subscribed = watcher.request({{"type", "subscribe"}, {"tournament", "rr"}});
+  EXPECT_EQ(subscribed["code"], "not_found");
+  ASSERT_EQ(admin.request(create_request("rr", "tictactoe", names))["type"], "tournament");
+  EXPECT_EQ(watcher.request({{"type", "subscribe"}, {"tournament", "rr"}})["type"], "tournament");
+  ASSERT_EQ(admin.request({{"type", "start_tournament"}, {"name", "rr"}})["status"], "running");
+  const json t = wait_finished(admin, "rr", 60s);
+  ASSERT_EQ(t["status"], "finished") << t.dump(1);
+  // The subscription saw results arrive.
+  const json update = watcher.receive_type("tournament");
+  EXPECT_EQ(update["name"], "rr");
+
+  const auto games = all_games(t);
+  EXPECT_EQ(games.size(), 30u);  // 15 pairs, 2 games each
+  EXPECT_EQ(t["games_played"], 30);
+  std::set<std::string> ids;
+  std::map<std::string, std::map<std::string, int>> losses;  // name -> reason -> count
+  for (const json& game : games) {
+    ASSERT_TRUE(game["status"] == "win" || game["status"] == "draw") << game;
+    EXPECT_TRUE(ids.insert(game["game_id"].get<std::string>()).second) << "a game twice";
+    if (game["status"] == "win") {
+      const std::string loser = game["players"][1 - game["winner"].get<int>()];
+      losses[loser][game["reason"].is_null() ? "null" : game["reason"].get<std::string>()]++;
+    }
+  }
+  // The silent bot loses only on time, the cheat only by its illegal moves,
+  // the deserter (gone at its first move) only by leaving; each loses all but
+  // the games the other misbehaving bots lose to it first.
+  const auto only = [&](const std::string& name, const std::string& reason) {
+    int total = 0;
+    for (const auto& [why, count] : losses[name]) total += count;
+    EXPECT_EQ(losses[name][reason], total) << name << " lost otherwise: " << t["standings"];
+    EXPECT_GE(total, 7) << name;
+  };
+  only("silent", "timeout");
+  only("cheat", "illegal_move");
+  only("deserter", "disconnect");
+  EXPECT_EQ(losses["steady"]["timeout"] + losses["steady"]["disconnect"], 0);
+  // The one that came back within the grace period played on.
+  EXPECT_TRUE(bots[5]->came_back());
+  EXPECT_EQ(losses["returner"]["disconnect"], 0);
+  EXPECT_GT(bots[5]->moves_sent(), 3);
+  // Standings: every entrant with its 10 games, points as W + D/2.
+  ASSERT_EQ(t["standings"].size(), names.size());
+  for (const json& row : t["standings"]) {
+    EXPECT_EQ(row["games"], 10) << row;
+    EXPECT_DOUBLE_EQ(row["points"].get<double>(),
+                     row["wins"].get<int>() + 0.5 * row["draws"].get<int>());
+  }
+  EXPECT_EQ(t["pairs"].size(), 15u);
+  EXPECT_GE(t["reasons"].value("timeout", 0), 7);
+
+  // The records are in SQLite: every slot with its game and result.
+  auto store = open_server_database(db);
+  ASSERT_TRUE(store.ok());
+  sqlite3* handle = (*store)->database().handle();
+  sqlite3_stmt* statement = nullptr;
+  sqlite3_prepare_v2(handle,
+                     "SELECT COUNT(*), COUNT(DISTINCT game) FROM tournament_games WHERE status IN "
+                     "('win','draw')",
+                     -1, &statement, nullptr);
+  ASSERT_EQ(sqlite3_step(statement), SQLITE_ROW);
+  EXPECT_EQ(sqlite3_column_int(statement, 0), 30);
+  EXPECT_EQ(sqlite3_column_int(statement, 1), 30);
+  sqlite3_finalize(statement);
+}
+
+TEST(Tournament, CheckersPairsShareABallotWithColoursSwappedAndExportHasTheTimes) {
+  testing::ScratchDir dir("tabula-tournament-");
+  const std::string db = dir.file("t.db");
+  const Accounts accounts = make_accounts(db, {"a", "b"});
+  auto server = start(options_for(db));
+  TestBot a(server->port(), accounts.bot_tokens.at("a"));
+  TestBot b(server->port(), accounts.bot_tokens.at("b"));
+  WsClient admin(server->port());
+  hello_with(admin, accounts.admin_token);
+  json request = create_request("ck", "checkers", {"a", "b"});
+  request["games_per_pair"] = 4;
+  request["move_time_ms"] = 1000;
+  ASSERT_EQ(admin.request(request)["openings"], "ballots");
+  admin.request({{"type", "start_tournament"}, {"name", "ck"}});
+  const json t = wait_finished(admin, "ck", 60s);
+  ASSERT_EQ(t["status"], "finished") << t.dump(1);
+  const auto games = all_games(t);
+  ASSERT_EQ(games.size(), 4u);
+  for (int pair = 0; pair < 2; ++pair) {
+    const json& first = games[2 * pair];
+    const json& second = games[2 * pair + 1];
+    EXPECT_FALSE(first["opening"].get<std::string>().empty());
+    EXPECT_EQ(first["opening"], second["opening"]);
+    EXPECT_EQ(first["players"][0], second["players"][1]);
+    EXPECT_EQ(first["players"][1], second["players"][0]);
+  }
+  EXPECT_NE(games[0]["opening"], games[2]["opening"]);  // drawn without replacement
+  const json exported = admin.request({{"type", "export_tournament"}, {"name", "ck"}});
+  ASSERT_EQ(exported["games"].size(), 4u);
+  for (const json& game : exported["games"]) {
+    EXPECT_FALSE(game["start"].get<std::string>().empty());
+    EXPECT_EQ(game["moves"].size(), game["move_ms"].size());
+    EXPECT_EQ(game["moves"].size(), game["bot_ms"].size());
+    EXPECT_TRUE(game["result"] == "1-0" || game["result"] == "0-1" || game["result"] == "1/2-1/2");
+    // A first-legal-move bot never crowns a draw by the board: these end by the
+    // draw rules or a win.
+    if (game["result"] == "1/2-1/2") {
+      EXPECT_TRUE(game["reason"] == "forty_move" || game["reason"] == "repetition") << game;
+    }
+  }
+}
+
+TEST(Tournament, SwissWithAnOddFieldGivesOneByeARoundAndGoesOnAfterARestart) {
+  testing::ScratchDir dir("tabula-tournament-");
+  const std::string db = dir.file("t.db");
+  const std::vector<std::string> names = {"s1", "s2", "s3", "s4", "s5"};
+  const Accounts accounts = make_accounts(db, names);
+  json t;
+  {
+    auto server = start(options_for(db));
+    WsClient admin(server->port());
+    hello_with(admin, accounts.admin_token);
+    json request = create_request("sw", "tictactoe", names);
+    request["format"] = "swiss";
+    request["rounds"] = 3;
+    request["games_per_pair"] = 1;
+    request["concurrency"] = 1;
+    ASSERT_EQ(admin.request(request)["rounds_total"], 3);
+    admin.request({{"type", "start_tournament"}, {"name", "sw"}});
+    // The bots are not connected yet: the server stops with games pending.
+  }
+  auto server = start(options_for(db));  // the same file, a new server
+  std::vector<std::unique_ptr<TestBot>> bots;
+  for (const auto& name : names) {
+    bots.push_back(std::make_unique<TestBot>(server->port(), accounts.bot_tokens.at(name)));
+  }
+  WsClient admin(server->port());
+  hello_with(admin, accounts.admin_token);
+  t = wait_finished(admin, "sw", 60s);
+  ASSERT_EQ(t["status"], "finished") << t.dump(1);
+  ASSERT_EQ(t["schedule"].size(), 3u);
+  std::set<std::string> byes;
+  for (const auto& round : t["schedule"]) {
+    int round_byes = 0;
+    for (const auto& pairing : round["pairings"]) {
+      if (pairing["b"].is_null()) {
+        ++round_byes;
+        EXPECT_TRUE(byes.insert(pairing["a"].get<std::string>()).second) << "a second bye";
+      }
+    }
+    EXPECT_EQ(round_byes, 1);
+  }
+  double points = 0;
+  for (const auto& row : t["standings"]) points += row["points"].get<double>();
+  EXPECT_DOUBLE_EQ(points, 3 * 2 + 3);  // two games a round, and a bye's point
+}
+
+}  // namespace
+}  // namespace tabula::server
