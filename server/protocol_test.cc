@@ -224,7 +224,7 @@ TEST(Protocol, TournamentRequestsParseWithTheDocumentedDefaults) {
   const auto timed = std::get<CreateTournament>(
       parse_ok(R"({"type":"create_tournament","name":"t","game":"tictactoe","format":"swiss",
                   "entrants":["a","b"],"rounds":5,"clock":{"base_ms":60000,"increment_ms":500},
-                  "openings":["X../.../...","..../"],"seed":18446744073709551615})")
+                  "openings":["X../.../...","..../"],"seed":9223372036854775807})")
           .body);
   EXPECT_EQ(timed.clock.move_ms, 0);  // with a clock, no per-move limit unless asked
   EXPECT_EQ(timed.clock.base_ms, 60000);
@@ -232,6 +232,7 @@ TEST(Protocol, TournamentRequestsParseWithTheDocumentedDefaults) {
   EXPECT_EQ(timed.positions.size(), 2u);
   EXPECT_EQ(*timed.openings, "");
   EXPECT_EQ(timed.rounds, 5);
+  EXPECT_EQ(timed.seed, 9223372036854775807u);  // seeds are JSON integers up to 2^63 - 1
   const auto move = std::get<MoveRequest>(
       parse_ok(R"({"type":"move","game_id":"g1","move":"4","ms":37})").body);
   EXPECT_EQ(move.ms, 37);
