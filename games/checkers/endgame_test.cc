@@ -3,7 +3,8 @@
 // 2007, Table 1), hand-worked positions, known results of king endings, and a
 // forward search over the board rules (endgame_test_solver.h) on random
 // positions of every signature up to 4 pieces (endgame_slow_test.cc: 10,000 of
-// each).
+// each). GoogleTest's discovery runs each test in a process of its own, so the
+// tests use the 3-piece database (built in 0.4 s) where they can.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -123,7 +124,7 @@ TEST(CheckersEndgameNotation, PiecesUpToNListsTheTwoSidedSignatures) {
 std::optional<EndgameValue> probe_fen(const char* fen) {
   auto board = parse_fen(fen);
   EXPECT_TRUE(board.ok()) << fen;
-  return database(4).probe(*board);
+  return database(3).probe(*board);
 }
 
 // White's king in the single corner, Black's king two squares up its one
@@ -146,8 +147,8 @@ TEST(CheckersEndgameDb, APlayerWithoutAMoveHasLostAndOneWithoutPiecesToo) {
 }
 
 TEST(CheckersEndgameDb, OutsideTheDatabaseIsNoValue) {
-  EXPECT_FALSE(probe_fen("B:W21,22,23:B1,2").has_value());  // 5 pieces
-  EXPECT_FALSE(database(4).probe(Board{0, 0, 0, kBlack}).has_value());
+  EXPECT_FALSE(probe_fen("B:W21,22:B1,2").has_value());  // 4 pieces, the database has 3
+  EXPECT_FALSE(database(3).probe(Board{0, 0, 0, kBlack}).has_value());
 }
 
 // Known results: with kings only, two against one never lose with the two to
@@ -156,7 +157,7 @@ TEST(CheckersEndgameDb, TwoKingsAgainstOneToMoveNeverLose) {
   const SignatureIndex index({0, 2, 0, 1});
   int wins = 0;
   for (std::uint64_t i = 0; i < index.size(); ++i) {
-    const auto v = database(4).probe(index.board(i));
+    const auto v = database(3).probe(index.board(i));
     ASSERT_TRUE(v.has_value());
     ASSERT_NE(v->outcome, EndgameOutcome::kLoss) << board_to_fen(index.board(i));
     wins += v->outcome == EndgameOutcome::kWin;
@@ -168,7 +169,7 @@ TEST(CheckersEndgameDb, OneKingAgainstOneIsNotAlwaysADraw) {
   const SignatureIndex index({0, 1, 0, 1});
   std::map<EndgameOutcome, int> seen;
   for (std::uint64_t i = 0; i < index.size(); ++i)
-    seen[database(4).probe(index.board(i))->outcome]++;
+    seen[database(3).probe(index.board(i))->outcome]++;
   EXPECT_GT(seen[EndgameOutcome::kDraw], 0);
   EXPECT_GT(seen[EndgameOutcome::kWin], 0);
   EXPECT_GT(seen[EndgameOutcome::kLoss], 0);
@@ -180,12 +181,12 @@ TEST(CheckersEndgameDb, ValuesAreConsistentWithEveryMove) {
     const SignatureIndex index(s);
     for (std::uint64_t i = 0; i < index.size(); ++i) {
       for (const Board& b : {index.board(i), flip(index.board(i))}) {
-        const EndgameValue v = *database(4).probe(b);
+        const EndgameValue v = *database(3).probe(b);
         MoveBuffer moves;
         generate_moves(b, moves);
         EndgameValue best{EndgameOutcome::kLoss, 0};
         for (int m = 0; m < moves.size; ++m) {
-          const EndgameValue after = database(4).after_move(b, moves.moves[m]);
+          const EndgameValue after = database(3).after_move(b, moves.moves[m]);
           const auto rank = [](const EndgameValue& x) {
             return x.outcome == EndgameOutcome::kWin    ? 1000 - x.plies
                    : x.outcome == EndgameOutcome::kLoss ? -1000 + x.plies
@@ -202,10 +203,10 @@ TEST(CheckersEndgameDb, ValuesAreConsistentWithEveryMove) {
 TEST(CheckersEndgameDb, BestMovesKeepTheValueAndDistance) {
   auto board = parse_fen("B:WK29:BK22");
   ASSERT_TRUE(board.ok());
-  const EndgameValue v = *database(4).probe(*board);
-  const auto best = database(4).best_moves(*board);
+  const EndgameValue v = *database(3).probe(*board);
+  const auto best = database(3).best_moves(*board);
   ASSERT_FALSE(best.empty());
-  for (const NativeMove& m : best) EXPECT_EQ(database(4).after_move(*board, m), v);
+  for (const NativeMove& m : best) EXPECT_EQ(database(3).after_move(*board, m), v);
   // 22-25 loses the king at once.
   for (const NativeMove& m : best) EXPECT_NE(move_text(m, false), "22-25");
 }
@@ -213,7 +214,7 @@ TEST(CheckersEndgameDb, BestMovesKeepTheValueAndDistance) {
 TEST(CheckersEndgameDb, ForwardSearchProvesRandomPositionsUpTo3Pieces) {
   // Both sides to move, draws checked to 11 plies; endgame_slow_test.cc runs
   // 10,000 of each signature up to 4 pieces.
-  check_against_forward_search(database(4), 1, 3, 400, 11);
+  check_against_forward_search(database(3), 1, 3, 400, 11);
 }
 
 TEST(CheckersEndgameDb, ForwardSearchProvesRandomPositionsOf4Pieces) {
@@ -293,7 +294,7 @@ TEST(CheckersEndgameFile, AWrittenFileProbesLikeTheBuild) {
   for (const Signature& s : signatures_up_to(3)) {
     const SignatureIndex index(s);
     for (std::uint64_t i = 0; i < index.size(); i += 7)
-      ASSERT_EQ((*db)->probe(index.board(i)), database(4).probe(index.board(i)));
+      ASSERT_EQ((*db)->probe(index.board(i)), database(3).probe(index.board(i)));
   }
 }
 
