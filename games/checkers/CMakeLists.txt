@@ -12,7 +12,7 @@ tabula_test(checkers_pdn_test SOURCES pdn_test.cc LIBS tabula_checkers GTest::gm
 target_compile_definitions(checkers_pdn_test PRIVATE
   TABULA_CHECKERS_TESTDATA="${CMAKE_CURRENT_SOURCE_DIR}/testdata")
 # Drives the real `tabula` binary (tests/process.h).
-tabula_test(checkers_cli_test SOURCES cli_test.cc LIBS tabula_test_process)
+tabula_test(checkers_cli_test SOURCES cli_test.cc LIBS tabula_test_process nlohmann_json::nlohmann_json)
 add_dependencies(checkers_cli_test tabula)
 # Endgame databases (issue 13): the index against Schaeffer et al.'s counts, the
 # values against an independent forward search.

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "tests/process.h"
 #include "tests/scratch_dir.h"
 
@@ -118,6 +120,37 @@ TEST(CheckersCli, EndgameProbeWithoutADatabaseOrWithABadFenFails) {
 
   const auto pieces = tabula({"endgame", "build", "--pieces", "9"});
   EXPECT_EQ(pieces.exit_code, 2) << pieces.err;
+}
+
+TEST(CheckersCli, EvalAgainstTheEndgameDatabasePrintsTheIssuesJson) {
+  ScratchDir dir("endgame_eval_cli");
+  const std::string db = dir.file("t.db");
+  const auto trained = tabula({"train", "--game", "checkers", "--param", "start=endgame:1K1K",
+                               "--model", "kk", "--db", db, "--episodes", "20000", "--json"});
+  ASSERT_EQ(trained.exit_code, 0) << trained.err;
+  // No --param: the model's own; no database file: the 2 pieces are built in memory.
+  const auto eval = tabula({"eval", "--game", "checkers", "--model", "kk", "--db", db, "--vs",
+                            "endgame-db", "--endgame", dir.file("none"), "--json"});
+  ASSERT_EQ(eval.exit_code, 0) << eval.err;
+  const auto json = nlohmann::json::parse(eval.out);
+  // 2 x 992 placements of a king each, both sides to move: a lone king always
+  // has a move (where its one step is blocked, it jumps).
+  EXPECT_EQ(json["positions"], 1984) << eval.out;
+  for (const char* key : {"value_kept", "sign_agrees", "fastest_wins"}) {
+    ASSERT_TRUE(json[key].is_number()) << key << " in " << eval.out;
+    EXPECT_GE(json[key].get<double>(), 0.0);
+    EXPECT_LE(json[key].get<double>(), 1.0);
+  }
+  EXPECT_EQ(json.size(), 4u) << eval.out;
+
+  const auto plain = tabula({"train", "--game", "checkers", "--model", "plain", "--db", db,
+                             "--episodes", "10", "--json"});
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  const auto refused =
+      tabula({"eval", "--game", "checkers", "--model", "plain", "--db", db, "--vs", "endgame-db"});
+  EXPECT_EQ(refused.exit_code, 1);
+  EXPECT_NE(refused.err.find("was not trained from endgame starts"), std::string::npos)
+      << refused.err;
 }
 
 }  // namespace
