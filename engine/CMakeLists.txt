@@ -29,6 +29,7 @@ tabula_test(value_iteration_test SOURCES value_iteration_test.cc LIBS tabula_eng
 tabula_test(qlearner_test SOURCES qlearner_test.cc LIBS tabula_engine)
 # Through the registry (tic-tac-toe), so engine/ still names no concrete game.
 tabula_test(training_test SOURCES training_test.cc LIBS tabula_games)
+tabula_test(checkpoint_test SOURCES checkpoint_test.cc LIBS tabula_games)
 # Drives the real `tabula` binary (tests/process.h): kills, signals, bad files.
 tabula_test(store_test SOURCES store_test.cc LIBS tabula_engine tabula_test_process)
 add_dependencies(store_test tabula)

@@ -34,8 +34,8 @@ std::string read_bytes(const std::string& path) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-// `tabula` started in the background (stdout and stderr to /dev/null).
-pid_t spawn_tabula(const std::vector<std::string>& args) {
+// `tabula` started in the background (stdout to `out`, stderr to /dev/null).
+pid_t spawn_tabula(const std::vector<std::string>& args, const std::string& out = "/dev/null") {
   const pid_t pid = fork();
   if (pid == 0) {
     std::vector<char*> argv;
@@ -43,14 +43,23 @@ pid_t spawn_tabula(const std::vector<std::string>& args) {
     argv.push_back(const_cast<char*>(binary.c_str()));
     for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);
-    if (FILE* null = std::fopen("/dev/null", "w")) {
-      dup2(fileno(null), STDOUT_FILENO);
-      dup2(fileno(null), STDERR_FILENO);
-    }
+    if (FILE* null = std::fopen("/dev/null", "w")) dup2(fileno(null), STDERR_FILENO);
+    if (FILE* file = std::fopen(out.c_str(), "w")) dup2(fileno(file), STDOUT_FILENO);
     execv(binary.c_str(), argv.data());
     _exit(127);
   }
   return pid;
+}
+
+// Sends `sig` to `pid` and waits for it to end; its wait status.
+int signal_and_wait(pid_t pid, int sig) {
+  if (kill(pid, sig) != 0) {
+    ADD_FAILURE() << "cannot send signal " << sig << " to " << pid;
+    return 0;
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return status;
 }
 
 std::int64_t checkpointed_episodes(const std::string& db, const std::string& model) {
@@ -147,10 +156,7 @@ TEST_F(StoreTest, SigkillMidRunLeavesAConsistentDatabaseThatResumes) {
   ASSERT_GT(pid, 0);
   ASSERT_TRUE(wait_for_checkpoint(db, "m"));
   std::this_thread::sleep_for(std::chrono::milliseconds(150));  // well into later rounds
-  ASSERT_EQ(kill(pid, SIGKILL), 0);
-  int status = 0;
-  waitpid(pid, &status, 0);
-  ASSERT_TRUE(WIFSIGNALED(status));
+  ASSERT_TRUE(WIFSIGNALED(signal_and_wait(pid, SIGKILL)));
 
   EXPECT_EQ(integrity_check(db), "ok");
   const std::int64_t saved = checkpointed_episodes(db, "m");
@@ -178,14 +184,95 @@ TEST_F(StoreTest, SigkillMidRunLeavesAConsistentDatabaseThatResumes) {
   EXPECT_EQ(integrity_check(db), "ok");
 }
 
+// The default checkpoints, by wall time: watched from outside (the file read every
+// 5 ms while the run writes it), they come one interval apart; SIGKILL then loses
+// at most the work of one interval, the file passes integrity_check, and the same
+// command resumes from the last checkpoint.
+TEST_F(StoreTest, SigkillWithTimedCheckpointsLosesAtMostOneInterval) {
+  using Clock = std::chrono::steady_clock;
+  const std::string db = path("timed.db");
+  constexpr double kInterval = 0.25;  // --checkpoint-seconds
+  constexpr double kSlack = 0.5;      // a loaded machine's scheduling delays
+  const std::vector<std::string> command = {
+      "train", "--game",     "tictactoe",  "--model", "m", "--db",
+      db,      "--episodes", "2000000000", "--seed",  "3", "--checkpoint-seconds",
+      "0.25",  "--json"};
+  const auto start = Clock::now();
+  const pid_t pid = spawn_tabula(command);
+  ASSERT_GT(pid, 0);
+  const auto since_start = [&] {
+    return std::chrono::duration<double>(Clock::now() - start).count();
+  };
+  // When each checkpoint was first seen, and its episodes.
+  std::vector<std::pair<double, std::int64_t>> seen;
+  while (seen.size() < 4 && since_start() < 60) {
+    const std::int64_t episodes = checkpointed_episodes(db, "m");
+    if (episodes > 0 && (seen.empty() || episodes != seen.back().second)) {
+      seen.emplace_back(since_start(), episodes);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ASSERT_EQ(seen.size(), 4u) << "no checkpoints by time";
+  for (std::size_t i = 1; i < seen.size(); ++i) {
+    const double gap = seen[i].first - seen[i - 1].first;
+    EXPECT_GT(gap, kInterval - 0.05) << "checkpoint " << i;  // less only by the polling
+    EXPECT_LT(gap, kInterval + kSlack) << "checkpoint " << i;
+    EXPECT_GT(seen[i].second, seen[i - 1].second);
+  }
+  // Kill it most of an interval after the last checkpoint seen.
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  const double killed_at = since_start();
+  ASSERT_TRUE(WIFSIGNALED(signal_and_wait(pid, SIGKILL)));
+
+  EXPECT_EQ(integrity_check(db), "ok");
+  const std::int64_t saved = checkpointed_episodes(db, "m");
+  EXPECT_GE(saved, seen.back().second);
+  EXPECT_EQ(saved % 4096, 0);  // a whole round: a checkpoint is all or nothing
+  // The work lost: from the last checkpoint (the last one seen, or one after it)
+  // to the kill.
+  const double last_saved = saved == seen.back().second ? seen.back().first : killed_at;
+  EXPECT_LT(killed_at - last_saved, kInterval + kSlack);
+
+  // The same command resumes there: run it until it has saved once more, then
+  // stop it with SIGINT, which reports the run.
+  const std::string report_file = path("resumed.json");
+  const pid_t again = spawn_tabula(command, report_file);
+  ASSERT_GT(again, 0);
+  const auto deadline = Clock::now() + std::chrono::seconds(60);
+  while (checkpointed_episodes(db, "m") == saved && Clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  const int status = signal_and_wait(again, SIGINT);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 1);  // interrupted
+  const auto report = nlohmann::json::parse(read_bytes(report_file));
+  EXPECT_EQ(report["resumed"], true);
+  EXPECT_EQ(report["episodes_before"], saved);
+  EXPECT_GT(report["episodes"].get<std::int64_t>(), saved);
+  EXPECT_EQ(integrity_check(db), "ok");
+  // Both runs are recorded: the killed one as of its last checkpoint.
+  auto store = Store::open(db, sql::Database::Access::kRead);
+  ASSERT_TRUE(store.ok()) << store.error();
+  auto runs = sql::Statement::prepare(
+      (*store)->database(),
+      "SELECT status, episodes_start, episodes FROM training_runs ORDER BY id");
+  ASSERT_TRUE(runs.ok());
+  ASSERT_TRUE(*(*runs)->step());
+  EXPECT_EQ((*runs)->column_text(0), "running");  // it never got to say otherwise
+  EXPECT_EQ((*runs)->column_int(1), 0);
+  EXPECT_EQ((*runs)->column_int(2), saved);
+  ASSERT_TRUE(*(*runs)->step());
+  EXPECT_EQ((*runs)->column_text(0), "interrupted");
+  EXPECT_EQ((*runs)->column_int(1), saved);
+  EXPECT_EQ((*runs)->column_int(1) + (*runs)->column_int(2), report["episodes"]);
+}
+
 TEST_F(StoreTest, SigintCheckpointsAndTheSameCommandContinues) {
   const std::string db = path("int.db");
   const pid_t pid = spawn_tabula(train_args(db, 500'000'000));
   ASSERT_GT(pid, 0);
   ASSERT_TRUE(wait_for_checkpoint(db, "m"));
-  ASSERT_EQ(kill(pid, SIGINT), 0);
-  int status = 0;
-  waitpid(pid, &status, 0);
+  const int status = signal_and_wait(pid, SIGINT);
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 1);  // interrupted: not the requested run
   auto store = Store::open(db, sql::Database::Access::kRead);

@@ -1,5 +1,6 @@
 #include "engine/training.h"
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <memory>
@@ -89,6 +90,7 @@ std::string hyperparams_json(const TrainOptions& options) {
                         {"opponent", options.opponent},
                         {"seed", options.seed},
                         {"threads", options.threads},
+                        {"checkpoint_seconds", options.checkpoint_seconds},
                         {"checkpoint_every", options.checkpoint_every},
                         {"episodes", options.episodes}}
       .dump();
@@ -99,7 +101,10 @@ std::optional<std::string> check_train_options(const TrainOptions& o) {
   if (o.model.empty()) return "--model: a model name is required";
   if (o.episodes < 0) return "--episodes must be >= 0";
   if (o.threads < 1 || o.threads > 64) return "--threads must be in 1..64";
-  if (o.checkpoint_every < 1) return "--checkpoint-every must be >= 1";
+  if (o.checkpoint_every < 0) return "--checkpoint-every must be >= 0 (0: not by episodes)";
+  if (!(o.checkpoint_seconds >= 0 && o.checkpoint_seconds <= 1e9)) {
+    return "--checkpoint-seconds must be >= 0 (0: not by time)";
+  }
   if (!(p.alpha > 0 && p.alpha <= 1)) return "--alpha must be in (0, 1]";
   if (!(p.omega >= 0 && p.omega <= 1)) return "--omega must be in [0, 1] (0: constant --alpha)";
   if (!(p.gamma >= 0 && p.gamma <= 1)) return "--gamma must be in [0, 1]";
@@ -169,11 +174,18 @@ Result<TrainReport> train_model(const DynGame& game, const TrainOptions& options
   if (!run_id) return make_error(run_id.error());
 
   const auto start = Clock::now();
-  // One thread: rounds as long as the checkpoint interval (at most
-  // kRoundEpisodes, to report progress); several: the fixed merge rounds.
-  const std::int64_t round = options.threads == 1
+  // One thread: rounds of kRoundEpisodes (the clock is read and progress
+  // reported once a round), shorter if the episode interval is; several: the
+  // fixed merge rounds.
+  const std::int64_t round = options.threads > 1 ? DynTrainer::kRoundEpisodes * options.threads
+                             : options.checkpoint_every > 0
                                  ? std::min(DynTrainer::kRoundEpisodes, options.checkpoint_every)
-                                 : DynTrainer::kRoundEpisodes * options.threads;
+                                 : DynTrainer::kRoundEpisodes;
+  const auto seconds = [](double s) {
+    return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+  };
+  const bool by_time = options.checkpoint_seconds > 0;
+  auto next_checkpoint = start + seconds(options.checkpoint_seconds);
   std::int64_t done = model.episodes, last_checkpoint = done;
   report.episodes_before = done;
   RoundStats window;  // since the previous checkpoint
@@ -209,6 +221,7 @@ Result<TrainReport> train_model(const DynGame& game, const TrainOptions& options
                          {"states", p.states},
                          {"entries", p.entries}});
     }
+    const auto saving = Clock::now();
     Checkpoint c;
     c.model_id = model.id;
     c.run_id = *run_id;
@@ -218,6 +231,11 @@ Result<TrainReport> train_model(const DynGame& game, const TrainOptions& options
     c.metrics = metrics.dump();
     c.status = status;
     if (auto saved = store.save_checkpoint(c, table); !saved) return make_error(saved.error());
+    const auto saved = Clock::now();
+    next_checkpoint =
+        saved + std::max(seconds(options.checkpoint_seconds),
+                         seconds(kCheckpointCostRatio *
+                                 std::chrono::duration<double>(saved - saving).count()));
     if (progress) progress(p);
     window = {};
     last_checkpoint = done;
@@ -234,7 +252,10 @@ Result<TrainReport> train_model(const DynGame& game, const TrainOptions& options
     window.plies += stats.plies;
     window.outcome += stats.outcome;
     if (stats.episodes < count) break;  // stopped mid-round
-    if (done - last_checkpoint >= options.checkpoint_every && done < options.episodes) {
+    const bool due =
+        (options.checkpoint_every > 0 && done - last_checkpoint >= options.checkpoint_every) ||
+        (by_time && Clock::now() >= next_checkpoint);
+    if (due && done < options.episodes) {
       if (auto saved = checkpoint("running"); !saved) return make_error(saved.error());
     } else if (progress) {
       progress(snapshot(false));

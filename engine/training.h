@@ -1,10 +1,18 @@
 // Training a model: the run-time API behind `tabula train` and the server's first
 // start. train_model() opens (or creates) the store, creates the model or resumes
 // it from its last checkpoint, runs the learner round by round and checkpoints
-// every `checkpoint_every` episodes, at the end, and when `stop` is set (the
-// CLI's SIGINT/SIGTERM handler). A run killed outright loses at most the episodes
-// since the last checkpoint, and the file stays consistent (one transaction per
+// every `checkpoint_seconds` of wall time and/or every `checkpoint_every`
+// episodes, at the end, and when `stop` is set (the CLI's SIGINT/SIGTERM
+// handler). A checkpoint writes only the Q-table rows changed since the previous
+// one (QTable's dirty rows). A run killed outright loses at most the work since
+// the last checkpoint, and the file stays consistent (one transaction per
 // checkpoint, WAL).
+//
+// Time, not episodes, by default: a fixed episode interval is either too often
+// for a fast game (tic-tac-toe's 627-state table rewritten every 5 ms) or too
+// rare for a slow one. The interval also stretches to kCheckpointCostRatio times
+// the last checkpoint's own duration, so saving a big table takes at most about
+// a tenth of the run whatever --checkpoint-seconds says.
 //
 // `episodes` is the model's total: a rerun of an interrupted command finishes it;
 // a larger number trains an existing model further. The epsilon schedule spans
@@ -33,9 +41,14 @@ struct TrainOptions {
   LearnerParams learner;
   std::uint64_t seed = 1;
   int threads = 1;
-  std::int64_t checkpoint_every = 10'000;
+  double checkpoint_seconds = 2.0;          // wall time between checkpoints; 0: none by time
+  std::int64_t checkpoint_every = 0;        // episodes between checkpoints; 0: none by count
   const std::atomic<bool>* stop = nullptr;  // checkpoint and return early when set
 };
+
+// The time between two checkpoints is at least this many times the last
+// checkpoint's duration (see the file comment).
+inline constexpr double kCheckpointCostRatio = 10.0;
 
 // A checkpoint or a progress tick: one when the run starts (run_episodes 0), one
 // after each round, one after each checkpoint.

@@ -159,6 +159,7 @@ TEST_F(TrainingTest, ResumedRunEqualsTheUninterruptedRun) {
   TrainOptions whole = options("whole", db("whole.db"));
   whole.episodes = 30'720;
   whole.checkpoint_every = 5'000;
+  whole.checkpoint_seconds = 0;  // by episodes only: the second checkpoint is at 10,000
   train(whole);
 
   // The same run stopped after its second checkpoint (as SIGINT does), then the
@@ -166,6 +167,7 @@ TEST_F(TrainingTest, ResumedRunEqualsTheUninterruptedRun) {
   TrainOptions cut = options("cut", db("cut.db"));
   cut.episodes = whole.episodes;
   cut.checkpoint_every = whole.checkpoint_every;
+  cut.checkpoint_seconds = 0;
   std::atomic<bool> stop{false};
   cut.stop = &stop;
   int checkpoints = 0;

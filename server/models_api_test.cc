@@ -24,6 +24,7 @@ TEST(ModelsApi, ListsEachModelWithItsRunsAndTheirCheckpoints) {
   options.db_path = db;
   options.model = "ttt";
   options.checkpoint_every = 1000;
+  options.checkpoint_seconds = 0;
   options.episodes = 3000;
   ASSERT_TRUE(train_model(**game, options).ok());
   options.episodes = 5000;  // a second run resumes the model

@@ -101,11 +101,19 @@ void add_train_command(CLI::App& app) {
       ->capture_default_str();
   command->add_option("--threads", t.threads, "Worker threads (merged each round)")
       ->capture_default_str();
-  command->add_option("--checkpoint-every", t.checkpoint_every, "Save every N episodes")
+  command
+      ->add_option("--checkpoint-seconds", t.checkpoint_seconds,
+                   "Save every S seconds of wall time (0: not by time)")
       ->capture_default_str();
+  // Given alone, --checkpoint-every replaces the time interval (callback).
+  command->add_option("--checkpoint-every", t.checkpoint_every,
+                      "Save every N episodes instead (0: not by episodes)");
   command->add_flag("--json", options->json, "Print the summary as one JSON object");
-  command->callback([options] {
+  command->callback([options, command] {
     TrainOptions train = options->train;
+    if (command->count("--checkpoint-every") > 0 && command->count("--checkpoint-seconds") == 0) {
+      train.checkpoint_seconds = 0;
+    }
     train.learner.schedule = options->schedule == "constant"      ? EpsilonSchedule::kConstant
                              : options->schedule == "exponential" ? EpsilonSchedule::kExponential
                                                                   : EpsilonSchedule::kLinear;

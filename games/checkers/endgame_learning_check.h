@@ -29,6 +29,7 @@ inline EndgameEvaluation train_and_evaluate(const std::string& signatures, std::
   options.model = "endgame";
   options.episodes = episodes;
   options.checkpoint_every = episodes;
+  options.checkpoint_seconds = 0;  // one checkpoint, at the end
   options.learner.lambda = 0.7;
   const auto start = std::chrono::steady_clock::now();
   auto report = train_model(**game, options);

@@ -188,6 +188,7 @@ TEST(GridWorldLearning, MeanEpisodeLengthFallsPerCheckpointInTrainingRuns) {
   // 4096: a multiple of the trainer's round (DynTrainer::kRoundEpisodes).
   options.episodes = 8 * 4096;
   options.checkpoint_every = 4096;
+  options.checkpoint_seconds = 0;  // by episodes only: one metrics object per 4,096
   auto report = train_model(**game, options);
   ASSERT_TRUE(report.ok()) << report.error();
 
