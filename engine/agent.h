@@ -25,6 +25,10 @@ class Agent {
   virtual std::string name() const = 0;
   // A legal move in `state`, which is not terminal.
   virtual Move choose_move(const DynState& state, Rng& rng) = 0;
+  // The time limit of later moves, in seconds (> 0), for an agent that searches
+  // under a clock (a tournament bot's time per move changes from move to move);
+  // agents that do not search ignore it.
+  virtual void set_movetime(double seconds) { (void)seconds; }
 };
 
 struct AgentOptions {

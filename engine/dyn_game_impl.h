@@ -74,6 +74,7 @@ class SearchAgentOf final : public Agent {
   Move choose_move(const DynState& state, Rng&) override {
     return search_.search(unbox<G>(state), limits_).best;
   }
+  void set_movetime(double seconds) override { limits_.seconds = seconds; }
 
  private:
   std::shared_ptr<const G> game_;

@@ -35,7 +35,8 @@ std::vector<PlannedPairing> next_swiss_round(const std::vector<SwissEntrant>& fi
   return pairings;
 }
 
-Table standings_table(const std::vector<std::string>& names, const std::vector<PlayedGame>& games) {
+Table standings_table(const std::vector<std::string>& names, const std::vector<PlayedGame>& games,
+                      const BradleyTerryOptions& ratings) {
   std::vector<FinishedGame> finished;
   std::vector<int> byes;
   for (const PlayedGame& game : games) {
@@ -46,7 +47,7 @@ Table standings_table(const std::vector<std::string>& names, const std::vector<P
           {game.a, game.b, game.score_a, game.reason.empty() ? "null" : game.reason});
     }
   }
-  const Standings standings = compute_standings(names, finished, byes);
+  const Standings standings = compute_standings(names, finished, byes, ratings);
   Table table;
   for (const StandingsRow& row : standings.standings) {
     // A bye counts as a win (docs/protocol.md): in the row's wins and games.

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "engine/pairing.h"
+#include "engine/ratings.h"
 #include "server/accounts.h"
 #include "server/protocol.h"
 
@@ -43,7 +44,10 @@ struct Table {
   std::vector<protocol::PairView> pairs;
   std::vector<std::pair<std::string, int>> reasons;  // "null": ended on the board
 };
-Table standings_table(const std::vector<std::string>& names, const std::vector<PlayedGame>& games);
+// `ratings` (an anchor) is for clients that recompute the table (tabula
+// tournament standings --anchor); the server centres ratings on 0.
+Table standings_table(const std::vector<std::string>& names, const std::vector<PlayedGame>& games,
+                      const BradleyTerryOptions& ratings = {});
 
 // One Glicko-2 rating period per tournament: each entrant's rating after it,
 // from everyone's ratings before it (byes do not count).

@@ -27,9 +27,11 @@ using Duration = std::chrono::steady_clock::duration;
 // passes (zero: no deadline); then the stream closes and the operation fails with beast's timeout
 // error. (SO_RCVTIMEO cannot give a deadline here: Asio's synchronous reads
 // poll again when the socket reports EAGAIN, so a stalled read would hang.)
+// `waited`, when given, says whether the operation had to wait: false when it
+// completed on what had already arrived (io.poll() runs only ready handlers).
 template <class Op>
 beast::error_code run_with_deadline(net::io_context& io, beast::tcp_stream& stream,
-                                    Duration timeout, Op&& op) {
+                                    Duration timeout, Op&& op, bool* waited = nullptr) {
   beast::error_code result;
   bool done = false;
   if (timeout == Duration::zero()) {
@@ -42,6 +44,11 @@ beast::error_code run_with_deadline(net::io_context& io, beast::tcp_stream& stre
     done = true;
   });
   io.restart();
+  if (waited) {
+    io.poll();
+    *waited = !done;
+    io.restart();
+  }
   while (!done && io.run_one() > 0) {
   }
   return result;
@@ -60,8 +67,8 @@ struct WsClient::Impl {
   Duration timeout;
 
   template <class Op>
-  beast::error_code run(Op&& op) {
-    return run_with_deadline(io, ws.next_layer(), timeout, std::forward<Op>(op));
+  beast::error_code run(Op&& op, bool* waited = nullptr) {
+    return run_with_deadline(io, ws.next_layer(), timeout, std::forward<Op>(op), waited);
   }
 };
 
@@ -115,8 +122,14 @@ void WsClient::abort() {
 }
 
 json WsClient::receive() {
+  bool waited = false;
+  return receive(waited);
+}
+
+json WsClient::receive(bool& waited) {
   impl_->buffer.clear();
-  const auto ec = impl_->run([&](auto handler) { impl_->ws.async_read(impl_->buffer, handler); });
+  const auto ec =
+      impl_->run([&](auto handler) { impl_->ws.async_read(impl_->buffer, handler); }, &waited);
   if (ec) throw std::runtime_error("receive: " + ec.message());
   return json::parse(beast::buffers_to_string(impl_->buffer.data()));
 }

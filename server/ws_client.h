@@ -32,6 +32,10 @@ class WsClient {
   void send_text(const std::string& text);
   // The next frame, parsed; throws on timeout or close.
   nlohmann::json receive();
+  // The same; `waited` says whether it had to wait for the frame (false: the
+  // frame had already arrived, e.g. while the caller was busy). A bot under a
+  // clock uses it to tell how long a frame may have been waiting.
+  nlohmann::json receive(bool& waited);
   // Reads frames until one has type `type` (others are skipped and counted).
   nlohmann::json receive_type(const std::string& type);
   // Sends `message` with an id and reads frames until the reply with that id.

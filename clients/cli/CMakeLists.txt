@@ -5,9 +5,12 @@ add_library(tabula_progress STATIC progress.cc)
 target_include_directories(tabula_progress PUBLIC ${PROJECT_SOURCE_DIR})
 tabula_test(progress_test SOURCES progress_test.cc LIBS tabula_progress)
 
-add_executable(tabula main.cc common.cc remote_play.cc ${command_sources})
+add_executable(tabula main.cc common.cc remote_play.cc ws_url.cc ${command_sources})
 target_link_libraries(tabula PRIVATE tabula_games tabula_progress CLI11::CLI11)
 if(TARGET tabula_server)
   target_link_libraries(tabula PRIVATE tabula_server tabula_ws_client)
+  # Bots and tournaments over the protocol (tabula bot run, tabula tournament).
+  target_sources(tabula PRIVATE bot_runner.cc tournament_export.cc tournament_run.cc
+    tournament_view.cc)
 endif()
 set_target_properties(tabula PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,12 +1,14 @@
-// `tabula bot add|list|remove`: the bot accounts of a server's database
+// `tabula bot add|list|remove|run`: the bot accounts of a server's database
 // (server/accounts.h). A bot connects to `tabula serve` with the token `add`
-// prints, and plays the tournament games the server gives it.
+// prints, and plays the tournament games the server gives it; `run` is a
+// built-in one (clients/cli/bot_runner.h).
 #include <iomanip>
 #include <iostream>
 #include <memory>
 
 #include <nlohmann/json.hpp>
 
+#include "clients/cli/bot_runner.h"
 #include "clients/cli/commands.h"
 #include "clients/cli/common.h"
 #include "engine/store.h"
@@ -125,11 +127,13 @@ void add_bot_remove(CLI::App& bot) {
 }
 
 void add_bot_command(CLI::App& app) {
-  auto* bot = app.add_subcommand("bot", "Bot accounts for tournaments: add, list, remove");
+  auto* bot = app.add_subcommand(
+      "bot", "Bot accounts for tournaments: add, list, remove; run a built-in bot");
   bot->require_subcommand(1);
   add_bot_add(*bot);
   add_bot_list(*bot);
   add_bot_remove(*bot);
+  add_bot_run(*bot);
 }
 
 }  // namespace

@@ -6,56 +6,13 @@
 #include <string>
 
 #include "clients/cli/common.h"
+#include "clients/cli/ws_url.h"
 #include "server/ws_client.h"
 
 namespace tabula::cli {
 namespace {
 
 using nlohmann::json;
-
-struct Url {
-  std::string host;
-  unsigned short port = 80;
-  std::string path = "/ws";
-};
-
-// ws://host[:port][/path]; the server's WebSocket endpoint is /ws.
-Url parse_url(const std::string& text) {
-  const std::string scheme = "ws://";
-  if (text.rfind(scheme, 0) != 0) {
-    throw UsageError("--server: '" + text + "' is not a ws:// URL (e.g. ws://127.0.0.1:8080/ws)");
-  }
-  Url url;
-  std::string rest = text.substr(scheme.size());
-  if (const auto slash = rest.find('/'); slash != std::string::npos) {
-    url.path = rest.substr(slash);
-    rest.resize(slash);
-  }
-  if (const auto colon = rest.rfind(':'); colon != std::string::npos) {
-    const std::string port = rest.substr(colon + 1);
-    try {
-      std::size_t used = 0;
-      const int number = std::stoi(port, &used);
-      if (used != port.size() || number <= 0 || number > 65535) throw std::out_of_range(port);
-      url.port = static_cast<unsigned short>(number);
-    } catch (const std::exception&) {
-      throw UsageError("--server: bad port '" + port + "' in " + text);
-    }
-    rest.resize(colon);
-  }
-  if (rest.empty()) throw UsageError("--server: no host in " + text);
-  url.host = rest;
-  return url;
-}
-
-// The server's error reply as a RunError, or the reply itself.
-json expect_no_error(json reply, const std::string& what) {
-  if (reply.value("type", "") == "error") {
-    throw RunError(what + ": " + reply.value("message", reply.dump()) + " (" +
-                   reply.value("code", "?") + ")");
-  }
-  return reply;
-}
 
 // The board as the game draws it; the server's position text if it cannot be read.
 void show(const DynGame& game, const json& state) {
@@ -78,7 +35,7 @@ json next_state(server::WsClient& client, const std::string& game_id) {
 }  // namespace
 
 void play_remote(const DynGame& game, const RemotePlayOptions& options) {
-  const Url url = parse_url(options.server);
+  const WsUrl url = parse_ws_url(options.server, "--server");
   try {
     server::WsClient client(url.host, url.port, url.path, 10);
     expect_no_error(client.request({{"type", "hello"}, {"protocol", 1}, {"name", options.name}}),
