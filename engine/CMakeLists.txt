@@ -12,6 +12,10 @@ add_library(tabula_engine STATIC
   matching.cc
   pairing.cc
   standings.cc
+  ntuple.cc
+  value_store.cc
+  value_training.cc
+  opening_match.cc
 )
 target_include_directories(tabula_engine PUBLIC ${PROJECT_SOURCE_DIR})
 
@@ -43,3 +47,5 @@ tabula_test(ratings_test SOURCES ratings_test.cc LIBS tabula_engine)
 tabula_test(matching_test SOURCES matching_test.cc LIBS tabula_engine)
 tabula_test(pairing_test SOURCES pairing_test.cc LIBS tabula_engine)
 tabula_test(standings_test SOURCES standings_test.cc LIBS tabula_engine)
+# The n-tuple value function and its TD(lambda) learner on a game defined in the test.
+tabula_test(ntuple_test SOURCES ntuple_test.cc LIBS tabula_engine)

@@ -1,0 +1,82 @@
+// An n-tuple network: a learned value function for positions too many to
+// tabulate. The game encodes a position as a row of cells, each a small integer
+// (checkers: the contents of each square from the mover's view, plus the piece
+// counts); a tuple is a fixed set of cells whose joint contents index a table of
+// weights, and the value is tanh of the sum of every tuple's weight. Each tuple
+// sees every combination of its cells, so it learns patterns (a man guarded
+// from behind, a king on a double corner) without any of them written down.
+//
+// After W. Bledsoe and I. Browning, "Pattern recognition and reading by machine"
+// (1959), as used for Othello by S. Lucas ("Learning to play Othello with n-tuple
+// systems", 2008) and for 2048 by M. Szubert and W. Jaskowski ("Temporal
+// difference learning of n-tuple networks for the game 2048", 2014).
+//
+// Game-independent: the layout (cell cardinalities and tuples) comes from the
+// game. Weights are float32 and serialize() writes them bit for bit, so a model
+// saved and loaded plays exactly as before.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "engine/result.h"
+
+namespace tabula {
+
+struct NTupleLayout {
+  std::vector<int> cardinality;          // per cell: it holds 0 .. cardinality - 1
+  std::vector<std::vector<int>> tuples;  // the cells of each tuple
+  friend bool operator==(const NTupleLayout&, const NTupleLayout&) = default;
+};
+
+// Cells a layout may have (callers keep encodings on the stack).
+inline constexpr int kMaxCells = 128;
+
+class NTupleNetwork {
+ public:
+  // An error when a tuple names a cell outside the layout, is empty, or its
+  // table would pass 2^24 weights.
+  static Result<NTupleNetwork> create(NTupleLayout layout);
+
+  const NTupleLayout& layout() const { return layout_; }
+  int num_cells() const { return static_cast<int>(layout_.cardinality.size()); }
+  int num_tuples() const { return static_cast<int>(layout_.tuples.size()); }
+  std::size_t num_weights() const { return weights_.size(); }
+
+  // The weight index each tuple reads for `cells` (num_cells() values), into
+  // `out` (num_tuples() entries).
+  void indices(const std::uint8_t* cells, std::uint32_t* out) const;
+  // The sum of the weights at `indices` (before tanh).
+  float sum(const std::uint32_t* indices) const {
+    float total = 0;
+    for (int t = 0; t < num_tuples(); ++t) total += weights_[indices[t]];
+    return total;
+  }
+  // The value in (-1, 1): tanh of the sum.
+  double value(const std::uint8_t* cells) const;
+  double value_at(const std::uint32_t* indices) const;
+  // Adds `delta` to every weight at `indices`.
+  void add(const std::uint32_t* indices, float delta) {
+    for (int t = 0; t < num_tuples(); ++t) weights_[indices[t]] += delta;
+  }
+
+  std::span<const float> weights() const { return weights_; }
+  std::span<float> weights() { return weights_; }
+
+  // Layout and weights as bytes (little-endian, float32 bit patterns), and back;
+  // deserialize names what is wrong with damaged bytes.
+  std::string serialize() const;
+  static Result<NTupleNetwork> deserialize(std::string_view bytes);
+
+ private:
+  NTupleNetwork() = default;
+  NTupleLayout layout_;
+  std::vector<std::uint32_t> offsets_;  // first weight of each tuple
+  std::vector<std::uint32_t> strides_;  // per tuple cell, flattened in tuple order
+  std::vector<float> weights_;
+};
+
+}  // namespace tabula

@@ -1,0 +1,176 @@
+// Self-play TD(lambda) for an n-tuple value function (engine/ntuple.h), for any
+// two-player Game with a feature encoding (HasFeatures). V(s) is the expected
+// result for the player to move in s.
+//
+// Play: each move is the greedy one, one ply ahead (a final move's value is its
+// result, any other the network's value of the successor, negated when the
+// other player moves next), or with probability epsilon a uniformly random one.
+// Learning, at the end of each game, backwards over its positions (the offline
+// lambda-return, Sutton & Barto, "Reinforcement Learning", 2nd ed., 12.1):
+//   G_t = r_t + (1 - lambda) s V(s_t+1) + lambda s G_t+1   (s = -1 when the mover changes)
+// with G_t = r_t at the final move. Where the move from s_t+1 was a random one,
+// G_t stops at the one-step target (lambda = 0 there), and a random move's own
+// position learns the greedy one-step value instead (Watkins' Q(lambda) cut), so
+// exploration does not teach the value of bad moves. Each weight of s_t's tuples
+// then moves by alpha (G_t - V(s_t)) (1 - V(s_t)^2), the gradient through tanh.
+//
+// Self-play is the only teacher: no human games, nothing hand-tuned beyond the
+// board the game's encoding describes (Tesauro, "Temporal difference learning
+// and TD-Gammon", 1995; Samuel, "Some studies in machine learning using the game
+// of checkers", 1959).
+#pragma once
+
+#include <algorithm>
+#include <concepts>
+#include <cstdint>
+#include <memory>
+#include <thread>
+#include <vector>
+
+#include "engine/features.h"
+#include "engine/game.h"
+#include "engine/ntuple.h"
+#include "engine/rng.h"
+#include "engine/trainer.h"
+#include "engine/value_trainer.h"
+
+namespace tabula {
+
+template <HasFeatures G>
+class ValueTrainerOf final : public DynValueTrainer {
+ public:
+  using State = typename G::State;
+
+  ValueTrainerOf(std::shared_ptr<const G> game, ValueTrainerConfig config)
+      : game_(std::move(game)), config_(config) {}
+
+  NTupleLayout layout() const override { return game_->ntuple_layout(); }
+
+  ValueRoundStats run_round(NTupleNetwork& net, std::int64_t first_game,
+                            std::int64_t count) override {
+    std::vector<Trajectory> games(static_cast<std::size_t>(count));
+    const int threads = std::max(1, std::min<int>(config_.threads, static_cast<int>(count)));
+    const auto work = [&](int worker) {
+      for (std::int64_t i = worker; i < count; i += threads) {
+        if (config_.stop && config_.stop->load()) return;
+        games[i] = play(net, first_game + i);
+      }
+    };
+    if (threads == 1) {
+      work(0);
+    } else {
+      std::vector<std::thread> pool;
+      for (int w = 0; w < threads; ++w) pool.emplace_back(work, w);
+      for (auto& thread : pool) thread.join();
+    }
+    ValueRoundStats stats;
+    for (const Trajectory& game : games) {
+      if (game.steps.empty()) break;  // stopped: the rest was not played
+      learn(net, game);
+      ++stats.games;
+      stats.plies += static_cast<std::int64_t>(game.steps.size());
+      stats.first_player_score += game.first_player_result;
+    }
+    return stats;
+  }
+
+ private:
+  struct Step {
+    double reward = 0;        // to the mover; the result when the move ended the game
+    double greedy = 0;        // the greedy move's one-ply value (at play time)
+    bool explored = false;    // this move was a random one
+    bool same_mover = false;  // the mover of s_t+1 is the mover of s_t
+  };
+  struct Trajectory {
+    std::vector<std::uint32_t> indices;  // tuples per position, position after position
+    std::vector<Step> steps;
+    bool finished = false;  // ended by the rules, not by max_plies
+    double first_player_result = 0;
+  };
+
+  Trajectory play(const NTupleNetwork& net, std::int64_t game_index) const {
+    const G& game = *game_;
+    const ValueLearnerParams& p = config_.params;
+    Rng rng = Rng(config_.seed).fork(static_cast<std::uint64_t>(game_index));
+    LearnerParams schedule;
+    schedule.epsilon = p.epsilon;
+    schedule.epsilon_min = p.epsilon_min;
+    const double epsilon = epsilon_at(schedule, game_index, config_.horizon);
+    const int tuples = net.num_tuples();
+    Trajectory out;
+    State s = start_state(game, rng);
+    std::uint8_t cells[kMaxCells];
+    typename G::Moves moves;
+    while (!game.is_terminal(s) && static_cast<int>(out.steps.size()) < p.max_plies) {
+      game.encode_cells(s, cells);
+      out.indices.resize(out.indices.size() + tuples);
+      net.indices(cells, out.indices.data() + out.indices.size() - tuples);
+      game.legal_moves(s, moves);
+      const int mover = game.current_player(s);
+      double best = -2.0;
+      int best_index = 0;
+      for (int i = 0; i < moves.size(); ++i) {
+        State next = s;
+        const double reward = game.apply(next, moves[i], rng);
+        const double value = move_value(net, next, mover, reward);
+        if (value > best) {
+          best = value;
+          best_index = i;
+        }
+      }
+      Step step;
+      step.greedy = best;
+      int chosen = best_index;
+      if (rng.uniform() < epsilon) {
+        chosen = static_cast<int>(rng.below(static_cast<std::uint32_t>(moves.size())));
+        step.explored = chosen != best_index;
+      }
+      step.reward = game.apply(s, moves[chosen], rng);
+      if (game.is_terminal(s)) {
+        out.finished = true;
+        out.first_player_result = game.result(s, 0);
+      } else {
+        step.same_mover = game.current_player(s) == mover;
+      }
+      out.steps.push_back(step);
+    }
+    return out;
+  }
+
+  double move_value(const NTupleNetwork& net, const State& next, int mover, double reward) const {
+    if (game_->is_terminal(next)) return reward;
+    const double v = network_value(*game_, net, next);
+    return reward + (game_->current_player(next) == mover ? v : -v);
+  }
+
+  void learn(NTupleNetwork& net, const Trajectory& game) const {
+    const ValueLearnerParams& p = config_.params;
+    const int tuples = net.num_tuples();
+    const int n = static_cast<int>(game.steps.size());
+    std::vector<double> values(n);
+    for (int t = 0; t < n; ++t) values[t] = net.value_at(game.indices.data() + t * tuples);
+    std::vector<double> targets(n);
+    for (int t = n - 1; t >= 0; --t) {
+      const Step& step = game.steps[t];
+      if (step.explored) {
+        targets[t] = step.greedy;
+      } else if (t == n - 1) {
+        targets[t] = game.finished ? step.reward : 0.0;  // cut by max_plies: a draw
+      } else {
+        const double sign = step.same_mover ? 1.0 : -1.0;
+        const double lambda = game.steps[t + 1].explored ? 0.0 : p.lambda;
+        targets[t] = step.reward + sign * ((1 - lambda) * values[t + 1] + lambda * targets[t + 1]);
+      }
+    }
+    for (int t = 0; t < n; ++t) {
+      const double v = values[t];
+      const auto delta = static_cast<float>(p.alpha * (targets[t] - v) * (1 - v * v));
+      net.add(game.indices.data() + t * tuples, delta);
+    }
+  }
+
+  std::shared_ptr<const G> game_;
+  ValueTrainerConfig config_;
+};
+
+}  // namespace tabula

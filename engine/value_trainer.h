@@ -1,0 +1,64 @@
+// The value-function learner as the run-time tools see it: its parameters, and
+// DynValueTrainer, the type-erased face of the self-play TD(lambda) learner
+// (engine/value_learner.h) that DynGame::make_value_trainer builds for a game
+// with a feature encoding (HasFeatures). engine/value_training.cc drives it round
+// by round and keeps the weights in the store; it knows nothing of SQLite.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+
+#include "engine/ntuple.h"
+
+namespace tabula {
+
+// Defaults chosen by measurement on checkers (docs/benchmarks.md, "Checkers: a
+// learned evaluation"):
+//  - alpha: step size per weight; every position moves each of its tuples'
+//    weights by alpha * error, so the value moves by about alpha * tuples.
+//  - lambda 0.8: TD(lambda) (Sutton 1988) with offline lambda-returns at the end
+//    of each game: a game's result reaches the opening in one game, not in one
+//    ply per game as with TD(0).
+//  - epsilon: self-play picks the greedy move (one ply ahead, the network at the
+//    successors) and a uniformly random one with this probability, decaying
+//    linearly to epsilon_min over the run; the lambda-return is cut at a random
+//    move (Watkins), so exploration does not teach the value of bad moves.
+struct ValueLearnerParams {
+  double alpha = 0.002;
+  double lambda = 0.8;
+  double epsilon = 0.1;
+  double epsilon_min = 0.02;
+  int max_plies = 400;  // a game this long stops as a draw (the draw rules end most sooner)
+};
+
+struct ValueTrainerConfig {
+  ValueLearnerParams params;
+  std::uint64_t seed = 1;
+  int threads = 1;
+  std::int64_t horizon = 0;                 // games over which epsilon decays
+  const std::atomic<bool>* stop = nullptr;  // ends a round early when set
+};
+
+struct ValueRoundStats {
+  std::int64_t games = 0;
+  std::int64_t plies = 0;
+  double first_player_score = 0;  // sum of player 0's results (+1, 0, -1)
+};
+
+class DynValueTrainer {
+ public:
+  // Games per worker thread per round: the workers play with the weights as
+  // they were at the start of the round, and the updates are then applied in
+  // game order, so a run is the same bit for bit for a given seed and thread
+  // count, and resuming at a round boundary equals the uninterrupted run.
+  static constexpr std::int64_t kRoundGamesPerThread = 4;
+
+  virtual ~DynValueTrainer() = default;
+  // The game's encoding: a new network has this layout.
+  virtual NTupleLayout layout() const = 0;
+  // Plays and learns the games [first_game, first_game + count).
+  virtual ValueRoundStats run_round(NTupleNetwork& net, std::int64_t first_game,
+                                    std::int64_t count) = 0;
+};
+
+}  // namespace tabula
