@@ -1,4 +1,4 @@
--- Tabula database schema, version 1 (engine/store.h: Store::kSchemaVersion).
+-- Tabula database schema, version 2 (engine/store.h: Store::kSchemaVersion).
 -- Embedded into the binary at build time (engine/CMakeLists.txt); engine/store.cc
 -- runs it on a new file and then sets PRAGMA user_version and application_id.
 
@@ -44,3 +44,18 @@ CREATE TABLE training_runs (
   metrics TEXT NOT NULL DEFAULT '[]'   -- JSON array: one object per checkpoint
 );
 CREATE INDEX training_runs_by_model ON training_runs(model_id);
+
+-- The weights of a learned value function (engine/ntuple.h), one row per
+-- checkpoint, every checkpoint kept: each is playable as NAME@GAMES. The
+-- newest row is the model. `evaluation` holds the checkpoint's matches against
+-- the fixed opponents (JSON, engine/value_training.h): the learning curve.
+-- (Schema version 2; IF NOT EXISTS because the same text migrates version 1.)
+CREATE TABLE IF NOT EXISTS value_checkpoints (
+  model_id INTEGER NOT NULL REFERENCES models(id) ON DELETE CASCADE,
+  games INTEGER NOT NULL,                 -- self-play games learned when saved
+  seconds REAL NOT NULL,                  -- training time up to here (wall clock)
+  weights BLOB NOT NULL,                  -- NTupleNetwork::serialize()
+  evaluation TEXT NOT NULL DEFAULT '{}',  -- JSON object of match results, '{}' until measured
+  created_at TEXT NOT NULL,
+  PRIMARY KEY (model_id, games)
+) WITHOUT ROWID;

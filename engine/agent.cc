@@ -45,6 +45,10 @@ class ModelAgent final : public Agent {
 
 }  // namespace
 
+std::unique_ptr<Agent> model_agent(std::unique_ptr<LearnedModel> model) {
+  return std::make_unique<ModelAgent>(std::move(model));
+}
+
 Result<std::unique_ptr<Agent>> make_agent(const DynGame& game, std::string_view spec,
                                           const AgentOptions& options) {
   if (spec == "random") return std::unique_ptr<Agent>(std::make_unique<RandomAgent>(game));
@@ -57,7 +61,7 @@ Result<std::unique_ptr<Agent>> make_agent(const DynGame& game, std::string_view 
   // Anything else names a learned model in options.db_path ("model:NAME" or NAME).
   const bool prefixed = spec.substr(0, 6) == "model:";
   const std::string db = options.db_path.empty() ? "data/tabula.db" : options.db_path;
-  auto model = load_model(db, std::string(prefixed ? spec.substr(6) : spec), game);
+  auto model = load_model(db, std::string(prefixed ? spec.substr(6) : spec), game, &options);
   if (model) return std::unique_ptr<Agent>(std::make_unique<ModelAgent>(std::move(model).value()));
   if (prefixed) return make_error(model.error());
   return make_error("unknown opponent '" + std::string(spec) + "' for " + std::string(game.name()) +

@@ -6,6 +6,7 @@
 //   alphabeta   iterative-deepening alpha-beta (engine/search.h; games with an
 //               evaluation), limited by AgentOptions depth / movetime
 //   model:NAME  the greedy policy of the learned model NAME in AgentOptions::db_path
+//               (NAME@GAMES: a value model's checkpoint; engine/value_store.h)
 //   NAME        any other spec is looked up as a model name the same way
 #pragma once
 
@@ -38,6 +39,11 @@ struct AgentOptions {
   // alphabeta: exact values (engine/oracle.h) from this directory; "": none.
   std::string oracle_dir;
 };
+
+class LearnedModel;  // engine/model.h
+
+// The greedy policy of a loaded model as an agent.
+std::unique_ptr<Agent> model_agent(std::unique_ptr<LearnedModel> model);
 
 // The agent `spec` names for `game` (which must outlive it), or an error listing
 // the specs it accepts.

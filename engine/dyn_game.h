@@ -17,11 +17,13 @@
 #include "engine/result.h"
 #include "engine/rng.h"
 #include "engine/trainer.h"
+#include "engine/value_trainer.h"
 
 namespace tabula {
 
 class Agent;          // engine/agent.h
 struct AgentOptions;  // engine/agent.h
+class LearnedModel;   // engine/model.h
 
 // A state of some game; only the DynGame that made it can read it.
 class DynState {
@@ -93,6 +95,16 @@ class DynGame {
   // The `alphabeta` agent (engine/search.h) with options.depth / options.movetime,
   // or an error for a game without an evaluation function.
   virtual Result<std::unique_ptr<Agent>> make_search_agent(const AgentOptions& options) const = 0;
+  // The self-play TD(lambda) learner of an n-tuple value function
+  // (engine/value_learner.h), or an error for a game without a feature encoding.
+  virtual Result<std::unique_ptr<DynValueTrainer>> make_value_trainer(
+      const ValueTrainerConfig& config) const = 0;
+  // A player searching with `net` at the leaves (engine/value_search.h): depth
+  // and movetime from `options` (default depth kValueModelDefaultDepth), the
+  // game's oracle from options.oracle_dir.
+  virtual Result<std::unique_ptr<LearnedModel>> make_value_model(
+      std::string name, std::shared_ptr<const NTupleNetwork> net,
+      const AgentOptions& options) const = 0;
 };
 
 }  // namespace tabula

@@ -15,6 +15,8 @@
 #include "engine/search.h"
 #include "engine/solver.h"
 #include "engine/training_impl.h"
+#include "engine/value_learner.h"
+#include "engine/value_search.h"
 
 namespace tabula {
 
@@ -185,16 +187,10 @@ class DynGameOf final : public DynGame {
   }
   Result<std::unique_ptr<Agent>> make_search_agent(const AgentOptions& options) const override {
     if constexpr (HasEvaluation<G>) {
-      std::shared_ptr<const Oracle<State>> oracle;
-      if constexpr (HasOracle<G>) {
-        if (!options.oracle_dir.empty()) {
-          auto opened = game_->open_oracle(options.oracle_dir);
-          if (!opened) return make_error(opened.error());
-          oracle = std::move(opened).value();
-        }
-      }
+      auto oracle = open_oracle(options);
+      if (!oracle) return make_error(oracle.error());
       return std::unique_ptr<Agent>(
-          std::make_unique<SearchAgentOf<G>>(game_, options, std::move(oracle)));
+          std::make_unique<SearchAgentOf<G>>(game_, options, std::move(oracle).value()));
     } else {
       (void)options;
       return make_error("alphabeta opponent unavailable: " + std::string(G::kName) +
@@ -202,7 +198,48 @@ class DynGameOf final : public DynGame {
     }
   }
 
+  Result<std::unique_ptr<DynValueTrainer>> make_value_trainer(
+      const ValueTrainerConfig& config) const override {
+    if constexpr (HasFeatures<G>) {
+      return std::unique_ptr<DynValueTrainer>(std::make_unique<ValueTrainerOf<G>>(game_, config));
+    } else {
+      (void)config;
+      return make_error("--learner ntuple: " + std::string(G::kName) +
+                        " has no feature encoding for a value function");
+    }
+  }
+  Result<std::unique_ptr<LearnedModel>> make_value_model(
+      std::string name, std::shared_ptr<const NTupleNetwork> net,
+      const AgentOptions& options) const override {
+    if constexpr (HasFeatures<G>) {
+      if (!(net->layout() == game_->ntuple_layout())) {
+        return make_error("model '" + name + "': its n-tuple layout is not " +
+                          std::string(G::kName) + "'s (trained by another Tabula version?)");
+      }
+      auto oracle = open_oracle(options);
+      if (!oracle) return make_error(oracle.error());
+      const typename ValueModelOf<G>::Unbox read = &unbox<G>;
+      return std::unique_ptr<LearnedModel>(std::make_unique<ValueModelOf<G>>(
+          std::move(name), game_, read, std::move(net), options, std::move(oracle).value()));
+    } else {
+      (void)net;
+      (void)options;
+      return make_error("model '" + name + "': " + std::string(G::kName) +
+                        " has no feature encoding for a value function");
+    }
+  }
+
  private:
+  // The game's oracle from options.oracle_dir ("" or none: nullptr).
+  Result<std::shared_ptr<const Oracle<State>>> open_oracle(const AgentOptions& options) const {
+    if constexpr (HasOracle<G>) {
+      if (!options.oracle_dir.empty()) return game_->open_oracle(options.oracle_dir);
+    } else {
+      (void)options;
+    }
+    return std::shared_ptr<const Oracle<State>>();
+  }
+
   static std::unique_ptr<DynState> box(State state) {
     return std::make_unique<StateBox<G>>(std::move(state));
   }

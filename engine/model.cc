@@ -8,9 +8,12 @@
 // queries the same positions over and over.
 #include "engine/model.h"
 
+#include "engine/agent.h"
+#include "engine/ntuple.h"
 #include "engine/qtable.h"
 #include "engine/store.h"
 #include "engine/training.h"
+#include "engine/value_store.h"
 
 namespace tabula {
 namespace {
@@ -72,12 +75,35 @@ class TableModel final : public LearnedModel {
 }  // namespace
 
 Result<std::unique_ptr<LearnedModel>> load_model(const std::string& db_path,
-                                                 const std::string& model, const DynGame& game) {
+                                                 const std::string& model, const DynGame& game,
+                                                 const AgentOptions* options) {
+  auto spec = parse_model_spec(model);
+  if (!spec) return make_error(spec.error());
   auto store = Store::open(db_path, sql::Database::Access::kRead);
   if (!store) return make_error(store.error());
-  auto found = (*store)->require_model(model);
+  auto found = (*store)->require_model(spec->name);
   if (!found) return make_error(found.error());
   if (auto same = check_model_game(*found, game, db_path); !same) return make_error(same.error());
+  if (is_value_model(*found)) {
+    auto checkpoint = load_value_checkpoint(**store, found->id, spec->games);
+    if (!checkpoint) return make_error(checkpoint.error());
+    if (!*checkpoint) {
+      return make_error(db_path + ": model '" + spec->name + "' has " +
+                        (spec->games ? "no checkpoint at " + std::to_string(*spec->games) +
+                                           " games (tabula models --checkpoints " + spec->name + ")"
+                                     : std::string("no weights yet")));
+    }
+    auto net = NTupleNetwork::deserialize((*checkpoint)->weights);
+    if (!net) return make_error(db_path + ": model '" + model + "': " + net.error());
+    return game.make_value_model(model, std::make_shared<const NTupleNetwork>(std::move(*net)),
+                                 options ? *options : AgentOptions{});
+  }
+  if (spec->games) {
+    return make_error("model '" + model +
+                      "': only value models (--learner ntuple) keep "
+                      "checkpoints; '" +
+                      spec->name + "' is a Q-table");
+  }
   QTable table;
   if (auto loaded = (*store)->load_table(found->id, table); !loaded) {
     return make_error(loaded.error());

@@ -36,10 +36,17 @@ class LearnedModel {
   virtual std::vector<MoveValue> move_values(const DynState& state) const = 0;
   virtual bool knows(const DynState& state) const = 0;
   virtual Move greedy_move(const DynState& state) const = 0;
+  // True when greedy_move() runs a search (a value model) rather than a lookup.
+  virtual bool searches() const { return false; }
+  // Where its values come from, as the protocol names it (AiInfo::source).
+  virtual std::string source() const { return "q_table"; }
 };
 
-// `game` must outlive the model.
+// `game` must outlive the model. `model` is a name, or NAME@GAMES for a kept
+// checkpoint of a value model (engine/value_store.h). A value model searches
+// with `options`' depth, movetime and oracle_dir (engine/value_search.h).
 Result<std::unique_ptr<LearnedModel>> load_model(const std::string& db_path,
-                                                 const std::string& model, const DynGame& game);
+                                                 const std::string& model, const DynGame& game,
+                                                 const AgentOptions* options = nullptr);
 
 }  // namespace tabula

@@ -27,6 +27,7 @@
 #include <concepts>
 #include <cstdint>
 #include <limits>
+#include <utility>
 #include <vector>
 
 #include "engine/game.h"
@@ -53,7 +54,17 @@ struct SearchResult {
   std::uint64_t nodes = 0;
 };
 
-template <HasEvaluation G>
+// The leaf evaluation by default: the game's own evaluate().
+template <class G>
+struct StaticEvaluation {
+  const G* game;
+  double operator()(const typename G::State& s) const { return game->evaluate(s); }
+};
+
+// `Evaluation` is any callable giving a position's value for the player to move
+// within (-kWinScore / 2, kWinScore / 2): the game's evaluate() by default, or a
+// learned value function (engine/value_search.h).
+template <Game G, class Evaluation = StaticEvaluation<G>>
 class AlphaBeta {
  public:
   using State = typename G::State;
@@ -62,8 +73,14 @@ class AlphaBeta {
 
   // The table has 2^table_bits entries of 24 bytes (6 MiB by default: the
   // server may hold one per game in progress).
-  explicit AlphaBeta(const G& game, int table_bits = 18)
-      : game_(game), table_(std::size_t{1} << table_bits), mask_(table_.size() - 1) {}
+  explicit AlphaBeta(const G& game, int table_bits = 18) requires
+      HasEvaluation<G> && std::same_as<Evaluation, StaticEvaluation<G>>
+      : AlphaBeta(game, Evaluation{&game}, table_bits) {}
+  AlphaBeta(const G& game, Evaluation evaluation, int table_bits = 18)
+      : game_(game),
+        evaluation_(std::move(evaluation)),
+        table_(std::size_t{1} << table_bits),
+        mask_(table_.size() - 1) {}
 
   // Exact values to use below the root; nullptr: none. Not owned.
   void set_oracle(const Oracle<State>* oracle) { oracle_ = oracle; }
@@ -128,7 +145,7 @@ class AlphaBeta {
     if (oracle_ && ply > 0) {
       if (const auto plies = oracle_->probe(s)) return oracle_score(*plies, ply);
     }
-    if (depth == 0) return game_.evaluate(s);
+    if (depth == 0) return evaluation_(s);
 
     const std::uint64_t hash = game_.hash(s);
     Entry& entry = table_[hash & mask_];
@@ -182,6 +199,7 @@ class AlphaBeta {
   }
 
   const G& game_;
+  Evaluation evaluation_;
   const Oracle<State>* oracle_ = nullptr;
   std::vector<Entry> table_;
   std::size_t mask_;

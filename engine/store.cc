@@ -151,7 +151,19 @@ constexpr std::int64_t kApplicationId = 0x5441424C;  // "TABL": marks a Tabula f
 
 // Migrations[v] takes a file from schema version v to v + 1. Version 0 is an
 // empty file. A new version appends its step here and changes data/schema.sql.
-const std::array<const char*, Store::kSchemaVersion> kMigrations = {kSchemaSql};
+// Version 1 to 2 adds value_checkpoints (the same statement as in schema.sql).
+constexpr const char* kAddValueCheckpoints = R"sql(
+CREATE TABLE IF NOT EXISTS value_checkpoints (
+  model_id INTEGER NOT NULL REFERENCES models(id) ON DELETE CASCADE,
+  games INTEGER NOT NULL,
+  seconds REAL NOT NULL,
+  weights BLOB NOT NULL,
+  evaluation TEXT NOT NULL DEFAULT '{}',
+  created_at TEXT NOT NULL,
+  PRIMARY KEY (model_id, games)
+) WITHOUT ROWID;)sql";
+const std::array<const char*, Store::kSchemaVersion> kMigrations = {kSchemaSql,
+                                                                    kAddValueCheckpoints};
 
 Result<std::int64_t> query_int(sql::Database& db, const char* query) {
   auto statement = sql::Statement::prepare(db, query);
@@ -244,7 +256,7 @@ Result<Unit> Store::check_schema(Access access) {
     if (auto stamped = db.exec(stamp); !stamped) return make_error(stamped.error());
     if (auto committed = (*transaction)->commit(); !committed) return make_error(committed.error());
   }
-  for (const char* table : {"models", "q_values", "training_runs"}) {
+  for (const char* table : {"models", "q_values", "training_runs", "value_checkpoints"}) {
     auto statement =
         sql::Statement::prepare(db, "SELECT count(*) FROM sqlite_master WHERE name = ?");
     if (!statement) return make_error(statement.error());

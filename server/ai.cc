@@ -21,9 +21,13 @@ std::string default_model_name(std::string_view game) {
 Result<std::shared_ptr<Ai>> Ai::create(const DynGame& game, const std::string& model,
                                        const AiOptions& options) {
   std::shared_ptr<Ai> ai(new Ai(game));
+  ai->agent_options_.db_path = options.db_path;
+  ai->agent_options_.movetime = options.search_movetime;
+  ai->agent_options_.oracle_dir = options.endgame_dir;
   if (!options.db_path.empty()) {
     const std::string name = model.empty() ? default_model_name(game.name()) : model;
-    auto loaded = load_model(options.db_path, name, game);
+    // A value model searches within the same move time as the fallback.
+    auto loaded = load_model(options.db_path, name, game, &ai->agent_options_);
     if (loaded) {
       ai->model_ = std::move(loaded).value();
     } else if (!model.empty()) {
@@ -36,9 +40,6 @@ Result<std::shared_ptr<Ai>> Ai::create(const DynGame& game, const std::string& m
     auto solver = game.make_solver();
     if (solver) ai->solver_ = std::move(solver).value();
   }
-  ai->agent_options_.db_path = options.db_path;
-  ai->agent_options_.movetime = options.search_movetime;
-  ai->agent_options_.oracle_dir = options.endgame_dir;
   for (const char* spec : {solvable(game.name()) ? "minimax" : "alphabeta", "random"}) {
     auto agent = make_agent(game, spec, ai->agent_options_);
     if (agent) {
@@ -75,12 +76,13 @@ std::string Ai::model_name() const {
 }
 
 bool Ai::searches(const DynState& state) const {
-  return !(model_ && model_->knows(state)) && fallback_name_ != "minimax";
+  if (model_ && model_->knows(state)) return model_->searches();
+  return fallback_name_ != "minimax";
 }
 
 AiChoice Ai::choose(const DynState& state, Rng& rng) {
   if (model_ && model_->knows(state)) {
-    return {model_->greedy_move(state), {"q_table", model_->name()}};
+    return {model_->greedy_move(state), {model_->source(), model_->name()}};
   }
   auto agent = borrow_agent();
   const Move move = agent->choose_move(state, rng);
@@ -93,7 +95,7 @@ Result<protocol::Analysis> Ai::analyze(const DynState& state) {
   result.game = std::string(game_.name());
   result.position = game_.to_text(state);
   if (model_) {
-    result.source = "q_table";
+    result.source = model_->source();
     result.model = model_->name();
     const auto values = model_->move_values(state);
     for (const MoveValue& value : values) {

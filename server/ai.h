@@ -1,5 +1,6 @@
 // The server's AI player for one game: the learned Q-table when the database has
-// a model for the game (greedy move, "source":"q_table"), and where the table has
+// a model for the game (greedy move, "source":"q_table"), or a value model's
+// search with its learned evaluation ("source":"learned"), and where the table has
 // no entry for a position, or there is no model at all, a search baseline
 // ("source":"search"): perfect play (minimax) for tic-tac-toe, alpha-beta with a
 // bounded move time for larger games. One Ai serves every game of its kind, so

@@ -130,7 +130,7 @@ std::variant<Request, ErrorReply> parse_request(std::string_view frame);
 // ---- server -> client ----
 
 struct AiInfo {
-  std::string source;  // q_table | search
+  std::string source;  // q_table | learned | search
   std::string agent;   // the agent or model that chose the move
 };
 
@@ -180,7 +180,7 @@ struct Analysis {
   std::string position;
   std::vector<MoveAnalysis> moves;
   std::string best;
-  std::string source;  // q_table | solver
+  std::string source;  // q_table | learned | solver
   std::string model;
 };
 

@@ -11,16 +11,26 @@
 
 namespace tabula::cli {
 
+// cmd_models_checkpoints.cc
+void print_checkpoints(const std::string& db, const std::string& name, bool json);
+
 void add_models_command(CLI::App& app) {
   struct Options {
     std::string db = "data/tabula.db";
     bool json = false;
+    std::string checkpoints;
   };
   auto options = std::make_shared<Options>();
   auto* command = app.add_subcommand("models", "List the learned models in a database");
   command->add_option("--db", options->db, "SQLite database file")->capture_default_str();
   command->add_flag("--json", options->json, "Print one JSON array");
+  command->add_option("--checkpoints", options->checkpoints,
+                      "List a value model's checkpoints (NAME@GAMES) with their strength");
   command->callback([options] {
+    if (!options->checkpoints.empty()) {
+      print_checkpoints(options->db, options->checkpoints, options->json);
+      return;
+    }
     auto store = Store::open(options->db, sql::Database::Access::kRead);
     if (!store) throw RunError(store.error());
     auto models = (*store)->list_models();

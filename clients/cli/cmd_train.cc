@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "clients/cli/cmd_train_learned.h"
 #include "clients/cli/commands.h"
 #include "clients/cli/common.h"
 #include "clients/cli/progress.h"
@@ -64,6 +65,7 @@ void add_train_command(CLI::App& app) {
     TrainOptions train;
     std::string schedule = "linear";
     bool json = false;
+    std::string learner = "table";
   };
   auto options = std::make_shared<Options>();
   TrainOptions& t = options->train;
@@ -109,7 +111,19 @@ void add_train_command(CLI::App& app) {
   command->add_option("--checkpoint-every", t.checkpoint_every,
                       "Save every N episodes instead (0: not by episodes)");
   command->add_flag("--json", options->json, "Print the summary as one JSON object");
-  command->callback([options, command] {
+  command
+      ->add_option("--learner", options->learner,
+                   "table (a Q-table), or ntuple (a learned value function, cmd_train_learned.h)")
+      ->check(CLI::IsMember({"table", "ntuple"}))
+      ->capture_default_str();
+  auto value_flags = add_value_train_flags(*command);
+  command->callback([options, command, value_flags] {
+    if (options->learner == "ntuple") {
+      StopOnSignal stop_on_signal;
+      run_value_training(*command, *value_flags, options->game, options->params, options->train,
+                         options->json, &g_stop);
+      return;
+    }
     TrainOptions train = options->train;
     if (command->count("--checkpoint-every") > 0 && command->count("--checkpoint-seconds") == 0) {
       train.checkpoint_seconds = 0;

@@ -1,6 +1,6 @@
 # English draughts: see games/checkers/checkers.h (issue 4).
 add_library(tabula_checkers STATIC checkers.cc movegen.cc notation.cc pdn.cc
-  endgame_index.cc endgame_build.cc endgame_db.cc endgame_eval.cc)
+  endgame_index.cc endgame_build.cc endgame_db.cc endgame_eval.cc features.cc)
 target_link_libraries(tabula_checkers PUBLIC tabula_engine)
 
 tabula_test(checkers_movegen_test SOURCES movegen_test.cc LIBS tabula_checkers)
@@ -22,3 +22,5 @@ tabula_test(checkers_endgame_slow_test SOURCES endgame_slow_test.cc LIBS tabula_
 tabula_test(checkers_endgame_learning_test SOURCES endgame_learning_test.cc LIBS tabula_games)
 tabula_test(checkers_endgame_learning_slow_test SOURCES endgame_learning_slow_test.cc
   LIBS tabula_games LABELS slow)
+# The n-tuple value learner on checkers (issue 14), through the registry.
+tabula_test(checkers_value_learning_test SOURCES value_learning_test.cc LIBS tabula_games)

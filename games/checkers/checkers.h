@@ -46,6 +46,7 @@
 #include <string_view>
 #include <vector>
 
+#include "engine/features.h"
 #include "engine/game.h"
 #include "engine/oracle.h"
 #include "games/checkers/board.h"
@@ -123,6 +124,11 @@ class Checkers {
   // of Samuel's 1959 evaluation, without its learned weights).
   double evaluate(const State& s) const;
 
+  // The position for a learned value function (engine/features.h): the cells
+  // and tuples of features.cc, from the view of the side to move.
+  NTupleLayout ntuple_layout() const;
+  void encode_cells(const State& s, std::uint8_t* cells) const;
+
   // The endgame database in `dir` (the largest checkers-N.edb, endgame_db.h) as
   // the search's oracle: its values under the board rules, used as exact even
   // where this game's draw rules could end a long win sooner (the published
@@ -152,5 +158,6 @@ class Checkers {
 static_assert(Game<Checkers> && HasEndReason<Checkers>);
 static_assert(HasOracle<Checkers>);
 static_assert(HasRandomStart<Checkers>);
+static_assert(HasFeatures<Checkers>);
 
 }  // namespace tabula::checkers

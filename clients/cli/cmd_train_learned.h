@@ -1,0 +1,35 @@
+// `tabula train --learner ntuple`: the value-function learner behind the same
+// command (engine/value_training.h). cmd_train.cc adds these flags and hands
+// the run over; the table learner's flags it shares mean the same here
+// (--episodes counts self-play games, --alpha is the step size per weight).
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "engine/training.h"
+
+namespace tabula::cli {
+
+struct ValueTrainFlags {
+  int eval_pairs = 10;
+  int eval_depth = 4;
+  std::string openings = "data/three-move-openings.txt";
+  std::string endgame;
+};
+
+// Adds the flags only the value learner reads (--eval-pairs, ...).
+std::shared_ptr<ValueTrainFlags> add_value_train_flags(CLI::App& command);
+
+// Runs the value learner with the shared flags of `train` (those the user did
+// not give take the value learner's defaults) and prints its summary; `stop`
+// (set by SIGINT/SIGTERM) checkpoints and ends the run.
+void run_value_training(const CLI::App& command, const ValueTrainFlags& flags,
+                        const std::string& game, const std::vector<std::string>& params,
+                        const TrainOptions& train, bool json, const std::atomic<bool>* stop);
+
+}  // namespace tabula::cli

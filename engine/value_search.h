@@ -1,0 +1,139 @@
+// A learned value function as a player: the baseline's iterative-deepening
+// alpha-beta (engine/search.h, with the game's oracle where it has one, e.g. the
+// checkers endgame database) with the n-tuple network's value at the leaves.
+// One object serves many games at once (the server's AI): each call borrows a
+// search (their transposition tables are not shared) from a pool.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "engine/agent.h"
+#include "engine/model.h"
+#include "engine/ntuple.h"
+#include "engine/oracle.h"
+#include "engine/search.h"
+#include "engine/value_learner.h"
+
+namespace tabula {
+
+template <HasFeatures G>
+struct NetworkEvaluation {
+  const G* game;
+  const NTupleNetwork* net;
+  double operator()(const typename G::State& s) const { return network_value(*game, *net, s); }
+};
+
+// Search limits of a value model when none are given: what the benchmarks and
+// the checkpoint matches use (docs/benchmarks.md).
+inline constexpr int kValueModelDefaultDepth = 6;
+// analyze() searches each move this deep (the overlay wants an answer at once).
+inline constexpr int kAnalyzeDepth = 4;
+
+template <HasFeatures G>
+class ValueModelOf final : public LearnedModel {
+ public:
+  using State = typename G::State;
+  using Search = AlphaBeta<G, NetworkEvaluation<G>>;
+
+  // `unbox` reads a DynState of this game (engine/dyn_game_impl.h).
+  using Unbox = const State& (*)(const DynState&);
+  ValueModelOf(std::string name, std::shared_ptr<const G> game, Unbox unbox,
+               std::shared_ptr<const NTupleNetwork> net, const AgentOptions& options,
+               std::shared_ptr<const Oracle<State>> oracle)
+      : name_(std::move(name)),
+        game_(std::move(game)),
+        unbox_(unbox),
+        net_(std::move(net)),
+        oracle_(std::move(oracle)) {
+    limits_.depth = options.depth > 0      ? options.depth
+                    : options.movetime > 0 ? 0
+                                           : kValueModelDefaultDepth;
+    limits_.seconds = options.movetime;
+  }
+
+  const std::string& name() const override { return name_; }
+  bool knows(const DynState&) const override { return true; }
+  bool searches() const override { return true; }
+  std::string source() const override { return "learned"; }
+
+  Move greedy_move(const DynState& state) const override {
+    auto search = borrow();
+    const Move move = search->search(unbox_(state), limits_).best;
+    give_back(std::move(search));
+    return move;
+  }
+
+  // Each legal move's value for the mover in [-1, 1] (a forced win 1): the
+  // result of a final move, else the search of the successor kAnalyzeDepth - 1
+  // plies deep (the network alone at depth 1).
+  std::vector<MoveValue> move_values(const DynState& dyn_state) const override {
+    std::vector<MoveValue> values;
+    const State& s = unbox_(dyn_state);
+    if (game_->is_terminal(s)) return values;
+    auto search = borrow();
+    typename G::Moves moves;
+    game_->legal_moves(s, moves);
+    Rng unused(0);
+    const int mover = game_->current_player(s);
+    for (Move move : moves) {
+      State next = s;
+      double value = game_->apply(next, move, unused);
+      if (!game_->is_terminal(next)) {
+        double rest = 0;
+        if (const auto plies = oracle_ ? oracle_->probe(next) : std::nullopt) {
+          rest = *plies > 0 ? 1.0 : *plies < 0 ? -1.0 : 0.0;
+        } else if (kAnalyzeDepth <= 1) {
+          rest = network_value(*game_, *net_, next);
+        } else {
+          rest = to_unit(search->search(next, {kAnalyzeDepth - 1, 0.0}).score);
+        }
+        value += game_->current_player(next) == mover ? rest : -rest;
+      }
+      values.push_back({move, value, 0});
+    }
+    give_back(std::move(search));
+    return values;
+  }
+
+ private:
+  // Search scores: forced results near +-kWinScore, the network's values within (-1, 1).
+  static double to_unit(double score) {
+    if (std::abs(score) > Search::kWinScore / 2) return score > 0 ? 1.0 : -1.0;
+    return score;
+  }
+
+  std::unique_ptr<Search> borrow() const {
+    {
+      std::lock_guard lock(mutex_);
+      if (!idle_.empty()) {
+        auto search = std::move(idle_.back());
+        idle_.pop_back();
+        return search;
+      }
+    }
+    auto search =
+        std::make_unique<Search>(*game_, NetworkEvaluation<G>{game_.get(), net_.get()}, 18);
+    search->set_oracle(oracle_.get());
+    return search;
+  }
+  void give_back(std::unique_ptr<Search> search) const {
+    std::lock_guard lock(mutex_);
+    idle_.push_back(std::move(search));
+  }
+
+  std::string name_;
+  std::shared_ptr<const G> game_;
+  Unbox unbox_;
+  std::shared_ptr<const NTupleNetwork> net_;
+  std::shared_ptr<const Oracle<State>> oracle_;
+  SearchLimits limits_;
+  mutable std::mutex mutex_;
+  mutable std::vector<std::unique_ptr<Search>> idle_;
+};
+
+}  // namespace tabula

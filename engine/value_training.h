@@ -1,0 +1,92 @@
+// Training a value model: `tabula train --learner ntuple` and the server's
+// default checkers model. Like train_model() (engine/training.h) for Q-tables:
+// opens or creates the store, creates the model or resumes it from its newest
+// checkpoint, runs the self-play learner (engine/value_learner.h) round by round,
+// and checkpoints every `checkpoint_every` games, at the end, and when `stop` is
+// set. A run killed outright loses at most the games since the last checkpoint;
+// resumed, it equals the uninterrupted run bit for bit (rounds end at multiples
+// of the round size and of checkpoint_every, and stop is obeyed between rounds).
+//
+// At every regular checkpoint (and the last) the checkpoint plays a short match
+// against each fixed opponent (random; alphabeta with the game's material
+// evaluation at depths 2 and 4), `eval_pairs` opening pairs each, searching
+// `eval_depth` plies with its own values at the leaves; the results are stored
+// with the checkpoint: the learning curve (`tabula models --checkpoints NAME`).
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+
+#include "engine/dyn_game.h"
+#include "engine/result.h"
+#include "engine/value_trainer.h"
+
+namespace tabula {
+
+struct ValueTrainOptions {
+  std::string db_path = "data/tabula.db";
+  std::string model;
+  std::int64_t games = 50'000;  // the model's total after the run
+  ValueLearnerParams learner;
+  std::uint64_t seed = 1;
+  int threads = 1;
+  std::int64_t checkpoint_every = 10'000;
+  int eval_pairs = 10;     // opening pairs per opponent at each checkpoint (0: no matches)
+  int eval_depth = 4;      // the checkpoint's search depth in them
+  std::string openings;    // openings file for them ("" : the game's start)
+  std::string oracle_dir;  // the searches' oracle (checkers endgame databases; "" none)
+  const std::atomic<bool>* stop = nullptr;
+};
+
+struct ValueTrainProgress {
+  std::int64_t games = 0;  // the model's total so far
+  std::int64_t target = 0;
+  std::int64_t run_games = 0;
+  double seconds = 0;       // of this run, learning only (matches not counted)
+  double epsilon = 0;       // of the latest game
+  double mean_plies = 0;    // since the previous checkpoint
+  bool checkpoint = false;  // just saved
+  std::string evaluation;   // a checkpoint's match results (JSON) once measured, else ""
+};
+using ValueTrainProgressFn = std::function<void(const ValueTrainProgress&)>;
+
+struct ValueTrainReport {
+  std::string model, db_path;
+  bool resumed = false, interrupted = false;
+  std::int64_t games_before = 0, games = 0;
+  std::int64_t weights = 0;
+  double seconds = 0;        // learning time of this run (wall clock)
+  double total_seconds = 0;  // learning time of the model over all its runs
+  double eval_seconds = 0;   // spent in checkpoint matches
+};
+
+// The first problem with `options`, if any.
+std::optional<std::string> check_value_train_options(const ValueTrainOptions& options);
+
+Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrainOptions& options,
+                                           const ValueTrainProgressFn& progress = {});
+
+// The matches of one checkpoint (as stored): {"depth":D,"pairs":P,"vs":{"random":
+// {"win":..,"draw":..,"loss":..,"score":..,"elo":..,"elo_error":..},...}}.
+Result<std::string> evaluate_checkpoint(const DynGame& game, const std::string& db_path,
+                                        const std::string& model_spec,
+                                        const ValueTrainOptions& options);
+
+}  // namespace tabula
+
+namespace tabula {
+
+// Installs a value model from a weights file (NTupleNetwork::serialize(), as
+// data/checkers-ntuple.weights) under `name` in `db_path`, unless the database
+// has a model of that name already: the server's default checkers model.
+// `hyperparams` (JSON) records how the weights were made; `games` and
+// `seconds` their training. True when it installed the model.
+Result<bool> install_value_model(const DynGame& game, const std::string& db_path,
+                                 const std::string& name, const std::string& weights_path,
+                                 const std::string& hyperparams, std::int64_t games,
+                                 double seconds);
+
+}  // namespace tabula

@@ -1,0 +1,123 @@
+// The value learner on checkers through the run-time API (train_value_model, a
+// real SQLite file, load_model, NAME@GAMES): a short run from an empty network
+// beats random play clearly, its weights survive the store bit for bit, and the
+// same seed and thread count give the same weights (what the committed default
+// model relies on: docs/benchmarks.md, "Checkers: a learned evaluation").
+#include <gtest/gtest.h>
+
+#include <atomic>
+
+#include "engine/agent.h"
+#include "engine/ntuple.h"
+#include "engine/opening_match.h"
+#include "engine/registry.h"
+#include "engine/store.h"
+#include "engine/value_store.h"
+#include "engine/value_training.h"
+#include "tests/scratch_dir.h"
+
+namespace tabula {
+namespace {
+
+class ValueLearningTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto made = make_game("checkers");
+    ASSERT_TRUE(made.ok()) << made.error();
+    game_ = std::move(made).value();
+  }
+  ValueTrainOptions options(const std::string& db, std::int64_t games,
+                            std::int64_t checkpoint_every = 200) const {
+    ValueTrainOptions o;
+    o.db_path = dir_.file(db);
+    o.model = "cn";
+    o.games = games;
+    o.seed = 5;
+    o.threads = 2;
+    o.checkpoint_every = checkpoint_every;
+    o.eval_pairs = 0;
+    return o;
+  }
+  std::string weights(const std::string& db, std::optional<std::int64_t> games = {}) const {
+    auto store = Store::open(dir_.file(db), sql::Database::Access::kRead);
+    EXPECT_TRUE(store.ok());
+    auto model = (*store)->require_model("cn");
+    EXPECT_TRUE(model.ok());
+    auto checkpoint = load_value_checkpoint(**store, model->id, games);
+    EXPECT_TRUE(checkpoint.ok() && checkpoint->has_value());
+    return (*checkpoint)->weights;
+  }
+  // The model (depth 1: its values alone choose) against random, from the start.
+  OpeningMatchResult vs_random(const std::string& db, const std::string& spec) const {
+    AgentOptions agent;
+    agent.db_path = dir_.file(db);
+    agent.depth = 1;
+    OpeningMatchOptions match;
+    match.pairs = 20;
+    auto result = play_opening_match(
+        *game_, [&] { return make_agent(*game_, "model:" + spec, agent); },
+        [&] { return make_agent(*game_, "random", agent); }, {}, match);
+    EXPECT_TRUE(result.ok()) << (result.ok() ? "" : result.error());
+    return result.ok() ? *result : OpeningMatchResult{};
+  }
+
+  testing::ScratchDir dir_{"value_learning_test_"};
+  std::unique_ptr<DynGame> game_;
+};
+
+TEST_F(ValueLearningTest, ShortRunFromEmptyBeatsRandomAndWeightsSurviveTheStore) {
+  auto report = train_value_model(*game_, options("a.db", 4000, 1000));
+  ASSERT_TRUE(report.ok()) << report.error();
+  EXPECT_EQ(report->games, 4000);
+  // The stored bytes load into a network that writes the same bytes back.
+  const std::string bytes = weights("a.db");
+  auto net = NTupleNetwork::deserialize(bytes);
+  ASSERT_TRUE(net.ok()) << net.error();
+  EXPECT_EQ(net->serialize(), bytes);
+  // Every checkpoint is kept (0, 1000, ..., 4000) and playable as NAME@GAMES.
+  EXPECT_NE(weights("a.db", 0), weights("a.db", 1000));
+  EXPECT_NE(weights("a.db", 3000), weights("a.db"));
+  // 4,000 games (a few seconds) score over 85% against random with the values
+  // alone choosing the moves (measured: +37 =0 -3).
+  const OpeningMatchResult trained = vs_random("a.db", "cn");
+  EXPECT_GE(trained.stats().score, 0.85)
+      << "+" << trained.wins << " =" << trained.draws << " -" << trained.losses;
+  // The empty network (every value 0: the first legal move) is no such player
+  // (measured: +16 =16 -8), so the wins are learned.
+  const OpeningMatchResult empty = vs_random("a.db", "cn@0");
+  EXPECT_GE(trained.wins, empty.wins + 12)
+      << "empty: +" << empty.wins << " =" << empty.draws << " -" << empty.losses;
+}
+
+TEST_F(ValueLearningTest, SameSeedAndThreadsGiveTheSameWeightsAndResumingChangesNothing) {
+  ASSERT_TRUE(train_value_model(*game_, options("a.db", 400)).ok());
+  ASSERT_TRUE(train_value_model(*game_, options("b.db", 400)).ok());
+  EXPECT_EQ(weights("a.db"), weights("b.db"));
+  // The same command stopped right after the checkpoint at 200 (where a kill
+  // would leave it), then run again.
+  std::atomic<bool> stop{false};
+  ValueTrainOptions stopped = options("c.db", 400);
+  stopped.stop = &stop;
+  auto first = train_value_model(*game_, stopped, [&](const ValueTrainProgress& p) {
+    if (p.checkpoint && p.games == 200) stop = true;
+  });
+  ASSERT_TRUE(first.ok()) << first.error();
+  EXPECT_TRUE(first->interrupted);
+  EXPECT_EQ(first->games, 200);
+  auto resumed = train_value_model(*game_, options("c.db", 400));
+  ASSERT_TRUE(resumed.ok()) << resumed.error();
+  EXPECT_TRUE(resumed->resumed);
+  EXPECT_EQ(weights("c.db"), weights("a.db"));
+}
+
+TEST_F(ValueLearningTest, ResumingWithOtherLearnerSettingsIsRefused) {
+  ASSERT_TRUE(train_value_model(*game_, options("a.db", 8)).ok());
+  ValueTrainOptions other = options("a.db", 16);
+  other.learner.alpha = 0.5;
+  auto refused = train_value_model(*game_, other);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().find("alpha"), std::string::npos) << refused.error();
+}
+
+}  // namespace
+}  // namespace tabula
