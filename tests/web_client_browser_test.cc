@@ -1,8 +1,8 @@
 // The web client (clients/web/) in Debian's headless Chromium, driven by npm's
 // playwright-core (tests/browser/*.mjs), against the real `tabula serve` on a
 // free loopback port: a whole checkers game against the AI by clicks, two
-// players by a shared link with a spectator, a server restart under a game, and
-// the training page.
+// players by a shared link with a spectator, a server restart under a game, the
+// training page, and a bot tournament followed live on the tournaments page.
 // The PDN files the page downloads are read back with the C++ PDN reader, which
 // replays every move against the rules. The page's click logic is also checked
 // in Node against the C++ move generator on random positions.
@@ -123,6 +123,16 @@ TEST_F(WebClient, TheTrainingPageDrawsTheLearningCurveAndTheLobbyOffersTheModel)
   const auto out = run_script("training.mjs", {binary_, shots_, "db=" + scratch.file("tabula.db")});
   ASSERT_EQ(out.exit_code, 0) << out.out << out.err;
   EXPECT_NE(out.out.find("training page: ok"), std::string::npos) << out.out << out.err;
+  std::cout << out.out;
+}
+
+TEST_F(WebClient, ATournamentStartedByTheAdminShowsItsStandingsChangingLive) {
+  const testing::ScratchDir scratch("tabula_web_client_");
+  const auto out =
+      run_script("tournament.mjs", {binary_, shots_, "db=" + scratch.file("tabula.db"),
+                                    "bot=" TABULA_SOURCE_DIR "/tests/bots/misbehaving_bot.py"});
+  ASSERT_EQ(out.exit_code, 0) << out.out << out.err;
+  EXPECT_NE(out.out.find("tournament page: ok"), std::string::npos) << out.out << out.err;
   std::cout << out.out;
 }
 
