@@ -251,14 +251,23 @@ export class GameView {
       list.replaceChildren();
       return;
     }
-    const { q, best, source, model } = entry.analysis;
-    note.textContent = `From ${sourceWords(source)}${model ? ` (model ${model})` : ""}; +1 is a win for the side to move, −1 a loss.`;
-    const rows = Object.entries(q).sort((a, b) => b[1] - a[1]).map(([move, value]) => {
+    const { q, best, source, model, visits } = entry.analysis;
+    box.dataset.source = source ?? "";
+    // A Q-table answers for a position it never learned from too (every value
+    // 0, no move tried): the note says so rather than show them as a judgement.
+    const unseen = source === "q_table" && visits && Object.values(visits).every((n) => n === 0);
+    note.textContent = `From ${sourceWords(source)}${model ? ` (model ${model})` : ""}` +
+      (unseen ? ": it has not tried a move in this position yet (every value 0)" : "") +
+      "; +1 is a win for the side to move, −1 a loss.";
+    box.dataset.unseen = String(Boolean(unseen));
+    const rows = Object.entries(q).sort((a, b) => b[1] - a[1] || (b[0] === best) - (a[0] === best)).map(([move, value]) => {
       const item = document.createElement("li");
       item.dataset.move = move;
       item.dataset.value = String(value);
       if (move === best) item.classList.add("best");
-      item.textContent = `${move}: ${value >= 0 ? "+" : ""}${value.toFixed(3)}${move === best ? " (best)" : ""}`;
+      const seen = visits?.[move];
+      item.textContent = `${move}: ${value >= 0 ? "+" : ""}${value.toFixed(3)}${move === best ? " (best)" : ""}` +
+        (seen ? ` · tried ${seen} time${seen === 1 ? "" : "s"}` : "");
       return item;
     });
     list.replaceChildren(...rows);
