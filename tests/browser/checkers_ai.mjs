@@ -2,7 +2,8 @@
 // random legal moves (probing, now and then, a piece that may not move because
 // a capture is mandatory elsewhere), multi-jumps square by square or by their
 // landing square, to the end, whose result and reason the page must show. The
-// first moves are typed in PDN. The game's PDN is downloaded to pdn=PATH.
+// first moves are typed in PDN. The game's PDN is downloaded to pdn=PATH; then
+// a rematch with the colours swapped, resigned, and "play again".
 // Usage: node checkers_ai.mjs binary=TABULA [shots=DIR] [pdn=PATH] [seed=N]
 import { args, check, main, newPage, random, screenshots, startServer } from "./harness.mjs";
 import { checkBoard, clickMove, isMultiJump, moveList, waitTurn } from "./checkers-page.mjs";
@@ -100,8 +101,27 @@ main("checkers vs AI", async (browser) => {
       const [download] = await Promise.all([page.waitForEvent("download"), page.click("#download-pdn")]);
       await download.saveAs(pdn);
     }
-    check(page.errors.length === 0, page.errors.join("; "));
     const plies = (await moveList(page)).length;
+
+    // A rematch with the colours swapped: White now, the board turned, the AI
+    // (Black) opens. Resigned at once; then "play again" keeps White.
+    const first = await page.getAttribute("#game-view", "data-game-id");
+    await page.click("#rematch");
+    await page.waitForFunction((old) => document.getElementById("game-view").dataset.gameId !== old, first);
+    check(await page.getAttribute("#game-view", "data-you") === "1", "the rematch seats us as White");
+    check(await page.getAttribute("#board svg", "data-white-below") === "true", "the board is turned for White");
+    await page.waitForFunction(() => document.querySelectorAll("#moves li").length === 1, null, { timeout: 10000 });
+    check((await page.textContent("#players")).trim() === "Black (AI) vs White (clicker)", `rematch: ${await page.textContent("#players")}`);
+    await page.click("#resign");
+    await page.waitForSelector("#result:not([hidden])");
+    const resigned = (await page.textContent("#result")).trim();
+    check(resigned === "You lose. White resigned.", `after resigning: ${resigned}`);
+    const second = await page.getAttribute("#game-view", "data-game-id");
+    await page.click("#play-again");
+    await page.waitForFunction((old) => document.getElementById("game-view").dataset.gameId !== old, second);
+    check(await page.getAttribute("#game-view", "data-you") === "1", "play again keeps White");
+    check(await page.isHidden("#result"), "the new game shows no result");
+    check(page.errors.length === 0, page.errors.join("; "));
     return `${plies} plies, ${captures} captures of ours, ${multi} multi-jumps (${stepwise} square by square), ` +
       `${forced.length} forced-capture notices; "${result}"`;
   } finally {
