@@ -136,6 +136,14 @@ TEST_F(WebClient, ATournamentStartedByTheAdminShowsItsStandingsChangingLive) {
   std::cout << out.out;
 }
 
+// The page's words for every game-end reason docs/protocol.md lists (Node only).
+TEST_F(WebClient, EveryDocumentedReasonOfAnEndIsSaidInWords) {
+  const auto out = run_script("words.mjs", {TABULA_SOURCE_DIR "/docs/protocol.md"});
+  ASSERT_EQ(out.exit_code, 0) << out.out << out.err;
+  EXPECT_NE(out.out.find("end words: ok"), std::string::npos) << out.out << out.err;
+  std::cout << out.out;
+}
+
 // A position as a line for checkers_rules.mjs: FEN, the moves as the server
 // writes them, the same moves as full paths; "" when it has no capture.
 std::string capture_line(const Checkers& game, const Checkers::State& state) {
