@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <limits>
 #include <nlohmann/json.hpp>
 
@@ -94,6 +95,23 @@ std::string tournament_name(const json& object) {
   return name;
 }
 
+// {"type":"tournament","name":..,"anchor":{"name":ENTRANT,"rating":R}}
+TournamentRequest parse_tournament(const json& object) {
+  TournamentRequest request{TournamentRequest::Kind::kGet, tournament_name(object), {}};
+  const auto anchor = object.find("anchor");
+  if (anchor == object.end() || anchor->is_null()) return request;
+  const auto rating = anchor->is_object() ? anchor->find("rating") : anchor->end();
+  if (!anchor->is_object() || !anchor->contains("name") || rating == anchor->end() ||
+      !rating->is_number() || !std::isfinite(rating->get<double>()) ||
+      std::abs(rating->get<double>()) > 1e6) {
+    throw FieldError{
+        "field \"anchor\" must be {\"name\":ENTRANT,\"rating\":R} with |R| <= 1000000"};
+  }
+  request.anchor =
+      TournamentRequest::Anchor{string_field(*anchor, "name", nullptr, 64), rating->get<double>()};
+  return request;
+}
+
 CreateTournament parse_create_tournament(const json& object) {
   CreateTournament request;
   request.name = tournament_name(object);
@@ -170,6 +188,12 @@ RequestBody parse_body(const std::string& type, const json& object) {
       throw FieldError{"unsupported protocol " + version->dump() + " (this server speaks 1)"};
     }
     hello.name = optional(object, "name", "anonymous", kMaxNameLength);
+    // Names reach log lines and other players' screens: no line breaks, escapes
+    // or other control characters in them.
+    if (std::any_of(hello.name.begin(), hello.name.end(),
+                    [](char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7f; })) {
+      throw FieldError{"field \"name\" must not contain control characters"};
+    }
     if (object.contains("token") && !object["token"].is_null()) {
       hello.token = required(object, "token");
     }
@@ -205,16 +229,14 @@ RequestBody parse_body(const std::string& type, const json& object) {
   }
   if (type == "create_tournament") return parse_create_tournament(object);
   if (type == "start_tournament") {
-    return TournamentRequest{TournamentRequest::Kind::kStart, tournament_name(object)};
+    return TournamentRequest{TournamentRequest::Kind::kStart, tournament_name(object), {}};
   }
   if (type == "cancel_tournament") {
-    return TournamentRequest{TournamentRequest::Kind::kCancel, tournament_name(object)};
+    return TournamentRequest{TournamentRequest::Kind::kCancel, tournament_name(object), {}};
   }
-  if (type == "tournament") {
-    return TournamentRequest{TournamentRequest::Kind::kGet, tournament_name(object)};
-  }
+  if (type == "tournament") return parse_tournament(object);
   if (type == "export_tournament") {
-    return TournamentRequest{TournamentRequest::Kind::kExport, tournament_name(object)};
+    return TournamentRequest{TournamentRequest::Kind::kExport, tournament_name(object), {}};
   }
   if (type == "list_tournaments") return ListTournaments{};
   if (type == "resign") return Resign{required(object, "game_id")};

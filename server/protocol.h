@@ -106,6 +106,13 @@ struct CreateTournament {
 struct TournamentRequest {
   enum class Kind { kStart, kCancel, kGet, kExport } kind = Kind::kGet;
   std::string name;
+  // tournament only: the ratings fixed so that this entrant has this rating
+  // (instead of a field mean of 0).
+  struct Anchor {
+    std::string name;
+    double rating = 0;
+  };
+  std::optional<Anchor> anchor;
 };
 struct ListTournaments {};
 

@@ -233,20 +233,19 @@ TEST(Protocol, TournamentRequestsParseWithTheDocumentedDefaults) {
   EXPECT_EQ(*timed.openings, "");
   EXPECT_EQ(timed.rounds, 5);
   EXPECT_EQ(timed.seed, 9223372036854775807u);  // seeds are JSON integers up to 2^63 - 1
-  const auto move = std::get<MoveRequest>(
-      parse_ok(R"({"type":"move","game_id":"g1","move":"4","ms":37})").body);
+  const auto move =
+      std::get<MoveRequest>(parse_ok(R"({"type":"move","game_id":"g1","move":"4","ms":37})").body);
   EXPECT_EQ(move.ms, 37);
   const auto lobby = std::get<Subscribe>(parse_ok(R"({"type":"subscribe","lobby":true})").body);
   EXPECT_TRUE(lobby.lobby);
-  const auto off =
-      std::get<Subscribe>(parse_ok(R"({"type":"unsubscribe","tournament":"t"})").body);
+  const auto off = std::get<Subscribe>(parse_ok(R"({"type":"unsubscribe","tournament":"t"})").body);
   EXPECT_FALSE(off.on);
   EXPECT_EQ(off.tournament, "t");
-  EXPECT_EQ(std::get<TournamentRequest>(parse_ok(R"({"type":"start_tournament","name":"t"})").body)
-                .kind,
-            TournamentRequest::Kind::kStart);
-  EXPECT_TRUE(std::holds_alternative<ListTournaments>(
-      parse_ok(R"({"type":"list_tournaments"})").body));
+  EXPECT_EQ(
+      std::get<TournamentRequest>(parse_ok(R"({"type":"start_tournament","name":"t"})").body).kind,
+      TournamentRequest::Kind::kStart);
+  EXPECT_TRUE(
+      std::holds_alternative<ListTournaments>(parse_ok(R"({"type":"list_tournaments"})").body));
 }
 
 TEST(Protocol, BadTournamentRequestsSayWhatIsWrong) {
@@ -260,25 +259,46 @@ TEST(Protocol, BadTournamentRequestsSayWhatIsWrong) {
       {R"({"type":"create_tournament","name":"t","game":"x","entrants":["a","b"],"rounds":0})",
        "rounds"},
       {R"({"type":"create_tournament","name":"t","game":"x","entrants":["a","b"],
-           "games_per_pair":1e3})", "integer"},
+           "games_per_pair":1e3})",
+       "integer"},
       {R"({"type":"create_tournament","name":"t","game":"x","entrants":["a","b"],
-           "move_time_ms":0})", "needs a clock"},
+           "move_time_ms":0})",
+       "needs a clock"},
       {R"({"type":"create_tournament","name":"t","game":"x","entrants":["a","b"],
-           "clock":{"increment_ms":5}})", "base_ms"},
+           "clock":{"increment_ms":5}})",
+       "base_ms"},
       {R"({"type":"create_tournament","name":"t","game":"x","entrants":["a","b"],
-           "openings":"all"})", "one of"},
+           "openings":"all"})",
+       "one of"},
       {R"({"type":"create_tournament","name":"t","game":"x","entrants":["a","b"],
-           "seed":-1})", "seed"},
+           "seed":-1})",
+       "seed"},
       {R"({"type":"create_tournament","name":"t","game":"x","entrants":["a","b"],
-           "concurrency":99999999999999999999})", "concurrency"},
+           "concurrency":99999999999999999999})",
+       "concurrency"},
       {R"({"type":"move","game_id":"g","move":"1","ms":-5})", "ms"},
       {R"({"type":"subscribe"})", "lobby"},
+      {R"({"type":"tournament","name":"t","anchor":{"name":"a"}})", "anchor"},
+      {R"({"type":"tournament","name":"t","anchor":{"name":"a","rating":"1500"}})", "anchor"},
+      {R"({"type":"tournament","name":"t","anchor":{"name":"a","rating":1e300}})", "anchor"},
+      {R"({"type":"tournament","name":"t","anchor":"a=1500"})", "anchor"},
   };
   for (const auto& [frame, words] : cases) {
     const ErrorReply error = parse_error(frame);
     EXPECT_EQ(error.code, ErrorCode::kBadMessage) << frame;
     EXPECT_NE(error.message.find(words), std::string::npos) << frame << ": " << error.message;
   }
+}
+
+TEST(Protocol, TheTournamentRequestTakesAnAnchor) {
+  const auto plain =
+      std::get<TournamentRequest>(parse_ok(R"({"type":"tournament","name":"t"})").body);
+  EXPECT_FALSE(plain.anchor.has_value());
+  const auto anchored = std::get<TournamentRequest>(
+      parse_ok(R"({"type":"tournament","name":"t","anchor":{"name":"ab","rating":-250.5}})").body);
+  ASSERT_TRUE(anchored.anchor.has_value());
+  EXPECT_EQ(anchored.anchor->name, "ab");
+  EXPECT_EQ(anchored.anchor->rating, -250.5);
 }
 
 TEST(Protocol, TheTournamentObjectHasEveryDocumentedField) {
@@ -292,14 +312,15 @@ TEST(Protocol, TheTournamentObjectHasEveryDocumentedField) {
   view.standings.push_back({1, "a", 1, 1, 0, 0, 1.0, 95.0, 80.0});
   view.pairs.push_back({"a", "b", 1, 0, 0, std::nullopt, std::nullopt, 1.0});
   view.reasons = {{"null", 1}};
-  view.schedule.push_back({1, {{"a", "b", {{"g1", {"a", "b"}, "9-13 21-17 5-9", "win", 0, "", 40}}},
-                               {"c", "", {}}}});
+  view.schedule.push_back(
+      {1, {{"a", "b", {{"g1", {"a", "b"}, "9-13 21-17 5-9", "win", 0, "", 40}}}, {"c", "", {}}}});
   const json t = json::parse(tournament(view, "5"));
-  for (const char* field : {"name", "game", "format", "status", "entrants", "rounds",
-                            "games_per_pair", "move_time_ms", "clock", "concurrency", "openings",
-                            "seed", "created_at", "started_at", "finished_at", "round",
-                            "rounds_total", "games_played", "games_total", "standings", "pairs",
-                            "reasons", "schedule", "running"}) {
+  for (const char* field :
+       {"name",     "game",           "format",       "status",      "entrants",
+        "rounds",   "games_per_pair", "move_time_ms", "clock",       "concurrency",
+        "openings", "seed",           "created_at",   "started_at",  "finished_at",
+        "round",    "rounds_total",   "games_played", "games_total", "standings",
+        "pairs",    "reasons",        "schedule",     "running"}) {
     EXPECT_TRUE(t.contains(field)) << field;
   }
   EXPECT_EQ(t["id"], 5);

@@ -44,8 +44,9 @@ struct Table {
   std::vector<protocol::PairView> pairs;
   std::vector<std::pair<std::string, int>> reasons;  // "null": ended on the board
 };
-// `ratings` (an anchor) is for clients that recompute the table (tabula
-// tournament standings --anchor); the server centres ratings on 0.
+// `ratings`: an anchor (the `tournament` request's, or one a client such as
+// tabula tournament standings --anchor recomputes with); by default the
+// ratings are centred on 0.
 Table standings_table(const std::vector<std::string>& names, const std::vector<PlayedGame>& games,
                       const BradleyTerryOptions& ratings = {});
 

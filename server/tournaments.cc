@@ -141,7 +141,7 @@ struct Tournaments::Impl {
   void rate(Tournament& t);
 
   // ---- views ----
-  protocol::TournamentView view(const Tournament& t);
+  protocol::TournamentView view(const Tournament& t, std::optional<RatingAnchor> anchor = {});
   std::vector<protocol::ExportedGame> exported(const Tournament& t);
   static int games_total(const Tournament& t);
   static int games_played(const Tournament& t);
@@ -200,10 +200,24 @@ void Tournaments::Impl::serve(const std::shared_ptr<Client>& client,
       }
       cancel(*t);
     }
+    std::optional<RatingAnchor> anchor;
+    if (body->anchor) {
+      const auto& entrants = t->entrants;
+      const auto it = std::find_if(entrants.begin(), entrants.end(),
+                                   [&](const Entrant& e) { return e.name == body->anchor->name; });
+      if (it == entrants.end()) {
+        client->send(frame(protocol::error(ErrorCode::kBadMessage,
+                                           "tournament: the anchor \"" + body->anchor->name +
+                                               "\" is not an entrant of \"" + t->name + "\"",
+                                           id)));
+        return;
+      }
+      anchor = RatingAnchor{static_cast<int>(it - entrants.begin()), body->anchor->rating};
+    }
     if (body->kind == Kind::kExport) {
       client->send(frame(protocol::tournament_export(t->name, t->game, exported(*t), id)));
     } else {
-      client->send(frame(protocol::tournament(view(*t), id)));
+      client->send(frame(protocol::tournament(view(*t, anchor), id)));
     }
   } else if (std::holds_alternative<protocol::ListTournaments>(request.body)) {
     std::vector<protocol::TournamentSummary> list;
@@ -577,7 +591,8 @@ std::vector<PlayedGame> Tournaments::Impl::results(const Tournament& t) const {
   return games;
 }
 
-protocol::TournamentView Tournaments::Impl::view(const Tournament& t) {
+protocol::TournamentView Tournaments::Impl::view(const Tournament& t,
+                                                 std::optional<RatingAnchor> anchor) {
   protocol::TournamentView v;
   v.name = t.name;
   v.game = t.game;
@@ -629,7 +644,7 @@ protocol::TournamentView Tournaments::Impl::view(const Tournament& t) {
   if (v.round == 0) v.round = static_cast<int>(t.schedule.size());
   std::vector<std::string> names;
   for (const Entrant& entrant : t.entrants) names.push_back(entrant.name);
-  const Table table = standings_table(names, results(t));
+  const Table table = standings_table(names, results(t), {.anchor = anchor});
   v.standings = table.standings;
   v.pairs = table.pairs;
   v.reasons = table.reasons;
