@@ -50,6 +50,8 @@ add_library(tabula_ws_client STATIC ws_client.cc)
 target_link_libraries(tabula_ws_client PUBLIC tabula_server)
 tabula_test(server_test SOURCES server_test.cc LIBS tabula_ws_client)
 tabula_test(tournament_test SOURCES tournament_test.cc LIBS tabula_ws_client)
+# What a hostile client cannot do (docs/reliability.md, "Security").
+tabula_test(security_test SOURCES security_test.cc LIBS tabula_ws_client)
 
 # Independent clients: Python websockets (the example bot), headless Chromium, and
 # the real `tabula serve` stopped by a signal.

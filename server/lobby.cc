@@ -96,7 +96,13 @@ std::shared_ptr<Lobby::Game> Lobby::require_game(const std::shared_ptr<Client>& 
                                                  const protocol::RequestId& id) {
   auto game = find_game(game_id);
   if (!game) {
-    fail(client, ErrorCode::kNotFound, std::string(request) + ": no game \"" + game_id + "\"", id);
+    // The id is echoed only when it looks like one (g + 16 hex digits): a token
+    // pasted by mistake does not come back in an error.
+    const bool id_shaped = game_id.size() == 17 && game_id[0] == 'g' &&
+                           game_id.find_first_not_of("0123456789abcdef", 1) == std::string::npos;
+    fail(client, ErrorCode::kNotFound,
+         std::string(request) + ": no game " + (id_shaped ? "\"" + game_id + "\"" : "with that id"),
+         id);
   }
   return game;
 }

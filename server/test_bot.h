@@ -8,12 +8,37 @@
 #include <chrono>
 #include <map>
 #include <mutex>
+#include <stdexcept>
 #include <string>
 #include <thread>
+#include <vector>
 
+#include "server/accounts.h"
+#include "server/game_store.h"
 #include "server/ws_client.h"
 
 namespace tabula::server {
+
+// Bot accounts and an admin token, made as `tabula bot add` and `tabula admin
+// token` make them.
+struct Accounts {
+  std::map<std::string, std::string> bot_tokens;
+  std::string admin_token;
+};
+inline Accounts make_accounts(const std::string& db, const std::vector<std::string>& bots) {
+  auto store = open_server_database(db);
+  if (!store) throw std::runtime_error(store.error());
+  Accounts accounts;
+  for (const auto& name : bots) {
+    auto issued = add_bot((*store)->database(), name);
+    if (!issued) throw std::runtime_error(issued.error());
+    accounts.bot_tokens[name] = issued->token;
+  }
+  auto admin = add_admin((*store)->database());
+  if (!admin) throw std::runtime_error(admin.error());
+  accounts.admin_token = admin->token;
+  return accounts;
+}
 
 inline nlohmann::json hello_with(WsClient& client, const std::string& token) {
   return client.request({{"type", "hello"}, {"protocol", 1}, {"token", token}});

@@ -44,27 +44,6 @@ std::unique_ptr<Server> start(const ServerOptions& options) {
   return server;
 }
 
-// Bot accounts and an admin token, made as `tabula bot add` and `tabula admin
-// token` make them.
-struct Accounts {
-  std::map<std::string, std::string> bot_tokens;
-  std::string admin_token;
-};
-Accounts make_accounts(const std::string& db, const std::vector<std::string>& bots) {
-  auto store = open_server_database(db);
-  if (!store) throw std::runtime_error(store.error());
-  Accounts accounts;
-  for (const auto& name : bots) {
-    auto issued = add_bot((*store)->database(), name);
-    if (!issued) throw std::runtime_error(issued.error());
-    accounts.bot_tokens[name] = issued->token;
-  }
-  auto admin = add_admin((*store)->database());
-  if (!admin) throw std::runtime_error(admin.error());
-  accounts.admin_token = admin->token;
-  return accounts;
-}
-
 json create_request(const std::string& name, const std::string& game,
                     const std::vector<std::string>& entrants) {
   return {{"type", "create_tournament"}, {"name", name},         {"game", game},
@@ -221,6 +200,29 @@ TEST(Tournament, ARoundRobinWithMisbehavingBotsFinishesWithEveryPairingOnce) {
   }
   EXPECT_EQ(t["pairs"].size(), 15u);
   EXPECT_GE(t["reasons"].value("timeout", 0), 7);
+
+  // Anchored: the same ratings shifted so that steady's is 1500; an anchor that
+  // is not an entrant is refused.
+  const json anchored = admin.request(
+      {{"type", "tournament"}, {"name", "rr"}, {"anchor", {{"name", "steady"}, {"rating", 1500}}}});
+  ASSERT_EQ(anchored["type"], "tournament") << anchored;
+  const auto rating_of = [](const json& table, const std::string& name) {
+    for (const json& row : table["standings"]) {
+      if (row["name"] == name) return row["rating"].get<double>();
+    }
+    ADD_FAILURE() << name << " not in the standings";
+    return 0.0;
+  };
+  EXPECT_NEAR(rating_of(anchored, "steady"), 1500, 1e-6);
+  for (const std::string& name : names) {
+    EXPECT_NEAR(rating_of(anchored, name) - rating_of(anchored, "steady"),
+                rating_of(t, name) - rating_of(t, "steady"), 1e-6)
+        << name;
+  }
+  EXPECT_EQ(admin.request({{"type", "tournament"},
+                           {"name", "rr"},
+                           {"anchor", {{"name", "nobody"}, {"rating", 0}}}})["code"],
+            "bad_message");
 
   // The records are in SQLite: every slot with its game and result.
   auto store = open_server_database(db);
