@@ -14,6 +14,7 @@ add_library(tabula_server_core STATIC
   move_clock.cc
   protocol.cc
   protocol_tournaments.cc
+  serve_lock.cc
   static_files.cc
   tokens.cc
   tournament_plan.cc

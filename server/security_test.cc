@@ -249,6 +249,23 @@ TEST(Security, FramesBuiltToBreakParsersAreRefusedAndTheServerGoesOn) {
   expect_serving(port);
 }
 
+TEST(Faults, ASecondServerOnTheSameDatabaseIsRefusedWithAClearMessage) {
+  testing::ScratchDir dir("tabula-security-");
+  const std::string db = dir.file("s.db");
+  auto first = start(options_for(db));
+  Server second(options_for(db));
+  const auto refused = second.start();
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().find("in use by another tabula serve (pid "), std::string::npos)
+      << refused.error();
+  EXPECT_NE(refused.error().find(db), std::string::npos) << refused.error();
+  expect_serving(first->port());  // the first goes on
+  first->stop();
+  // Once the first has stopped, the database is free.
+  auto third = start(options_for(db));
+  expect_serving(third->port());
+}
+
 TEST(Security, NamesWithControlCharactersAreRefused) {
   testing::ScratchDir dir("tabula-security-");
   auto server = start(options_for(dir.file("s.db")));

@@ -13,6 +13,7 @@
 #include "server/listener.h"
 #include "server/lobby.h"
 #include "server/log.h"
+#include "server/serve_lock.h"
 #include "server/tournaments.h"
 
 namespace tabula::server {
@@ -44,6 +45,7 @@ struct Server::Impl {
   // one, handlers posted from the I/O thread skip the shared queue and waking.
   net::io_context io{options.threads};
   std::optional<net::executor_work_guard<net::io_context::executor_type>> work;
+  std::optional<ServeLock> serve_lock;  // released after the store has closed
   std::unique_ptr<GameStore> store;
   std::unique_ptr<Lobby> lobby;
   std::unique_ptr<Tournaments> tournaments;  // destroyed before the lobby it calls
@@ -68,6 +70,9 @@ Result<StartInfo> Server::start() {
   Impl& s = *impl_;
   set_logging(s.options.log);
   if (!s.options.db_path.empty()) {
+    auto lock = ServeLock::acquire(s.options.db_path);
+    if (!lock) return make_error(lock.error());
+    s.serve_lock.emplace(std::move(lock).value());
     auto store = GameStore::open(s.options.db_path);
     if (!store) return make_error(store.error());
     s.store = std::move(store).value();
@@ -141,6 +146,8 @@ void Server::stop() {
     s.store->flush();
     if (s.store->write_failures() > 0) log_line("some game records could not be written");
   }
+  // Every record is written: another server may have the database now.
+  s.serve_lock.reset();
   log_line("stopped");
   flush_log();
 }
