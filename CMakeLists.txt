@@ -13,6 +13,7 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 
 option(TABULA_BUILD_SERVER "Build the Boost.Beast server" ON)
 option(TABULA_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(TABULA_FUZZ "Build tests/fuzz as libFuzzer programs (clang; scripts/fuzz)" OFF)
 
 find_package(Threads REQUIRED)
 find_package(SQLite3 REQUIRED)

@@ -30,3 +30,5 @@ if(TARGET tabula_server)
     TABULA_SCREENSHOT_DIR="${PROJECT_BINARY_DIR}/browser-screenshots")
   add_dependencies(web_client_browser_test tabula)
 endif()
+# Fuzz targets; in this build, replays of their corpus (tests/fuzz/CMakeLists.txt).
+add_subdirectory(fuzz)
