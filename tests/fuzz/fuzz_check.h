@@ -22,7 +22,9 @@ inline void check(bool ok, std::string_view what) {
 // `bytes` written to a file of this process's own (one path per process, reused
 // by every input), for the readers that take a path.
 inline std::string scratch_file(std::string_view bytes, const char* suffix) {
-  const std::string path = "/tmp/tabula-fuzz-" + std::to_string(getpid()) + suffix;
+  // In memory where there is /dev/shm: SQLite's syncs cost nothing there.
+  const char* dir = access("/dev/shm", W_OK) == 0 ? "/dev/shm" : "/tmp";
+  const std::string path = std::string(dir) + "/tabula-fuzz-" + std::to_string(getpid()) + suffix;
   std::FILE* file = std::fopen(path.c_str(), "wb");
   check(file != nullptr, "cannot write the scratch file");
   std::fwrite(bytes.data(), 1, bytes.size(), file);

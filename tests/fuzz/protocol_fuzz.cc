@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "server/lobby.h"
+#include "server/log.h"
 #include "server/protocol.h"
 #include "server/tournaments.h"
 #include "tests/fuzz/fuzz_check.h"
@@ -46,6 +47,7 @@ class FakeClient final : public Client {
 
 struct Server {
   Server() : lobby(options(), nullptr), tournaments(lobby, nullptr) {
+    set_logging(false);  // a line per player and game would be most of the time
     lobby.set_tournament_host(&tournaments);
   }
   static LobbyOptions options() {
