@@ -224,7 +224,10 @@ TEST(Tournament, ARoundRobinWithMisbehavingBotsFinishesWithEveryPairingOnce) {
                            {"anchor", {{"name", "nobody"}, {"rating", 0}}}})["code"],
             "bad_message");
 
-  // The records are in SQLite: every slot with its game and result.
+  // The records are in SQLite: every slot with its game and result. (Results
+  // reach the file by the store's group commit, a moment after the director
+  // has them; stop() writes everything queued.)
+  server->stop();
   auto store = open_server_database(db);
   ASSERT_TRUE(store.ok());
   sqlite3* handle = (*store)->database().handle();
