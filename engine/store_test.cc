@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/store.h"
+#include "engine/value_store.h"
 #include "tests/process.h"
 #include "tests/scratch_dir.h"
 
@@ -265,6 +266,53 @@ TEST_F(StoreTest, SigkillWithTimedCheckpointsLosesAtMostOneInterval) {
   EXPECT_EQ((*runs)->column_text(0), "interrupted");
   EXPECT_EQ((*runs)->column_int(1), saved);
   EXPECT_EQ((*runs)->column_int(1) + (*runs)->column_int(2), report["episodes"]);
+}
+
+// The value learner (`--learner ntuple`): killed after a checkpoint, the same
+// command resumes from it and ends with the weights of a run never killed.
+TEST_F(StoreTest, SigkillDuringValueLearningResumesToTheUninterruptedWeights) {
+  const auto args = [&](const std::string& db) {
+    return std::vector<std::string>{"train",    "--game",
+                                    "checkers", "--learner",
+                                    "ntuple",   "--model",
+                                    "v",        "--episodes",
+                                    "6000",     "--checkpoint-every",
+                                    "100",      "--eval-pairs",
+                                    "0",        "--seed",
+                                    "3",        "--db",
+                                    db};
+  };
+  const std::string db = path("kill.db");
+  const pid_t pid = spawn_tabula(args(db));
+  ASSERT_GT(pid, 0);
+  ASSERT_TRUE(wait_for_checkpoint(db, "v"));
+  ASSERT_TRUE(WIFSIGNALED(signal_and_wait(pid, SIGKILL)));
+  EXPECT_EQ(integrity_check(db), "ok");
+  const std::int64_t saved = checkpointed_episodes(db, "v");
+  EXPECT_EQ(saved % 100, 0);
+  EXPECT_LT(saved, 6000);
+  const auto resumed = run_process(tabula_binary(), [&] {
+    auto a = args(db);
+    a.push_back("--json");
+    return a;
+  }());
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  const auto report = nlohmann::json::parse(resumed.out);
+  EXPECT_EQ(report["resumed"], true);
+  EXPECT_EQ(report["episodes_before"], saved);
+  EXPECT_EQ(report["episodes"], 6000);
+  const std::string straight = path("straight.db");
+  ASSERT_EQ(run_process(tabula_binary(), args(straight)).exit_code, 0);
+  const auto newest_weights = [](const std::string& file) {
+    auto store = Store::open(file, sql::Database::Access::kRead);
+    EXPECT_TRUE(store.ok());
+    auto model = (*store)->require_model("v");
+    EXPECT_TRUE(model.ok());
+    auto checkpoint = load_value_checkpoint(**store, model->id, std::nullopt);
+    EXPECT_TRUE(checkpoint.ok() && checkpoint->has_value());
+    return (*checkpoint)->weights;
+  };
+  EXPECT_EQ(newest_weights(db), newest_weights(straight));
 }
 
 TEST_F(StoreTest, SigintCheckpointsAndTheSameCommandContinues) {

@@ -2,13 +2,17 @@
 // WebSocket protocol v1. Runs until SIGINT/SIGTERM, then shuts down gracefully
 // and exits 0.
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <memory>
+
+#include <nlohmann/json.hpp>
 
 #include "clients/cli/commands.h"
 #include "clients/cli/common.h"
 #include "engine/registry.h"
 #include "engine/training.h"
+#include "engine/value_training.h"
 #include "games/checkers/endgame_db.h"
 #include "server/ai.h"
 #include "server/server.h"
@@ -34,6 +38,33 @@ void train_default_model(const std::string& db_path) {
   if (!report) throw RunError(report.error());
   std::cout << "Trained '" << name << "': " << report->states << " states in " << report->seconds
             << " s." << std::endl;
+}
+
+// The default checkers model is committed weights (data/checkers-ntuple.weights,
+// 1.2 MB; how they were made, command and seed: data/checkers-ntuple.json and
+// docs/benchmarks.md): installed into the database on first start, at once,
+// where training it (minutes) would hold up the first start.
+void install_default_checkers_model(const std::string& db_path) {
+  const std::string weights = "data/checkers-ntuple.weights";
+  const std::string meta_path = "data/checkers-ntuple.json";
+  std::error_code ec;
+  if (!std::filesystem::exists(weights, ec)) return;
+  std::ifstream meta_file(meta_path);
+  const auto meta = nlohmann::json::parse(meta_file, nullptr, false);
+  if (!meta.is_object())
+    throw RunError(meta_path + ": not a JSON object (how the weights were made)");
+  auto game = make_game("checkers");
+  if (!game) throw RunError(game.error());
+  const std::string name = server::default_model_name("checkers");
+  auto installed =
+      install_value_model(**game, db_path, name, weights, meta.dump(),
+                          meta.value("episodes", std::int64_t{0}), meta.value("seconds", 0.0));
+  if (!installed) throw RunError(installed.error());
+  if (*installed) {
+    std::cout << "Installed the default checkers model '" << name << "' from " << weights
+              << " (a learned evaluation, " << meta.value("episodes", std::int64_t{0})
+              << " self-play games)." << std::endl;
+  }
 }
 
 // The search AI's endgame database: checked once here, so a bad file stops the
@@ -100,13 +131,17 @@ void add_serve_command(CLI::App& app) {
       ->capture_default_str();
   auto train = std::make_shared<bool>(true);
   command->add_flag("!--no-train", *train,
-                    "Do not train a tic-tac-toe model when the database has none");
+                    "Do not train a tic-tac-toe model (nor install the default checkers "
+                    "model) when the database has none");
   command->callback([options, train] {
     if (!options->db_path.empty()) {
       const auto folder = std::filesystem::path(options->db_path).parent_path();
       std::error_code ignored;
       if (!folder.empty()) std::filesystem::create_directories(folder, ignored);
-      if (*train) train_default_model(options->db_path);
+      if (*train) {
+        train_default_model(options->db_path);
+        install_default_checkers_model(options->db_path);
+      }
     }
     check_endgame(options->endgame_dir);
     server::Server server(*options);

@@ -24,3 +24,5 @@ tabula_test(checkers_endgame_learning_slow_test SOURCES endgame_learning_slow_te
   LIBS tabula_games LABELS slow)
 # The n-tuple value learner on checkers (issue 14), through the registry.
 tabula_test(checkers_value_learning_test SOURCES value_learning_test.cc LIBS tabula_games)
+target_compile_definitions(checkers_value_learning_test PRIVATE
+  TABULA_DATA_DIR="${PROJECT_SOURCE_DIR}/data")

@@ -119,5 +119,34 @@ TEST_F(ValueLearningTest, ResumingWithOtherLearnerSettingsIsRefused) {
   EXPECT_NE(refused.error().find("alpha"), std::string::npos) << refused.error();
 }
 
+// The committed default model (data/checkers-ntuple.weights, installed by
+// `tabula serve`) loads, fits this build's layout and beats the material
+// evaluation at equal depth (measured at depth 2 over 10 ballot pairs: +13 =5 -2).
+TEST_F(ValueLearningTest, TheCommittedDefaultModelInstallsAndBeatsMaterialSearch) {
+  const std::string db = dir_.file("served.db");
+  auto installed =
+      install_value_model(*game_, db, "checkers", TABULA_DATA_DIR "/checkers-ntuple.weights",
+                          R"({"learner":"ntuple"})", 200000, 0);
+  ASSERT_TRUE(installed.ok()) << installed.error();
+  EXPECT_TRUE(*installed);
+  auto again = install_value_model(*game_, db, "checkers",
+                                   TABULA_DATA_DIR "/checkers-ntuple.weights", "{}", 0, 0);
+  ASSERT_TRUE(again.ok());
+  EXPECT_FALSE(*again);  // an existing model is left alone
+  auto openings = load_openings(*game_, TABULA_DATA_DIR "/three-move-openings.txt");
+  ASSERT_TRUE(openings.ok()) << openings.error();
+  AgentOptions agent;
+  agent.db_path = db;
+  agent.depth = 2;
+  OpeningMatchOptions match;
+  match.pairs = 10;
+  auto result = play_opening_match(
+      *game_, [&] { return make_agent(*game_, "checkers", agent); },
+      [&] { return make_agent(*game_, "alphabeta", agent); }, *openings, match);
+  ASSERT_TRUE(result.ok()) << result.error();
+  EXPECT_GE(result->wins, result->losses + 6)
+      << "+" << result->wins << " =" << result->draws << " -" << result->losses;
+}
+
 }  // namespace
 }  // namespace tabula
