@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/store.h"
+#include "engine/value_store.h"
 
 namespace tabula::server {
 
@@ -43,6 +44,20 @@ Result<std::string> models_json(const std::string& db_path) {
                             {"created_at", info.created_at},
                             {"updated_at", info.updated_at},
                             {"runs", nlohmann::json::array()}};
+    // A value model keeps every checkpoint, each playable as NAME@GAMES, with
+    // its matches against the fixed opponents (engine/value_training.h).
+    model["learner"] = is_value_model(info) ? "ntuple" : "table";
+    if (is_value_model(info)) {
+      auto kept = list_value_checkpoints(**store, info.id);
+      if (!kept) return make_error(kept.error());
+      model["checkpoints"] = nlohmann::json::array();
+      for (const ValueCheckpoint& c : *kept) {
+        model["checkpoints"].push_back({{"games", c.games},
+                                        {"seconds", c.seconds},
+                                        {"created_at", c.created_at},
+                                        {"evaluation", parse_or_null(c.evaluation)}});
+      }
+    }
     (*runs)->reset();
     (*runs)->bind(1, info.id);
     for (;;) {

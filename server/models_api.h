@@ -11,8 +11,10 @@ namespace tabula::server {
 
 // {"models":[{"name","game","episodes","states","entries","created_at",
 // "updated_at","runs":[{"started_at","ended_at","episodes_start","episodes",
-// "opponent","status","metrics":[...]}]}]}, the models by name, each one's runs
-// oldest first. No database ("" or a file that does not exist): no models.
+// "opponent","status","metrics":[...]}],"learner":"table"|"ntuple"}]}, the models
+// by name, each one's runs oldest first; a value model ("ntuple") also lists its
+// "checkpoints":[{"games","seconds","created_at","evaluation"}], oldest first.
+// No database ("" or a file that does not exist): no models.
 Result<std::string> models_json(const std::string& db_path);
 
 }  // namespace tabula::server

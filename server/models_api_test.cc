@@ -10,6 +10,7 @@
 
 #include "engine/registry.h"
 #include "engine/training.h"
+#include "engine/value_training.h"
 #include "tests/scratch_dir.h"
 
 namespace tabula::server {
@@ -51,6 +52,46 @@ TEST(ModelsApi, ListsEachModelWithItsRunsAndTheirCheckpoints) {
   EXPECT_EQ(last[1]["episodes"], 5000);
   EXPECT_EQ(last[1]["states"], model["states"]);
   EXPECT_EQ(model["runs"][0]["metrics"].size(), 3u);
+  EXPECT_EQ(model["learner"], "table");
+  EXPECT_FALSE(model.contains("checkpoints"));
+}
+
+// A checkers value model keeps every checkpoint (NAME@GAMES plays it) with its
+// matches against the fixed opponents: the endpoint lists them, oldest first.
+TEST(ModelsApi, AValueModelListsEveryCheckpointWithItsMatches) {
+  const tabula::testing::ScratchDir dir("tabula_models_api_");
+  const std::string db = dir.file("models.db");
+  auto game = make_game("checkers");
+  ASSERT_TRUE(game.ok()) << game.error();
+  ValueTrainOptions options;
+  options.db_path = db;
+  options.model = "net";
+  options.games = 40;
+  options.checkpoint_every = 20;
+  options.eval_pairs = 1;
+  options.eval_depth = 1;
+  options.learner.max_plies = 60;
+  auto trained = train_value_model(**game, options);
+  ASSERT_TRUE(trained.ok()) << trained.error();
+
+  auto text = models_json(db);
+  ASSERT_TRUE(text.ok()) << text.error();
+  const auto json = nlohmann::json::parse(*text);
+  ASSERT_EQ(json["models"].size(), 1u) << *text;
+  const auto& model = json["models"][0];
+  EXPECT_EQ(model["learner"], "ntuple");
+  EXPECT_EQ(model["episodes"], 40);
+  // The untrained start, then every 20 games.
+  ASSERT_EQ(model["checkpoints"].size(), 3u) << *text;
+  EXPECT_EQ(model["checkpoints"][0]["games"], 0);
+  EXPECT_EQ(model["checkpoints"][1]["games"], 20);
+  EXPECT_EQ(model["checkpoints"][2]["games"], 40);
+  for (const auto& checkpoint : model["checkpoints"]) {
+    const auto& random = checkpoint["evaluation"]["vs"]["random"];
+    // One opening pair: two games against random, each counted once.
+    EXPECT_EQ(random["win"].get<int>() + random["draw"].get<int>() + random["loss"].get<int>(), 2)
+        << checkpoint;
+  }
 }
 
 TEST(ModelsApi, NoDatabaseIsNoModelsAndABadFileIsAnErrorNamingIt) {

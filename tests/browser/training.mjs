@@ -23,6 +23,12 @@ main("training page", async (browser) => {
     "--gamma", "0.99", "--lambda", "1", "--db", db],
     { encoding: "utf8", timeout: 60000 });
   check(train.status === 0, `tabula train --game checkers: ${train.stderr}`);
+  // A checkers value model (an n-tuple network), checkpointed untrained, at 20 and 40 games,
+  // each checkpoint playing one opening pair against each fixed opponent.
+  const net = spawnSync(binary, ["train", "--game", "checkers", "--learner", "ntuple", "--model", "net", "--episodes", "40",
+    "--checkpoint-every", "20", "--eval-pairs", "1", "--eval-depth", "1", "--max-steps", "60", "--openings", "", "--db", db],
+  { encoding: "utf8", timeout: 60000 });
+  check(net.status === 0, `tabula train --learner ntuple: ${net.stderr}`);
   const server = await startServer(binary, { db, extra: ["--ai-movetime", "0.01"] });
   try {
     const listed = await (await fetch(`${server.url}api/models`)).json();
@@ -40,9 +46,41 @@ main("training page", async (browser) => {
     check(points.length === 4 && points.every((n) => n === checkpoints), `${points} points, ${checkpoints} checkpoints`);
     const checkersFacts = await page.textContent('article.model[data-model="checkers"] .note');
     check(checkersFacts.includes("300 games trained"), `checkers facts: ${checkersFacts}`);
+    // The value model: its checkpoints' match scores, one point per checkpoint
+    // and fixed opponent, as the server lists them.
+    const netListed = listed.models.find((m) => m.name === "net");
+    check(netListed?.learner === "ntuple" && netListed.checkpoints.map((c) => c.games).join() === "0,20,40",
+      `the value model: ${JSON.stringify(netListed).slice(0, 300)}`);
+    const opponents = Object.keys(netListed.checkpoints[0].evaluation.vs);
+    const netCard = 'article.model[data-model="net"][data-learner="ntuple"]';
+    const netFacts = await page.textContent(`${netCard} .note`);
+    check(netFacts.includes("40 games trained") && netFacts.includes("3 checkpoints kept"), `value model facts: ${netFacts}`);
+    const scores = await page.$$eval(`${netCard} figure[data-curve=matches] polyline.series`, (lines) => lines.map((l) => Number(l.dataset.points)));
+    check(opponents.length >= 2 && scores.length === opponents.length && scores.every((n) => n === 3),
+      `match curves ${scores} for opponents ${opponents}`);
     await shot(page, "training");
 
     // The lobby offers the model; a game against it is answered from its table.
+    // The value model's older checkpoint is a strength level of its own.
+    await page.goto(server.url);
+    await page.waitForSelector("#connection[data-state=open]");
+    await page.selectOption("#game", "checkers");
+    const levels = await page.$$eval("#models option", (options) => options.map((o) => `${o.value}=${o.textContent}`));
+    check(levels.includes("net=40 games trained (the newest)") && levels.includes("net@20=after 20 games") && levels.includes("net@0=untrained (0 games)"), `levels: ${levels.join("; ")}`);
+    await page.fill("#model", "net@20");
+    await page.selectOption("#side", "second");
+    await page.click("#new-game");
+    await page.waitForFunction(() => document.getElementById("ai-note").dataset.source);
+    const netNote = (await page.textContent("#ai-note")).trim();
+    check(netNote === "The AI answered from its learned values (net@20).", `AI line of net@20: ${netNote}`);
+    await page.check("#show-values");
+    await page.waitForSelector("#values-box[data-state=values]", { timeout: 20000 });
+    const netValues = (await page.textContent("#values-note")).trim();
+    check(netValues.startsWith("From its learned values (model net@20);"), `values note of net@20: ${netValues}`);
+    const netMoves = await page.$$eval("#values li", (items) => items.map((li) => Number(li.dataset.value)));
+    check(netMoves.length === 7 && netMoves.every(Number.isFinite), `net@20's values: ${netMoves}`);
+    await page.uncheck("#show-values");
+
     await page.goto(server.url);
     await page.waitForSelector("#connection[data-state=open]");
     await page.waitForSelector('#models option[value="tictactoe"]', { state: "attached" });

@@ -226,8 +226,14 @@ function updateSides() {
   $("side").options[0].textContent = `first (${names[0]})`;
   $("side").options[1].textContent = `second (${names[1]})`;
   $("model-field").hidden = $("opponent").value !== "ai";
-  $("models").replaceChildren(...models.filter((m) => m.game === game).map((m) =>
-    Object.assign(document.createElement("option"), { value: m.name, textContent: `${m.episodes} games trained` })));
+  // A value model keeps its checkpoints: each is a strength level, from
+  // "after N games" to the newest (the model's own name).
+  const option = (value, textContent) => Object.assign(document.createElement("option"), { value, textContent });
+  $("models").replaceChildren(...models.filter((m) => m.game === game).flatMap((m) => [
+    option(m.name, `${m.episodes} games trained${m.checkpoints?.length ? " (the newest)" : ""}`),
+    ...(m.checkpoints ?? []).filter((c) => c.games !== m.episodes).reverse()
+      .map((c) => option(`${m.name}@${c.games}`, c.games === 0 ? "untrained (0 games)" : `after ${c.games} games`)),
+  ]));
 }
 
 async function loadModels() {

@@ -1,7 +1,9 @@
 // The training page: every learned model of the server (GET /api/models) with
-// its learning curve, checkpoint by checkpoint: the mean outcome of its
-// self-play games and their length, its exploration rate, and the size of its
-// table.
+// its learning curve, checkpoint by checkpoint. A Q-table: the mean outcome of
+// its self-play games and their length, its exploration rate, and the size of
+// its table. A value model (n-tuple network): each kept checkpoint's score in
+// its matches against the fixed opponents (random, alpha-beta at depths 2 and
+// 4), its self-play games' length, and its number of weights.
 import { linePlot } from "./plot.js";
 import { gameTitle } from "./words.js";
 
@@ -16,6 +18,31 @@ function showError(error) {
 const checkpoints = (model) => model.runs.flatMap((run) => run.metrics ?? []);
 const series = (points, label, value) => ({ label, points: points.filter((m) => Number.isFinite(value(m))).map((m) => [m.episodes, value(m)]) });
 
+// A value model's card body: the matches of its checkpoints, and its games' length.
+function valueFigures(model) {
+  const kept = model.checkpoints ?? [];
+  const opponents = [...new Set(kept.flatMap((c) => Object.keys(c.evaluation?.vs ?? {})))];
+  const results = document.createElement("figure");
+  results.className = "curve";
+  results.dataset.curve = "matches";
+  linePlot(results, {
+    label: `${model.name}: score against the fixed opponents`, xLabel: "games trained", yRange: [0, 1],
+    series: opponents.map((name) => ({
+      label: `score vs ${name}`,
+      points: kept.filter((c) => Number.isFinite(c.evaluation?.vs?.[name]?.score)).map((c) => [c.games, c.evaluation.vs[name].score]),
+    })),
+  });
+  const length = document.createElement("figure");
+  length.className = "curve";
+  length.dataset.curve = "length";
+  const metrics = checkpoints(model);
+  linePlot(length, {
+    label: `${model.name}: game length`, xLabel: "games trained",
+    series: [{ label: "mean self-play game length (plies)", points: metrics.filter((m) => m.mean_plies > 0).map((m) => [m.games, m.mean_plies]) }],
+  });
+  return [results, length];
+}
+
 function modelCard(model) {
   const card = document.createElement("article");
   card.className = "model";
@@ -25,9 +52,19 @@ function modelCard(model) {
   const facts = document.createElement("p");
   facts.className = "note";
   const runs = model.runs.length;
+  const value = model.learner === "ntuple";
   facts.textContent = `${model.episodes.toLocaleString("en")} games trained in ${runs} run${runs === 1 ? "" : "s"}; ` +
-    `table: ${model.states.toLocaleString("en")} positions, ${model.entries.toLocaleString("en")} (position, move) values; ` +
+    (value ? `a learned evaluation of ${model.entries.toLocaleString("en")} weights, ${(model.checkpoints ?? []).length} checkpoints kept; `
+      : `table: ${model.states.toLocaleString("en")} positions, ${model.entries.toLocaleString("en")} (position, move) values; `) +
     `last trained ${model.updated_at}.`;
+  card.dataset.learner = value ? "ntuple" : "table";
+  if (value) {
+    const figures = document.createElement("div");
+    figures.className = "curves";
+    figures.append(...valueFigures(model));
+    card.append(title, facts, figures);
+    return card;
+  }
   const points = checkpoints(model);
   const outcome = document.createElement("figure");
   outcome.className = "curve";
