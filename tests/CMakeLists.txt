@@ -17,8 +17,13 @@ if(TARGET tabula_server)
   # Bot tournaments through `tabula tournament run`: bot processes on real sockets.
   tabula_test(tournament_bots_test SOURCES tournament_bots_test.cc
     LIBS tabula_test_process nlohmann_json::nlohmann_json)
-  target_compile_definitions(tournament_bots_test PRIVATE TABULA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  add_dependencies(tournament_bots_test tabula)
+  target_compile_definitions(tournament_bots_test PRIVATE TABULA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    EXAMPLE_BOT="$<TARGET_FILE:example_bot>")
+  add_dependencies(tournament_bots_test tabula example_bot)
+  # tabula tournament create|start|status|standings|export against a running server.
+  tabula_test(tournament_cli_test SOURCES tournament_cli_test.cc
+    LIBS tabula_ws_client tabula_checkers tabula_test_process nlohmann_json::nlohmann_json)
+  add_dependencies(tournament_cli_test tabula)
   tabula_test(gridworld_browser_test SOURCES gridworld_browser_test.cc
     LIBS tabula_server tabula_test_process)
   target_compile_definitions(gridworld_browser_test PRIVATE TABULA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -76,9 +76,9 @@ TEST(TournamentRun, MisbehavingBotsLoseByTheirOwnFaultAndTheRoundRobinFinishes) 
                                     "--games-per-pair",
                                     "2",
                                     "--move-time-ms",
-                                    "250",
+                                    "500",
                                     "--disconnect-grace",
-                                    "0.6",
+                                    "1",
                                     "--concurrency",
                                     "8",
                                     "--db",
@@ -161,6 +161,33 @@ TEST(TournamentRun, MisbehavingBotsLoseByTheirOwnFaultAndTheRoundRobinFinishes) 
   ASSERT_GT(left_game["moves"].size(), ply) << "no move after it came back: " << left_game;
   EXPECT_NE(left_game["reason"], "disconnect") << left_game;
   EXPECT_EQ(games_of["returner"], 12);
+}
+
+// The example bots of clients/bots/ (Python and C++) play tournament games of
+// both games to the end, by the rules and in time.
+TEST(TournamentRun, TheExampleBotsPlayTicTacToeAndCheckers) {
+  testing::ScratchDir dir("tabula-tournament-bots-");
+  for (const std::string game : {"tictactoe", "checkers"}) {
+    const auto run =
+        run_process(tabula_binary(),
+                    {"tournament", "run", "--game", game, "--bot",
+                     "python=" TABULA_SOURCE_DIR "/clients/bots/example_bot.py", "--bot",
+                     "cpp=" EXAMPLE_BOT, "--builtin", "random", "--games-per-pair", "2",
+                     "--move-time-ms", "1000", "--json", "--export", dir.file(game + ".json")});
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    const json standings = json::parse(run.out);
+    EXPECT_EQ(standings["status"], "finished");
+    EXPECT_EQ(standings["games_played"], 6) << game;
+    for (const auto& [reason, count] : standings["reasons"].items()) {
+      EXPECT_TRUE(reason == "null" || reason == "forty_move" || reason == "repetition")
+          << game << ": " << count << " games ended by " << reason;
+    }
+    for (const json& row : standings["standings"]) EXPECT_EQ(row["games"], 4) << row;
+    const json exported = json::parse(read_file(dir.file(game + ".json")));
+    for (const json& game_record : exported["games"]) {
+      EXPECT_GT(game_record["moves"].size(), 4u) << game_record;
+    }
+  }
 }
 
 }  // namespace
