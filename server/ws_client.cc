@@ -86,6 +86,8 @@ WsClient::WsClient(const std::string& host, unsigned short port, const std::stri
   if (ec) throw std::runtime_error("cannot resolve " + host + ": " + ec.message());
   ec = impl_->run([&](auto handler) { impl_->ws.next_layer().async_connect(endpoints, handler); });
   if (ec) throw std::runtime_error("connect to " + where + ": " + ec.message());
+  // A bot's move is one small frame: send it at once (no Nagle delay).
+  impl_->ws.next_layer().socket().set_option(tcp::no_delay(true), ec);
   websocket::response_type response;
   ec = impl_->run([&](auto handler) { impl_->ws.async_handshake(response, where, path, handler); });
   if (ec) {

@@ -26,6 +26,7 @@ using Clock = std::chrono::steady_clock;
 struct GameKit {
   std::unique_ptr<DynGame> rules;
   std::unique_ptr<Agent> agent;
+  std::string note;  // why it plays random moves instead, said at its first game
 };
 
 // One game in progress. The position is replayed from the moves of each state
@@ -58,6 +59,18 @@ class BotPlayer {
     }
   }
 
+  // Makes the rules and agent of every two-player game before the bot says
+  // hello: a search's table or a model loaded during a first move would eat
+  // into that move's time. (Not minimax: it solves the game first, which only
+  // small games allow.)
+  void prepare() {
+    if (options_.kind != "alphabeta" && options_.kind != "model") return;
+    for (const GameInfo& info : registered_games()) {
+      const GameKit* kit = kit_for(info.name);
+      if (kit && kit->rules->num_players() != 2) kits_.erase(info.name);
+    }
+  }
+
   int games_finished() const { return finished_; }
   void set_name(std::string name) { name_ = std::move(name); }
 
@@ -69,6 +82,10 @@ class BotPlayer {
       const std::string id = frame.value("game_id", "");
       GameKit* kit = kit_for(frame.value("game", ""));
       if (!kit) return;
+      if (!kit->note.empty()) {
+        std::cerr << name_ << ": " << kit->note << "\n";
+        kit->note.clear();
+      }
       Board& board = boards_[id];
       board = Board{};
       board.you = frame.value("you", 0);
@@ -183,8 +200,7 @@ class BotPlayer {
       agent = make_agent(*kit.rules, spec, agent_options);
     }
     if (!agent) {
-      std::cerr << name_ << ": " << spec << " cannot play " << game << " (" << agent.error()
-                << "); playing random moves\n";
+      kit.note = spec + " cannot play " + game + " (" + agent.error() + "); playing random moves";
       agent = make_agent(*kit.rules, "random", agent_options);
     }
     kit.agent = std::move(agent).value();
@@ -205,6 +221,7 @@ void run_bot(const BotRunOptions& options) {
   const WsUrl url = parse_ws_url(options.url);
   if (options.token.empty()) throw UsageError("bot run: --token (or TABULA_TOKEN) is required");
   BotPlayer player(options);
+  player.prepare();
   bool connected_once = false;
   auto last_contact = Clock::now();
   std::string last_error;
