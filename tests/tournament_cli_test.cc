@@ -137,6 +137,10 @@ TEST(TournamentCommands, CreateStartFollowAndExportATournamentOnARunningServer) 
               record["reason"].is_null() ? "normal" : record["reason"].get<std::string>());
     EXPECT_EQ(*game.tag("Black"), record["players"][0]);
     EXPECT_EQ(*game.tag("Event"), "ck");
+    // Dated by the tournament's start: YYYY.MM.DD.
+    ASSERT_NE(game.tag("Date"), nullptr);
+    EXPECT_EQ(game.tag("Date")->size(), 10u);
+    EXPECT_EQ(game.tag("Date")->find('?'), std::string::npos) << *game.tag("Date");
     ASSERT_NE(game.tag("Opening"), nullptr);
     EXPECT_EQ(*game.tag("Opening"), record["opening"]);
   }

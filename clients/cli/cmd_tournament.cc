@@ -222,7 +222,10 @@ void add_export(CLI::App& parent) {
   command->add_option("-o,--output", o->output, "File to write (default: standard output)");
   command->callback([o] {
     const json exported = ask(o->connection, {{"type", "export_tournament"}, {"name", o->name}});
-    const std::string text = export_tournament_text(exported, o->format);
+    const json t = ask(o->connection, {{"type", "tournament"}, {"name", o->name}});
+    const std::string started =
+        t["started_at"].is_string() ? t["started_at"].get<std::string>() : "";
+    const std::string text = export_tournament_text(exported, o->format, started);
     if (o->output.empty()) {
       std::cout << text;
       return;

@@ -17,13 +17,14 @@ std::string text_or(const json& value, const std::string& fallback) {
 }
 
 // "2026-12-16T18:00:00Z" -> "2026.12.16" (PDN's date), "????.??.??" if unknown.
-std::string pdn_date(const json& time) {
-  const std::string text = text_or(time, "");
+std::string pdn_date(const json& time, const std::string& fallback) {
+  const std::string text = text_or(time, fallback);
   if (text.size() < 10) return "????.??.??";
   return text.substr(0, 4) + "." + text.substr(5, 2) + "." + text.substr(8, 2);
 }
 
-std::string pdn_game(const checkers::Checkers& rules, const std::string& event, const json& game) {
+std::string pdn_game(const checkers::Checkers& rules, const std::string& event, const json& game,
+                     const std::string& started_at) {
   checkers::PdnGame pdn;
   pdn.start_fen = text_or(game.at("start"), "");
   auto state = pdn.start_fen.empty() ? rules.initial_state() : [&] {
@@ -44,7 +45,7 @@ std::string pdn_game(const checkers::Checkers& rules, const std::string& event, 
   pdn.tags = {
       {"Event", event},
       {"Site", "Tabula"},
-      {"Date", pdn_date(game.at("started_at"))},
+      {"Date", pdn_date(game.at("started_at"), started_at)},
       {"Round", std::to_string(game.value("round", 0))},
       {"Black", text_or(players[0], "?")},
       {"White", text_or(players[1], "?")},
@@ -96,7 +97,8 @@ std::string csv(const json& exported) {
 
 }  // namespace
 
-std::string export_tournament_text(const json& exported, const std::string& format) {
+std::string export_tournament_text(const json& exported, const std::string& format,
+                                   const std::string& started_at) {
   if (format == "json") {
     json copy = exported;
     copy.erase("id");
@@ -112,7 +114,7 @@ std::string export_tournament_text(const json& exported, const std::string& form
   std::string out;
   for (const json& game : exported.at("games")) {
     if (!out.empty()) out += "\n";
-    out += pdn_game(rules, exported.value("name", "?"), game);
+    out += pdn_game(rules, exported.value("name", "?"), game, started_at);
   }
   return out;
 }

@@ -15,7 +15,9 @@
 namespace tabula::cli {
 
 // The text for `format` (pdn, csv, json); a UsageError for pdn of another game,
-// a RunError for a game whose moves do not replay.
-std::string export_tournament_text(const nlohmann::json& exported, const std::string& format);
+// a RunError for a game whose moves do not replay. `started_at` (the
+// tournament's, ISO 8601) dates the PDN games whose own start is not recorded.
+std::string export_tournament_text(const nlohmann::json& exported, const std::string& format,
+                                   const std::string& started_at = "");
 
 }  // namespace tabula::cli

@@ -331,7 +331,9 @@ void run(RunOptions o) {
   server.stop();
   if (!o.export_file.empty()) {
     std::ofstream file(o.export_file);
-    if (!(file << export_tournament_text(exported, o.export_format))) {
+    const std::string started =
+        t["started_at"].is_string() ? t["started_at"].get<std::string>() : "";
+    if (!(file << export_tournament_text(exported, o.export_format, started))) {
       throw RunError("tournament run: cannot write " + o.export_file);
     }
   }
