@@ -80,6 +80,10 @@ class DynGame {
   virtual Canonical canonical(const DynState& state) const = 0;
   virtual Move to_canonical(Move move, int transform) const = 0;
   virtual Move from_canonical(Move move, int transform) const = 0;
+  virtual double state_space_size() const = 0;
+  // Whether the game has an exact oracle for some positions (engine/oracle.h:
+  // checkers' endgame databases).
+  virtual bool has_oracle() const = 0;
 
   // --- algorithms, instantiated for the concrete game ---
   // Solves every position reachable from the start (small games only; an error

@@ -149,6 +149,8 @@ class DynGameOf final : public DynGame {
   Move from_canonical(Move move, int transform) const override {
     return game_->from_canonical(move, transform);
   }
+  double state_space_size() const override { return game_->state_space_size(); }
+  bool has_oracle() const override { return HasOracle<G>; }
 
   Result<SolveSummary> solve() const override {
     const auto start = std::chrono::steady_clock::now();

@@ -34,6 +34,11 @@
 //                          maps moves of s into the canonical frame.
 //   to_canonical(m, t) / from_canonical(m, t)
 //                          move mapping through transform t; inverse of each other.
+//   state_space_size()     how many positions are reachable from the start(s): exact,
+//                          or an estimate of the order of magnitude (a double:
+//                          checkers has about 5 x 10^20). Algorithms that visit every
+//                          position (solver.h) refuse at once a game over their limit,
+//                          instead of running for hours into it.
 #pragma once
 
 #include <array>
@@ -123,6 +128,7 @@ concept Game = requires(const G& game, typename G::State& state, const typename 
   { game.canonical(cstate) } -> std::same_as<Canonical>;
   { game.to_canonical(move, player) } -> std::same_as<Move>;
   { game.from_canonical(move, player) } -> std::same_as<Move>;
+  { game.state_space_size() } -> std::convertible_to<double>;
 };
 
 // Optional: a game whose episodes start from a random state (a grid world with a

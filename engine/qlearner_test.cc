@@ -41,6 +41,7 @@ struct Chain : SimpleGame<Chain> {
   static constexpr int kNumPlayers = 1;
   static constexpr int kGoal = 4;
   int num_distinct_moves() const { return 2; }
+  double state_space_size() const { return kGoal + 1; }
   State initial_state() const { return 0; }
   int current_player(const State&) const { return 0; }
   bool is_terminal(const State& s) const { return s == kGoal; }
@@ -65,7 +66,8 @@ struct Nim : SimpleGame<Nim> {
   static constexpr std::string_view kName = "nim";
   static constexpr int kNumPlayers = 2;
   int num_distinct_moves() const { return 2; }
-  State initial_state() const { return 2 * 7; }  // stones * 2 + player to move
+  double state_space_size() const { return 2 * 8; }  // 0..7 stones, either to move
+  State initial_state() const { return 2 * 7; }      // stones * 2 + player to move
   int current_player(const State& s) const { return s % 2; }
   bool is_terminal(const State& s) const { return s / 2 == 0; }
   void legal_moves(const State& s, Moves& out) const {

@@ -14,7 +14,10 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstdio>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <unordered_map>
 #include <vector>
 
@@ -23,19 +26,35 @@
 
 namespace tabula {
 
+// Games with more positions than this are refused rather than exhausting memory
+// (the table holds a string key and a double per position: about 2 GB here).
+inline constexpr std::int64_t kMaxSolverPositions = 20'000'000;
+
+// Why a game of `positions` positions (its state_space_size()) is too large to
+// enumerate, or nullopt if it is not.
+inline std::optional<std::string> too_large_to_enumerate(double positions) {
+  if (positions <= static_cast<double>(kMaxSolverPositions)) return std::nullopt;
+  char size[32];
+  std::snprintf(size, sizeof size, "%.1e", positions);
+  return "about " + std::string(size) +
+         " positions, too many to enumerate (the solver's limit is 20,000,000)";
+}
+
 template <Game G>
 class Solver {
  public:
   using State = typename G::State;
 
-  // Games with more positions than this are refused rather than exhausting memory.
-  static constexpr std::int64_t kMaxPositions = 20'000'000;
+  static constexpr std::int64_t kMaxPositions = kMaxSolverPositions;
 
   explicit Solver(const G& game) : game_(game) {}
 
   // Value of `state` for the player to move, or an error if the game is too
-  // large or has cycles (checkers, grid worlds: use search or value iteration).
+  // large (said at once when its state_space_size() is) or has cycles (grid
+  // worlds: use value iteration).
   Result<double> value(const State& state) {
+    if (auto refusal = too_large_to_enumerate(game_.state_space_size()))
+      return make_error(*refusal);
     failure_.clear();
     const double v = solve(state);
     if (!failure_.empty()) return make_error(failure_);
@@ -62,6 +81,8 @@ class Solver {
 
   // Value to the player to move of playing `move` in `state`.
   Result<double> move_value(const State& state, Move move) {
+    if (auto refusal = too_large_to_enumerate(game_.state_space_size()))
+      return make_error(*refusal);
     failure_.clear();
     const double v = backup(state, move);
     if (!failure_.empty()) return make_error(failure_);

@@ -29,6 +29,7 @@ class Subtraction {
   static constexpr int kNumPlayers = 2;
   explicit Subtraction(int start) : start_(start) {}
   int num_distinct_moves() const { return 3; }
+  double state_space_size() const { return 2.0 * (start_ + 1); }
   State initial_state() const { return {start_, 0}; }
   int current_player(const State& s) const { return s.player; }
   bool is_terminal(const State& s) const { return s.counters == 0; }

@@ -94,6 +94,9 @@ void add_eval_command(CLI::App& app) {
       std::cout << *report;
       return;
     }
+    if (options->optimality || options->vs == "exhaustive" || options->vs == "minimax") {
+      require_enumerable(*game);
+    }
     auto policy = make_agent(*game, "model:" + options->model, options->agent);
     if (!policy) throw RunError(policy.error());
     if (options->optimality) {

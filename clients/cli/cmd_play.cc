@@ -72,6 +72,7 @@ void add_play_command(CLI::App& app) {
       play_remote(*game, options->remote);
       return;
     }
+    if (options->vs == "minimax") require_enumerable(*game);
     auto agent = make_agent(*game, options->vs, options->agent);
     if (!agent) throw UsageError(agent.error());
     if (options->vs == "alphabeta") note_missing_endgame(*game, options->agent.oracle_dir);

@@ -22,6 +22,7 @@ void add_solve_command(CLI::App& app) {
   command->add_flag("--json", options->json, "Print one JSON object");
   command->callback([options] {
     auto game = require_game(options->game, options->params);
+    require_enumerable(*game);
     auto summary = game->solve();
     if (!summary) throw RunError(summary.error());
     if (options->json) {

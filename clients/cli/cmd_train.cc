@@ -133,6 +133,7 @@ void add_train_command(CLI::App& app) {
                                                                   : EpsilonSchedule::kLinear;
     if (auto problem = check_train_options(train)) throw UsageError(*problem);
     auto game = require_game(options->game, options->params);
+    if (train.opponent == "minimax") require_enumerable(*game);
     StopOnSignal stop_on_signal;
     train.stop = &g_stop;
     // Made at the first tick, which says where a resumed model starts.

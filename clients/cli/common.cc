@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/registry.h"
+#include "engine/solver.h"
 #include "engine/store.h"
 
 namespace tabula::cli {
@@ -14,6 +15,15 @@ std::unique_ptr<DynGame> require_game(const std::string& name,
   auto game = make_game(name, *parsed);
   if (!game) throw UsageError(game.error());
   return std::move(game).value();
+}
+
+void require_enumerable(const DynGame& game) {
+  const auto refusal = too_large_to_enumerate(game.state_space_size());
+  if (!refusal) return;
+  throw UsageError(std::string(game.name()) + ": " + *refusal + "; use `tabula perft` to count " +
+                   "its move tree, " +
+                   (game.has_oracle() ? "`tabula endgame build` for exact endgame values, " : "") +
+                   "or `tabula train` to learn a policy");
 }
 
 std::vector<std::string> stored_params(const std::string& db_path, const std::string& model) {

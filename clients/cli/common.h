@@ -26,6 +26,12 @@ struct RunError : std::runtime_error {
 std::unique_ptr<DynGame> require_game(const std::string& name,
                                       const std::vector<std::string>& params = {});
 
+// For what visits every position of a game (`solve`, `eval --optimality` and
+// `--vs exhaustive`, the `minimax` opponent): a UsageError (exit 2) at once when
+// `game` is too large for that (its state_space_size()), in one line that says
+// what to use instead.
+void require_enumerable(const DynGame& game);
+
 // The --param assignments model `model` in `db_path` was trained with
 // (RunError if there is no such model).
 std::vector<std::string> stored_params(const std::string& db_path, const std::string& model);

@@ -93,6 +93,9 @@ class Checkers {
 
   int num_distinct_moves() const { return kNumMoveCodes; }
   State initial_state() const { return {}; }
+  // Board positions (Schaeffer et al., "Checkers Is Solved", Science 2007:
+  // 500,995,484,682,338,672,639); the draw rules' counters only add to them.
+  double state_space_size() const { return 5.0e20; }
   // With endgame starts a uniformly random one, else the initial state (and
   // `rng` is not used).
   State sample_initial_state(Rng& rng) const;

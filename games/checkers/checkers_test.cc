@@ -11,6 +11,8 @@
 #include <set>
 #include <string>
 
+#include "engine/solver.h"
+
 namespace tabula::checkers {
 namespace {
 
@@ -388,6 +390,22 @@ TEST(CheckersInterface, MoveCodesReproduceTheNativeTree) {
       EXPECT_EQ(interface_perft(game, s, depth), game.perft(s, depth, true)) << fen << " " << depth;
     }
   }
+}
+
+// The solver would need every one of checkers' ~5 x 10^20 positions: it says so
+// before starting (state_space_size), whatever the position asked about.
+TEST(Checkers, TheSolverRefusesCheckersBeforeStarting) {
+  const Checkers game;
+  Solver<Checkers> solver(game);
+  const auto value = solver.value(game.initial_state());
+  ASSERT_FALSE(value.ok());
+  EXPECT_EQ(value.error(),
+            "about 5.0e+20 positions, too many to enumerate (the solver's limit is 20,000,000)");
+  EXPECT_EQ(solver.positions(), 0);
+  Checkers::Moves moves;
+  game.legal_moves(game.initial_state(), moves);
+  EXPECT_FALSE(solver.move_value(game.initial_state(), moves[0]).ok());
+  EXPECT_EQ(solver.positions(), 0);
 }
 
 }  // namespace

@@ -4,6 +4,8 @@
 // input line, errors in place), and bad input with clear messages.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <chrono>
 #include <filesystem>
 #include <regex>
 #include <sstream>
@@ -61,6 +63,41 @@ TEST(CheckersCli, BadFenAndBadParameterExitTwoWithTheReason) {
   const auto param = tabula({"perft", "--game", "checkers", "--depth", "1", "--param", "flying=1"});
   EXPECT_EQ(param.exit_code, 2);
   EXPECT_NE(param.err.find("unknown checkers parameter 'flying'"), std::string::npos) << param.err;
+}
+
+// Checkers has about 5 x 10^20 positions: whatever would visit them all is
+// refused at once (the solver used to run on silently, for hours), in one line
+// saying what to use instead, with exit code 2 and no file touched.
+TEST(CheckersCli, SolveAndEveryOtherEnumerationRefuseCheckersAtOnce) {
+  ScratchDir dir("enumerate_cli");
+  const std::string db = dir.file("never.db");
+  const std::vector<std::vector<std::string>> commands = {
+      {"solve", "--game", "checkers"},
+      {"solve", "--game", "checkers", "--json"},
+      {"solve", "--game", "checkers", "--param", "start=endgame:2K1K"},
+      {"eval", "--game", "checkers", "--model", "m", "--db", db, "--optimality"},
+      {"eval", "--game", "checkers", "--model", "m", "--db", db, "--vs", "exhaustive"},
+      {"eval", "--game", "checkers", "--model", "m", "--db", db, "--vs", "minimax"},
+      {"train", "--game", "checkers", "--model", "m", "--db", db, "--opponent", "minimax"},
+      {"play", "--game", "checkers", "--vs", "minimax"}};
+  for (const auto& args : commands) {
+    const std::string command = args[0] + " " + args.back();
+    const auto start = std::chrono::steady_clock::now();
+    const auto r = tabula(args);
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    EXPECT_EQ(r.exit_code, 2) << command << ": " << r.err;
+    EXPECT_LT(seconds, 2.0) << command;  // at once: a start-up, not a search
+    EXPECT_EQ(r.out, "") << command;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << command << ": " << r.err;
+    EXPECT_EQ(r.err.rfind("tabula: checkers: about 5.0e+20 positions, too many to enumerate", 0),
+              0u)
+        << command << ": " << r.err;
+    for (const char* instead : {"`tabula perft`", "`tabula endgame build`", "`tabula train`"}) {
+      EXPECT_NE(r.err.find(instead), std::string::npos) << command << ": " << r.err;
+    }
+  }
+  EXPECT_FALSE(std::filesystem::exists(db));
 }
 
 TEST(CheckersCli, PlayAgainstAlphabetaShowsNumbersAndSurvivesBadMoves) {

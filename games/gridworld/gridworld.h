@@ -82,6 +82,7 @@ class GridWorld {
 
   // --- the Game concept (engine/game.h) ---
   int num_distinct_moves() const { return kNumActions; }
+  double state_space_size() const { return 2.0 * num_cells(); }  // a cell, done or not
   State initial_state() const { return {static_cast<std::int16_t>(initial_), false}; }
   State sample_initial_state(Rng& rng) const;
   int current_player(const State&) const { return 0; }

@@ -54,6 +54,7 @@ class Recording {
   }
 
   int num_distinct_moves() const { return game_.num_distinct_moves(); }
+  double state_space_size() const { return game_.state_space_size(); }
   State initial_state() const { return game_.initial_state(); }
   State sample_initial_state(Rng& rng) const { return game_.sample_initial_state(rng); }
   int current_player(const State& s) const { return game_.current_player(s); }

@@ -111,6 +111,7 @@ class TicTacToe {
 
   int num_distinct_moves() const { return kNumCells; }
   State initial_state() const { return {}; }
+  double state_space_size() const { return 5478; }  // reachable positions (REFERENCES.md)
 
   int current_player(const State& s) const {
     return std::popcount(s.x) > std::popcount(s.o) ? 1 : 0;
