@@ -3,7 +3,10 @@
 // Self-play: tic-tac-toe episodes per second (items_per_second) with the default
 // hyper-parameters, through the same TrainerOf<G> rounds `tabula train` runs, on
 // one thread and merged over two. Store: saving a 1,000,000-entry table to a
-// fresh SQLite file and loading it back; a lazy per-state query for comparison.
+// fresh SQLite file and loading it back; a lazy per-state query for comparison;
+// one training checkpoint of that table once saved, with 100%, 10% or 1% of its
+// states changed since the previous checkpoint (Store::save_checkpoint writes
+// those rows only).
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
@@ -79,15 +82,46 @@ void BM_StoreSave1M(benchmark::State& state) {
 }
 BENCHMARK(BM_StoreSave1M)->Unit(benchmark::kMillisecond)->Iterations(3);
 
+// A fresh file holding `table` as model 1, saved whole; `checkpoint` says so.
+std::unique_ptr<tabula::Store> saved_store(tabula::QTable& table, tabula::Checkpoint& checkpoint) {
+  auto store = fresh_store(kDbPath, checkpoint.model_id);
+  table.mark_all_dirty();
+  (void)store->save_checkpoint(checkpoint, table);
+  return store;
+}
+
+void BM_Checkpoint1M(benchmark::State& state) {
+  tabula::QTable table = million_entries();
+  tabula::Checkpoint checkpoint;
+  auto store = saved_store(table, checkpoint);
+  // Every stride-th state learned something since the last checkpoint.
+  const int stride = static_cast<int>(100 / state.range(0));
+  std::int64_t written = 0;
+  int offset = 0;  // other states each time
+  for (auto _ : state) {
+    state.PauseTiming();
+    for (int r = offset++ % stride; r < table.num_rows(); r += stride) {
+      table.row(r)[0].q += 0.125;
+      ++table.row(r)[0].visits;
+      table.mark_dirty(r);
+      written += static_cast<std::int64_t>(table.row(r).size());
+    }
+    ++checkpoint.episodes;
+    state.ResumeTiming();
+    auto saved = store->save_checkpoint(checkpoint, table);
+    if (!saved) state.SkipWithError(saved.error().c_str());
+  }
+  state.SetItemsProcessed(written);  // entries written per second
+  state.counters["entries_written"] =
+      static_cast<double>(written) / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_Checkpoint1M)->Arg(100)->Arg(10)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(5);
+
 void BM_StoreLoad1M(benchmark::State& state) {
   {
     tabula::QTable table = million_entries();
-    std::int64_t id = 0;
-    auto store = fresh_store(kDbPath, id);
-    table.mark_all_dirty();
     tabula::Checkpoint checkpoint;
-    checkpoint.model_id = id;
-    (void)store->save_checkpoint(checkpoint, table);
+    saved_store(table, checkpoint);
   }
   auto store = tabula::Store::open(kDbPath, tabula::sql::Database::Access::kRead);
   tabula::QTable loaded;

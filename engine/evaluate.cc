@@ -34,7 +34,7 @@ void exhaust(const DynGame& game, Agent& policy, const DynState& state, int seat
 }  // namespace
 
 MatchResult play_match(const DynGame& game, Agent& policy, Agent& opponent, std::int64_t games,
-                       std::uint64_t seed, int max_plies) {
+                       std::uint64_t seed, const MatchProgressFn& progress, int max_plies) {
   MatchResult result;
   result.vs = opponent.name();
   Rng rng(seed);
@@ -53,6 +53,7 @@ MatchResult play_match(const DynGame& game, Agent& policy, Agent& opponent, std:
       }
       if (seats == 2) outcome = game.is_terminal(*state) ? game.result(*state, seat) : 0.0;
       record(record_of_seat, outcome);
+      if (progress) progress(result);
     }
   }
   return result;

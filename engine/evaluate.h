@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 
 #include "engine/agent.h"
@@ -25,11 +26,15 @@ struct MatchResult {
   SeatRecord second;  // the policy moving second (two-player games)
 };
 
+// Called after every game of a match with the results so far (a progress display).
+using MatchProgressFn = std::function<void(const MatchResult& so_far)>;
+
 // `games` games per seat of `policy` against `opponent`, each game's random
 // choices from one stream seeded by `seed`. Games longer than `max_plies` count
 // as draws.
 MatchResult play_match(const DynGame& game, Agent& policy, Agent& opponent, std::int64_t games,
-                       std::uint64_t seed, int max_plies = 10'000);
+                       std::uint64_t seed, const MatchProgressFn& progress = {},
+                       int max_plies = 10'000);
 
 // The policy in each seat against every legal reply sequence of the opponent:
 // every leaf of that tree counted by its result (two-player games with a finite

@@ -1,7 +1,7 @@
-// The progress display as a user meets it: the real `tabula train` with its
-// standard error on a pseudo-terminal (forkpty) redraws one line in place and
-// ends with one final line; into a pipe it writes plain lines; under --json
-// nothing but the final JSON object.
+// The progress display as a user meets it: the real `tabula train` and `tabula
+// eval` with their standard error on a pseudo-terminal (forkpty) redraw one line
+// in place and end with one final line; into a pipe they write plain lines;
+// under --json nothing but the final JSON object.
 #include <pty.h>
 #include <sys/wait.h>
 #include <termios.h>
@@ -76,24 +76,32 @@ std::vector<std::string> train_args(const std::string& db, const char* episodes)
           db,      "--episodes", episodes,    "--seed",  "1"};
 }
 
+// The lines drawn on a terminal screen `s` that shows one line: each starts with
+// \r, and only the last ends with a line end. Empty (and a test failure) if the
+// screen is not like that.
+std::vector<std::string> draws_of_one_line(const std::string& s) {
+  EXPECT_EQ(std::count(s.begin(), s.end(), '\n'), 1) << s;
+  EXPECT_FALSE(s.empty());
+  if (s.empty() || s.back() != '\n' || s.front() != '\r') {
+    ADD_FAILURE() << "not one line redrawn in place: " << s;
+    return {};
+  }
+  std::vector<std::string> draws;
+  for (std::size_t at = 0; at != std::string::npos;) {
+    const std::size_t next = s.find('\r', at + 1);
+    draws.push_back(s.substr(at + 1, (next == std::string::npos ? s.size() - 1 : next) - at - 1));
+    at = next;
+  }
+  return draws;
+}
+
 TEST(ProgressCli, OnATerminalTrainRedrawsOneLineAndEndsWithTheFinalLine) {
   testing::ScratchDir dir("tabula_progress_");
   // Long enough for several redraws (0.1 s apart) even on a fast machine.
   const PtyResult r = run_on_pty(train_args(dir.file("t.db"), "1500000"));
   ASSERT_EQ(r.exit_code, 0) << r.screen;
-  const std::string& s = r.screen;
-  // One line on screen: redrawn with \r, one line end, at the very end.
-  EXPECT_EQ(std::count(s.begin(), s.end(), '\n'), 1) << s;
-  ASSERT_FALSE(s.empty());
-  EXPECT_EQ(s.back(), '\n');
-  EXPECT_GE(std::count(s.begin(), s.end(), '\r'), 3) << s;  // two draws at least, then the end
-  std::vector<std::string> draws;
-  for (std::size_t at = s.find('\r'); at != std::string::npos;) {
-    const std::size_t next = s.find('\r', at + 1);
-    draws.push_back(s.substr(at + 1, (next == std::string::npos ? s.size() - 1 : next) - at - 1));
-    at = next;
-  }
-  ASSERT_GE(draws.size(), 3u);
+  const std::vector<std::string> draws = draws_of_one_line(r.screen);
+  ASSERT_GE(draws.size(), 3u) << r.screen;  // two draws at least, then the end
   for (std::size_t i = 0; i + 1 < draws.size(); ++i) {
     const std::string& draw = draws[i];
     EXPECT_LT(draw.size(), std::size_t{kColumns}) << draw;  // never wraps
@@ -105,6 +113,29 @@ TEST(ProgressCli, OnATerminalTrainRedrawsOneLineAndEndsWithTheFinalLine) {
   const std::string last = draws.back();
   EXPECT_EQ(last.rfind("train: 1,500,000/1,500,000 episodes in ", 0), 0u) << last;
   EXPECT_NE(last.find("; epsilon 0.10, 627 states"), std::string::npos) << last;
+}
+
+TEST(ProgressCli, OnATerminalEvalRedrawsOneLineWithTheResultsSoFar) {
+  testing::ScratchDir dir("tabula_progress_");
+  const std::string db = dir.file("e.db");
+  ASSERT_EQ(run_process(tabula_binary(), train_args(db, "50000")).exit_code, 0);
+  // A match long enough for several redraws: the model against random play.
+  const PtyResult r = run_on_pty({"eval", "--game", "tictactoe", "--model", "m", "--db", db, "--vs",
+                                  "random", "--games", "400000"});
+  ASSERT_EQ(r.exit_code, 0) << r.screen;
+  const std::vector<std::string> draws = draws_of_one_line(r.screen);
+  ASSERT_GE(draws.size(), 3u) << r.screen;
+  for (std::size_t i = 0; i + 1 < draws.size(); ++i) {
+    const std::string& draw = draws[i];
+    EXPECT_LT(draw.size(), std::size_t{kColumns}) << draw;
+    EXPECT_EQ(draw.rfind("eval: [", 0), 0u) << draw;
+    EXPECT_NE(draw.find("/800,000  "), std::string::npos) << draw;  // both seats
+    EXPECT_NE(draw.find(" games/s"), std::string::npos) << draw;
+    EXPECT_NE(draw.find("loss 0.0%"), std::string::npos) << draw;  // the model never loses
+  }
+  const std::string last = draws.back();
+  EXPECT_EQ(last.rfind("eval: 800,000/800,000 games in ", 0), 0u) << last;
+  EXPECT_NE(last.find("; win "), std::string::npos) << last;
 }
 
 TEST(ProgressCli, IntoAPipeTrainWritesPlainLinesOnStderr) {
@@ -126,6 +157,13 @@ TEST(ProgressCli, UnderJsonOnlyTheFinalObjectIsWritten) {
   EXPECT_EQ(r.err, "");
   EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
   EXPECT_EQ(nlohmann::json::parse(r.out)["episodes"], 20000);
+  const auto eval =
+      run_process(tabula_binary(), {"eval", "--game", "tictactoe", "--model", "m", "--db",
+                                    dir.file("t.db"), "--games", "1000", "--json"});
+  ASSERT_EQ(eval.exit_code, 0) << eval.err;
+  EXPECT_EQ(eval.err, "");
+  EXPECT_EQ(std::count(eval.out.begin(), eval.out.end(), '\n'), 1) << eval.out;
+  EXPECT_EQ(nlohmann::json::parse(eval.out)["vs"], "random");
 }
 
 }  // namespace

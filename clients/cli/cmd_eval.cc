@@ -10,6 +10,7 @@
 
 #include "clients/cli/commands.h"
 #include "clients/cli/common.h"
+#include "clients/cli/progress.h"
 #include "engine/agent.h"
 #include "engine/evaluate.h"
 #include "games/checkers/endgame_eval.h"
@@ -33,6 +34,19 @@ void print_seat(const char* label, const SeatRecord& seat) {
   std::cout << "  " << label << ": win " << seat.win << " (" << percent(seat.win) << "), draw "
             << seat.draw << " (" << percent(seat.draw) << "), loss " << seat.loss << " ("
             << percent(seat.loss) << ")\n";
+}
+
+// The progress line's free text: the policy's results so far, both seats.
+std::string match_detail(const MatchResult& so_far) {
+  const SeatRecord& a = so_far.first;
+  const SeatRecord& b = so_far.second;
+  const double games = static_cast<double>(a.total() + b.total());
+  if (games == 0) return "";
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(1) << "win " << 100.0 * double(a.win + b.win) / games
+      << "%, draw " << 100.0 * double(a.draw + b.draw) / games << "%, loss "
+      << 100.0 * double(a.loss + b.loss) / games << "%";
+  return out.str();
 }
 
 }  // namespace
@@ -123,7 +137,17 @@ void add_eval_command(CLI::App& app) {
     } else {
       auto opponent = make_agent(*game, options->vs, options->agent);
       if (!opponent) throw UsageError(opponent.error());
-      result = play_match(*game, **policy, **opponent, options->games, options->seed);
+      Progress progress({.unit = "games",
+                         .total = options->games * (game->num_players() == 2 ? 2 : 1),
+                         .label = "eval",
+                         .quiet = options->json});
+      result = play_match(*game, **policy, **opponent, options->games, options->seed,
+                          [&](const MatchResult& so_far) {
+                            progress.update(so_far.first.total() + so_far.second.total(),
+                                            [&] { return match_detail(so_far); });
+                          });
+      progress.set_detail(match_detail(result));
+      progress.finish();
       result.vs = options->vs;
     }
     if (options->json) {
