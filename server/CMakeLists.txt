@@ -46,6 +46,10 @@ target_compile_definitions(tabula_server PUBLIC BOOST_ASIO_NO_DEPRECATED)
 tabula_test(server_core_test SOURCES protocol_test.cc static_files_test.cc game_store_test.cc
   rate_limit_test.cc log_test.cc models_api_test.cc move_clock_test.cc LIBS tabula_server_core)
 
+# The AI with the committed learned checkers model (issue 14).
+tabula_test(ai_test SOURCES ai_test.cc LIBS tabula_server_core)
+target_compile_definitions(ai_test PRIVATE TABULA_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+
 # End-to-end: the real server on loopback, driven by a Beast client.
 add_library(tabula_ws_client STATIC ws_client.cc)
 target_link_libraries(tabula_ws_client PUBLIC tabula_server)

@@ -1,0 +1,80 @@
+// The server's AI with a learned checkers evaluation (issue 14): the committed
+// default model, installed as `tabula serve` does, answers `analyze` with every
+// legal move's searched value ("source":"learned"), plays by search off the
+// I/O threads, and a checkpoint (NAME@GAMES) is an AI too.
+#include "server/ai.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <set>
+#include <string>
+
+#include "engine/registry.h"
+#include "engine/value_training.h"
+#include "tests/scratch_dir.h"
+
+namespace tabula::server {
+namespace {
+
+class LearnedAiTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto made = make_game("checkers");
+    ASSERT_TRUE(made.ok()) << made.error();
+    game_ = std::move(made).value();
+    auto installed =
+        install_value_model(*game_, db(), "checkers", TABULA_DATA_DIR "/checkers-ntuple.weights",
+                            R"({"learner":"ntuple"})", 200000, 0);
+    ASSERT_TRUE(installed.ok()) << installed.error();
+  }
+  std::string db() const { return dir_.file("ai.db"); }
+  AiOptions options() const { return {db(), 0.05, ""}; }
+
+  tabula::testing::ScratchDir dir_{"learned_ai_test_"};
+  std::unique_ptr<DynGame> game_;
+};
+
+TEST_F(LearnedAiTest, AnalyzeGivesEveryLegalMoveALearnedValue) {
+  auto ai = Ai::create(*game_, "", options());  // the default model's name: "checkers"
+  ASSERT_TRUE(ai.ok()) << ai.error();
+  EXPECT_EQ((*ai)->model_name(), "checkers");
+  const auto start = game_->initial_state();
+  auto analysis = (*ai)->analyze(*start);
+  ASSERT_TRUE(analysis.ok()) << analysis.error();
+  EXPECT_EQ(analysis->source, "learned");
+  EXPECT_EQ(analysis->model, "checkers");
+  std::set<std::string> legal;
+  for (Move m : game_->legal_moves(*start)) legal.insert(game_->move_to_text(*start, m));
+  std::set<std::string> analysed;
+  double best = -2;
+  for (const auto& move : analysis->moves) {
+    analysed.insert(move.move);
+    EXPECT_GT(move.q, -1.0);
+    EXPECT_LT(move.q, 1.0);  // no forced result from the start
+    best = std::max(best, move.q);
+  }
+  EXPECT_EQ(analysed, legal);
+  // The best move is the one the AI plays (its deeper search within the move
+  // time), so it is legal but need not have the highest 4-ply value.
+  EXPECT_TRUE(legal.count(analysis->best)) << analysis->best;
+  EXPECT_GT(best, -1.0);
+  // Playing is a search within the move time, so the lobby runs it off the I/O threads.
+  EXPECT_TRUE((*ai)->searches(*start));
+  Rng rng(1);
+  const AiChoice choice = (*ai)->choose(*start, rng);
+  EXPECT_EQ(choice.info.source, "learned");
+  EXPECT_TRUE(legal.count(game_->move_to_text(*start, choice.move)));
+}
+
+TEST_F(LearnedAiTest, ACheckpointIsAnAiAndAMissingOneIsAnError) {
+  auto ai = Ai::create(*game_, "checkers@200000", options());
+  ASSERT_TRUE(ai.ok()) << ai.error();
+  EXPECT_EQ((*ai)->model_name(), "checkers@200000");
+  auto missing = Ai::create(*game_, "checkers@5", options());
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().find("no checkpoint at 5 games"), std::string::npos) << missing.error();
+}
+
+}  // namespace
+}  // namespace tabula::server
