@@ -1,8 +1,10 @@
 // A fresh, empty directory for one test (named after the running GoogleTest
-// test, so tests of one binary never share it), removed when the test ends.
+// test and the process, so neither tests of one binary nor two runs of the
+// same test at once, from two checkouts, share it), removed when the test ends.
 #pragma once
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <string>
@@ -14,7 +16,8 @@ class ScratchDir {
  public:
   explicit ScratchDir(const std::string& prefix)
       : path_(std::filesystem::temp_directory_path() /
-              (prefix + ::testing::UnitTest::GetInstance()->current_test_info()->name())) {
+              (prefix + ::testing::UnitTest::GetInstance()->current_test_info()->name() + "-" +
+               std::to_string(::getpid()))) {
     std::filesystem::remove_all(path_);
     std::filesystem::create_directories(path_);
   }
