@@ -7,12 +7,19 @@
 // one that sends taken cells only by illegal_move, one that leaves only by
 // disconnect, and one that leaves and comes back within the grace period is
 // not forfeited.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <chrono>
 #include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
+#include <thread>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -187,6 +194,67 @@ TEST(TournamentRun, TheExampleBotsPlayTicTacToeAndCheckers) {
     for (const json& game_record : exported["games"]) {
       EXPECT_GT(game_record["moves"].size(), 4u) << game_record;
     }
+  }
+}
+
+// Ctrl-C on `tournament run` stops every bot process and the run's server, and
+// says where the tournament is kept: no bot is left running.
+TEST(TournamentRun, CtrlCStopsEveryBotProcess) {
+  testing::ScratchDir dir("tabula-tournament-bots-");
+  const std::string db = dir.file("t.db");
+  std::vector<std::string> args = {tabula_binary(), "tournament", "run", "--game",
+                                   "tictactoe",     "--db",       db,    "--move-time-ms",
+                                   "30000"};
+  for (const std::string name : {"a", "b"}) {
+    // sh -c runs the command: $$ is the shell, which exec turns into the bot.
+    args.insert(args.end(), {"--bot", name + "=echo $$ > " + dir.file(name + ".pid") + "; exec " +
+                                          kMisbehaving + " silent"});
+  }
+  const std::string err = dir.file("err.txt");
+  const pid_t run = fork();
+  ASSERT_GE(run, 0);
+  if (run == 0) {
+    const int out = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(out, STDERR_FILENO);
+    dup2(out, STDOUT_FILENO);
+    std::vector<char*> argv;
+    for (auto& arg : args) argv.push_back(arg.data());
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  // Both bots have started and the tournament is under way (the silent bots
+  // never end a game: 30 s a move).
+  std::vector<pid_t> bots;
+  for (int i = 0; i < 200 && bots.size() < 2; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    bots.clear();
+    for (const std::string name : {"a", "b"}) {
+      const std::string text = read_file(dir.file(name + ".pid"));
+      if (!text.empty()) bots.push_back(std::stoi(text));
+    }
+  }
+  ASSERT_EQ(bots.size(), 2u) << read_file(err);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  kill(run, SIGINT);
+  int status = 0;
+  pid_t done = 0;
+  for (int i = 0; i < 200 && done == 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    done = waitpid(run, &status, WNOHANG);
+  }
+  if (done == 0) kill(run, SIGKILL);
+  ASSERT_EQ(done, run) << "tournament run did not stop within 10 s of SIGINT";
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) != 0);
+  EXPECT_NE(read_file(err).find("interrupted"), std::string::npos) << read_file(err);
+  for (const pid_t bot : bots) {
+    bool gone = false;
+    for (int i = 0; i < 60 && !gone; ++i) {
+      gone = kill(bot, 0) != 0;
+      if (!gone) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    EXPECT_TRUE(gone) << "bot process " << bot << " still runs";
+    if (!gone) kill(bot, SIGKILL);
   }
 }
 

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
@@ -176,10 +177,25 @@ void stop_bots(std::vector<Entrant>& entrants) {
   }
 }
 
+// Ctrl-C (SIGINT) or SIGTERM: the run stops its bots and its server before it
+// exits. The bots sit in process groups of their own (so that stopping one
+// stops a shell's children too), so the terminal's SIGINT does not reach them.
+volatile std::sig_atomic_t interrupted = 0;
+void on_interrupt(int) {
+  interrupted = 1;
+}
+void catch_interrupts() {
+  struct sigaction action {};
+  action.sa_handler = on_interrupt;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
+
 // Waits (up to 10 s) until every bot has a connection; says who is missing.
 void wait_for_bots(unsigned short port, std::vector<Entrant>& entrants) {
   const auto deadline = Clock::now() + std::chrono::seconds(10);
-  while (Clock::now() < deadline) {
+  while (Clock::now() < deadline && !interrupted) {
     const auto health = json::parse(server::http_get(port, "/healthz").body);
     // The health request is a connection too.
     if (health.value("connections", 0) >= static_cast<int>(entrants.size()) + 1) return;
@@ -277,6 +293,7 @@ void run(RunOptions o) {
   if (!started) throw RunError(started.error());
   const std::string url = "ws://127.0.0.1:" + std::to_string(started->port) + "/ws";
   const std::string self = self_path();
+  catch_interrupts();
   for (Entrant& e : entrants) e.pid = spawn(e, o, url, self);
   struct Cleanup {
     std::vector<Entrant>& entrants;
@@ -310,7 +327,7 @@ void run(RunOptions o) {
                      .label = "tournament",
                      .quiet = o.json});
   std::string status = "running";
-  while (status == "running") {
+  while (status == "running" && !interrupted) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     const json list = admin.request({{"type", "list_tournaments"}});
     for (const json& t : list.at("tournaments")) {
@@ -320,6 +337,12 @@ void run(RunOptions o) {
     }
   }
   progress.finish();
+  if (interrupted) {
+    stop_bots(entrants);
+    server.stop();
+    throw RunError("tournament run: interrupted; tournament \"" + o.name + "\" is kept in " + o.db +
+                   " as it was (tabula serve --db " + o.db + " goes on with it)");
+  }
   const double seconds = std::chrono::duration<double>(Clock::now() - began).count();
   const double server_cpu = cpu_seconds(RUSAGE_SELF) - cpu_before;
   const json t =
