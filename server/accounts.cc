@@ -135,7 +135,11 @@ Result<bool> remove_bot(sql::Database& db, const std::string& name) {
 }
 
 Result<IssuedToken> add_admin(sql::Database& db) {
-  return insert_account(db, "a" + random_hex(8), "admin", Role::kAdmin);
+  // Built with += rather than "a" + random_hex(8): GCC 12 warns falsely
+  // (-Wrestrict, its bug 105329) on a literal plus a temporary string.
+  std::string id = "a";
+  id += random_hex(8);
+  return insert_account(db, id, "admin", Role::kAdmin);
 }
 
 Result<std::optional<Account>> find_account(sql::Database& db, std::string_view token_hash) {
