@@ -81,7 +81,7 @@ Result<IssuedToken> add_bot(sql::Database& db, const std::string& name) {
   auto existing = find_bot(db, name);
   if (!existing) return make_error(existing.error());
   if (*existing) return make_error("a bot called '" + name + "' exists already in " + db.path());
-  return insert_account(db, "b" + random_hex(8), name, Role::kBot);
+  return insert_account(db, random_id('b'), name, Role::kBot);
 }
 
 Result<IssuedToken> issue_bot_token(sql::Database& db, const std::string& name) {
@@ -135,11 +135,7 @@ Result<bool> remove_bot(sql::Database& db, const std::string& name) {
 }
 
 Result<IssuedToken> add_admin(sql::Database& db) {
-  // Built with += rather than "a" + random_hex(8): GCC 12 warns falsely
-  // (-Wrestrict, its bug 105329) on a literal plus a temporary string.
-  std::string id = "a";
-  id += random_hex(8);
-  return insert_account(db, id, "admin", Role::kAdmin);
+  return insert_account(db, random_id('a'), "admin", Role::kAdmin);
 }
 
 Result<std::optional<Account>> find_account(sql::Database& db, std::string_view token_hash) {

@@ -303,7 +303,7 @@ void Lobby::hello(const std::shared_ptr<Client>& client, const protocol::Hello& 
     for (const auto& [game_id, game] : games_) resumed.push_back(game);  // filtered below
   } else {
     player = std::make_shared<Player>();
-    player->id = "p" + random_hex(8);
+    player->id = random_id('p');
     player->name = hello.name;
     token = new_token();
     player->token_hash = sha256_hex(token);

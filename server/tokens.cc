@@ -40,6 +40,14 @@ std::string random_hex(std::size_t bytes) {
   return to_hex(buffer.data(), buffer.size());
 }
 
+std::string random_id(char prefix) {
+  // Built with += rather than prefix + random_hex(8): GCC 12 warns falsely
+  // (-Wrestrict, its bug 105329) on a literal plus a temporary string.
+  std::string id(1, prefix);
+  id += random_hex(8);
+  return id;
+}
+
 std::string new_token() {
   return random_hex(32);
 }

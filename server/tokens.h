@@ -13,6 +13,9 @@ namespace tabula::server {
 // `bytes` random bytes from getrandom(2), as lower-case hex (2 characters a byte).
 std::string random_hex(std::size_t bytes);
 
+// An id: `prefix` and 8 random bytes in hex ("p" players, "b" bots, "a" admins).
+std::string random_id(char prefix);
+
 // A new resume token: 32 random bytes in hex.
 std::string new_token();
 
