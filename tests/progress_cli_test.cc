@@ -24,7 +24,7 @@ namespace {
 using testing::run_process;
 using testing::tabula_binary;
 
-constexpr int kColumns = 100;
+constexpr int kColumns = 120;  // room for the bar beside a 4,000,000-game match
 
 struct PtyResult {
   int exit_code = -1;
@@ -119,9 +119,10 @@ TEST(ProgressCli, OnATerminalEvalRedrawsOneLineWithTheResultsSoFar) {
   testing::ScratchDir dir("tabula_progress_");
   const std::string db = dir.file("e.db");
   ASSERT_EQ(run_process(tabula_binary(), train_args(db, "50000")).exit_code, 0);
-  // A match long enough for several redraws: the model against random play.
+  // A match long enough for several redraws (0.1 s apart) even on a fast
+  // machine, which plays 4-5 M games/s: the model against random play.
   const PtyResult r = run_on_pty({"eval", "--game", "tictactoe", "--model", "m", "--db", db, "--vs",
-                                  "random", "--games", "400000"});
+                                  "random", "--games", "2000000"});
   ASSERT_EQ(r.exit_code, 0) << r.screen;
   const std::vector<std::string> draws = draws_of_one_line(r.screen);
   ASSERT_GE(draws.size(), 3u) << r.screen;
@@ -129,12 +130,12 @@ TEST(ProgressCli, OnATerminalEvalRedrawsOneLineWithTheResultsSoFar) {
     const std::string& draw = draws[i];
     EXPECT_LT(draw.size(), std::size_t{kColumns}) << draw;
     EXPECT_EQ(draw.rfind("eval: [", 0), 0u) << draw;
-    EXPECT_NE(draw.find("/800,000  "), std::string::npos) << draw;  // both seats
+    EXPECT_NE(draw.find("/4,000,000  "), std::string::npos) << draw;  // both seats
     EXPECT_NE(draw.find(" games/s"), std::string::npos) << draw;
     EXPECT_NE(draw.find("loss 0.0%"), std::string::npos) << draw;  // the model never loses
   }
   const std::string last = draws.back();
-  EXPECT_EQ(last.rfind("eval: 800,000/800,000 games in ", 0), 0u) << last;
+  EXPECT_EQ(last.rfind("eval: 4,000,000/4,000,000 games in ", 0), 0u) << last;
   EXPECT_NE(last.find("; win "), std::string::npos) << last;
 }
 
