@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cstdio>
+#include <limits>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -11,6 +12,16 @@ namespace {
 
 constexpr int kFormatVersion = 1;
 constexpr std::string_view kCsvMagic = "# tabula_model 1 ";
+// A JSON whole number from 0 to 2^63 - 1: a count read into an int64 without
+// overflow (a double such as 2e98 is refused, not converted).
+bool is_count(const nlohmann::json& value) {
+  if (value.is_number_unsigned()) {
+    return value.get<std::uint64_t>() <=
+           static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
+  }
+  return value.is_number_integer() && value.get<std::int64_t>() >= 0;
+}
+
 constexpr std::string_view kCsvHeader = "state,hash,move,q,visits";
 
 std::string to_hex(std::string_view bytes) {
@@ -65,7 +76,14 @@ Result<ModelInfo> model_from_json(const nlohmann::json& j, const std::string& so
   m.game = j["game"];
   m.game_params = j["game_params"].dump();
   m.hyperparams = j.value("hyperparams", nlohmann::json::object()).dump();
-  m.episodes = j.value("episodes", std::int64_t{0});
+  const auto episodes = j.find("episodes");
+  if (episodes != j.end() && !episodes->is_null()) {
+    if (!is_count(*episodes)) {
+      return make_error(source + ": the model header's episodes must be a whole number from 0 " +
+                        "to 2^63 - 1");
+    }
+    m.episodes = episodes->get<std::int64_t>();
+  }
   return m;
 }
 
@@ -114,7 +132,8 @@ Result<ImportedModel> import_json(std::string_view text, const std::string& sour
     if (!e.is_object() || !e.contains("state") || !e["state"].is_string() || !e.contains("hash") ||
         !e["hash"].is_string() || !e.contains("move") || !e["move"].is_number_integer() ||
         !e.contains("q") || !e["q"].is_number() || !e.contains("visits") ||
-        !e["visits"].is_number_integer()) {
+        !is_count(e["visits"]) || !is_count(e["move"]) ||
+        e["move"].get<std::int64_t>() > std::numeric_limits<Move>::max()) {
       return make_error(where + "needs state, hash (hex strings), move, q and visits");
     }
     auto state = from_hex(e["state"].get<std::string>());

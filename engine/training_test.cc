@@ -228,6 +228,25 @@ TEST_F(TrainingTest, SaveAndLoadRoundTripTheTableExactly) {
   }
 }
 
+// Found by model_file_fuzz (tests/fuzz/crashes/model_file_fuzz/episodes-2e98):
+// a count that is no int64 was converted, undefined behaviour; now an error.
+TEST(ModelImport, CountsThatAreNoWholeNumberInRangeAreErrors) {
+  const std::string header = "# tabula_model 1 {\"game\":\"tictactoe\",\"game_params\":{},";
+  for (const std::string episodes : {"2e98", "1.5", "-3", "9223372036854775808"}) {
+    auto imported = import_model_text(
+        header + "\"name\":\"x\",\"episodes\":" + episodes + "}\nstate,hash,move,q,visits\n",
+        "bad.csv");
+    ASSERT_FALSE(imported.ok()) << episodes;
+    EXPECT_NE(imported.error().find("episodes must be a whole number"), std::string::npos)
+        << imported.error();
+  }
+  auto fine = import_model_text(
+      header + "\"name\":\"x\",\"episodes\":9223372036854775807}\nstate,hash,move,q,visits\n",
+      "ok.csv");
+  ASSERT_TRUE(fine.ok()) << fine.error();
+  EXPECT_EQ(fine->model.episodes, 9223372036854775807);
+}
+
 TEST_F(TrainingTest, LearnedModelAnswersInTheStatesOwnFrame) {
   TrainOptions o = options("ttt", db());
   o.episodes = 20'000;
