@@ -16,6 +16,7 @@
 #include "server/log.h"
 #include "server/server.h"
 #include "server/test_bot.h"
+#include "server/test_server.h"
 #include "server/ws_client.h"
 #include "tests/scratch_dir.h"
 
@@ -26,21 +27,7 @@ using nlohmann::json;
 using namespace std::chrono_literals;
 
 ServerOptions options_for(const std::string& db) {
-  ServerOptions options;
-  options.port = 0;
-  options.db_path = db;
-  options.threads = 2;
-  options.log = std::getenv("TABULA_TEST_LOG") != nullptr;
-  options.max_messages_per_second = 100000;
-  options.shutdown_grace = 2;
-  return options;
-}
-
-std::unique_ptr<Server> start(const ServerOptions& options) {
-  auto server = std::make_unique<Server>(options);
-  auto started = server->start();
-  if (!started) throw std::runtime_error(started.error());
-  return server;
+  return loopback_options(db);
 }
 
 json hello(WsClient& client, const std::string& name) {
