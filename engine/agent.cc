@@ -37,10 +37,15 @@ class ModelAgent final : public Agent {
  public:
   explicit ModelAgent(std::unique_ptr<LearnedModel> model) : model_(std::move(model)) {}
   std::string name() const override { return model_->name(); }
-  Move choose_move(const DynState& state, Rng&) override { return model_->greedy_move(state); }
+  Move choose_move(const DynState& state, Rng&) override {
+    from_oracle_ = model_->oracle_knows(state);
+    return model_->greedy_move(state);
+  }
+  bool last_move_from_oracle() const override { return from_oracle_; }
 
  private:
   std::unique_ptr<LearnedModel> model_;
+  bool from_oracle_ = false;
 };
 
 }  // namespace

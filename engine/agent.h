@@ -30,13 +30,21 @@ class Agent {
   // under a clock (a tournament bot's time per move changes from move to move);
   // agents that do not search ignore it.
   virtual void set_movetime(double seconds) { (void)seconds; }
+  // True when the last choose_move() was decided by the agent's oracle
+  // (engine/oracle.h, e.g. the checkers endgame database; AgentOptions::
+  // oracle_dir): it knew the exact value of the position, so the move is the
+  // oracle's rather than the agent's own judgement. The server reports it
+  // (docs/protocol.md, "endgame_db"). False before the first move and for
+  // agents without an oracle.
+  virtual bool last_move_from_oracle() const { return false; }
 };
 
 struct AgentOptions {
   std::string db_path;    // where learned models live
   int depth = 0;          // search depth limit (0: the agent's default)
   double movetime = 0.0;  // search time limit in seconds (0: the agent's default)
-  // alphabeta: exact values (engine/oracle.h) from this directory; "": none.
+  // alphabeta and value models: exact values (engine/oracle.h) from this
+  // directory; "": none.
   std::string oracle_dir;
 };
 

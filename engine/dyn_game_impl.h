@@ -74,15 +74,19 @@ class SearchAgentOf final : public Agent {
   }
   std::string name() const override { return "alphabeta"; }
   Move choose_move(const DynState& state, Rng&) override {
-    return search_.search(unbox<G>(state), limits_).best;
+    const SearchResult result = search_.search(unbox<G>(state), limits_);
+    from_oracle_ = result.from_oracle;
+    return result.best;
   }
   void set_movetime(double seconds) override { limits_.seconds = seconds; }
+  bool last_move_from_oracle() const override { return from_oracle_; }
 
  private:
   std::shared_ptr<const G> game_;
   std::shared_ptr<const Oracle<typename G::State>> oracle_;
   AlphaBeta<G> search_;
   SearchLimits limits_;
+  bool from_oracle_ = false;
 };
 
 template <Game G>

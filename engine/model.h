@@ -40,6 +40,15 @@ class LearnedModel {
   virtual bool searches() const { return false; }
   // Where its values come from, as the protocol names it (AiInfo::source).
   virtual std::string source() const { return "q_table"; }
+  // True when the model's oracle (engine/oracle.h, e.g. the endgame database a
+  // value model searches with) knows the exact value of the non-terminal
+  // `state`: greedy_move(state) and move_values(state) then follow the
+  // oracle, not the learned values. Thread-safe like greedy_move (the model
+  // keeps no "last move": one model serves many games at once).
+  virtual bool oracle_knows(const DynState& state) const {
+    (void)state;
+    return false;
+  }
 };
 
 // `game` must outlive the model. `model` is a name, or NAME@GAMES for a kept

@@ -52,6 +52,11 @@ struct SearchResult {
   double score = 0.0;   // value of the root for the player to move
   int depth = 0;        // deepest finished iteration
   std::uint64_t nodes = 0;
+  // The oracle knew the root's exact value (probed once, for the caller: the
+  // search itself asks it below the root only). An oracle closed under moves,
+  // as an endgame database is, then valued every successor, so `best` is the
+  // oracle's move.
+  bool from_oracle = false;
 };
 
 // The leaf evaluation by default: the game's own evaluate().
@@ -88,6 +93,7 @@ class AlphaBeta {
   SearchResult search(const State& root, SearchLimits limits) {
     SearchResult result;
     if (game_.is_terminal(root)) return result;
+    result.from_oracle = oracle_ && oracle_->probe(root).has_value();
     const int max_depth = limits.depth > 0 ? std::min(limits.depth, kMaxDepth) : kMaxDepth;
     has_deadline_ = limits.seconds > 0;
     deadline_ = Clock::now() + std::chrono::duration_cast<Clock::duration>(

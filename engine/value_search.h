@@ -60,6 +60,9 @@ class ValueModelOf final : public LearnedModel {
   bool knows(const DynState&) const override { return true; }
   bool searches() const override { return true; }
   std::string source() const override { return "learned"; }
+  bool oracle_knows(const DynState& state) const override {
+    return oracle_ && oracle_->probe(unbox_(state)).has_value();
+  }
 
   Move greedy_move(const DynState& state) const override {
     auto search = borrow();

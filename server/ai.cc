@@ -12,6 +12,10 @@ bool solvable(std::string_view game) {
   return game == "tictactoe";
 }
 
+// AiInfo::source of a move or analysis the game's oracle decided: the only
+// oracles Tabula has are endgame databases (checkers, engine/oracle.h).
+constexpr const char* kEndgameSource = "endgame_db";
+
 }  // namespace
 
 std::string default_model_name(std::string_view game) {
@@ -82,12 +86,14 @@ bool Ai::searches(const DynState& state) const {
 
 AiChoice Ai::choose(const DynState& state, Rng& rng) {
   if (model_ && model_->knows(state)) {
-    return {model_->greedy_move(state), {model_->source(), model_->name()}};
+    const std::string source = model_->oracle_knows(state) ? kEndgameSource : model_->source();
+    return {model_->greedy_move(state), {source, model_->name()}};
   }
   auto agent = borrow_agent();
   const Move move = agent->choose_move(state, rng);
+  const bool from_oracle = agent->last_move_from_oracle();
   return_agent(std::move(agent));
-  return {move, {"search", fallback_name_}};
+  return {move, {from_oracle ? kEndgameSource : "search", fallback_name_}};
 }
 
 Result<protocol::Analysis> Ai::analyze(const DynState& state) {
@@ -95,7 +101,7 @@ Result<protocol::Analysis> Ai::analyze(const DynState& state) {
   result.game = std::string(game_.name());
   result.position = game_.to_text(state);
   if (model_) {
-    result.source = model_->source();
+    result.source = model_->oracle_knows(state) ? kEndgameSource : model_->source();
     result.model = model_->name();
     const auto values = model_->move_values(state);
     for (const MoveValue& value : values) {

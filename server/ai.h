@@ -3,8 +3,10 @@
 // search with its learned evaluation ("source":"learned"), and where the table has
 // no entry for a position, or there is no model at all, a search baseline
 // ("source":"search"): perfect play (minimax) for tic-tac-toe, alpha-beta with a
-// bounded move time for larger games. One Ai serves every game of its kind, so
-// the model is loaded once and read concurrently (its table is immutable). The
+// bounded move time for larger games. A move or analysis the endgame database
+// decided (the position is in it: engine/oracle.h, AiOptions::endgame_dir) says
+// "source":"endgame_db", whichever of the model or the search probed it. One Ai serves every game
+// of its kind, so the model is loaded once and read concurrently (its table is immutable). The
 // search agents keep caches that are not thread-safe, so each call borrows one
 // from a pool (made on demand, as many as calls at once): a search with a time
 // bound in one game never waits for another game's.

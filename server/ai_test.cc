@@ -1,7 +1,9 @@
 // The server's AI with a learned checkers evaluation (issue 14): the committed
 // default model, installed as `tabula serve` does, answers `analyze` with every
 // legal move's searched value ("source":"learned"), plays by search off the
-// I/O threads, and a checkpoint (NAME@GAMES) is an AI too.
+// I/O threads, and a checkpoint (NAME@GAMES) is an AI too. With an endgame
+// database, the model and the search baseline both say when it decided
+// ("source":"endgame_db").
 #include "server/ai.h"
 
 #include <gtest/gtest.h>
@@ -12,6 +14,7 @@
 
 #include "engine/registry.h"
 #include "engine/value_training.h"
+#include "games/checkers/endgame_test_file.h"
 #include "tests/scratch_dir.h"
 
 namespace tabula::server {
@@ -74,6 +77,36 @@ TEST_F(LearnedAiTest, ACheckpointIsAnAiAndAMissingOneIsAnError) {
   auto missing = Ai::create(*game_, "checkers@5", options());
   ASSERT_FALSE(missing.ok());
   EXPECT_NE(missing.error().find("no checkpoint at 5 games"), std::string::npos) << missing.error();
+}
+
+TEST_F(LearnedAiTest, InTheEndgameDatabaseTheModelAndTheSearchSayTheyAnsweredFromIt) {
+  checkers::testing::write_endgame_dir(dir_.file("endgame"), 3);
+  AiOptions with_db = options();
+  with_db.endgame_dir = dir_.file("endgame");
+  auto ai = Ai::create(*game_, "", with_db);
+  ASSERT_TRUE(ai.ok()) << ai.error();
+  // Black's kings on 1 and 5 against White's king on 14: 3 pieces.
+  auto endgame = game_->parse_state("B:WK14:BK1,K5");
+  ASSERT_TRUE(endgame.ok()) << endgame.error();
+  auto analysis = (*ai)->analyze(**endgame);
+  ASSERT_TRUE(analysis.ok()) << analysis.error();
+  EXPECT_EQ(analysis->source, "endgame_db");
+  EXPECT_EQ(analysis->model, "checkers");
+  EXPECT_EQ(analysis->moves.size(), game_->legal_moves(**endgame).size());
+  for (const auto& move : analysis->moves) {
+    EXPECT_TRUE(move.q == 1.0 || move.q == 0.0 || move.q == -1.0) << move.move << " " << move.q;
+  }
+  Rng rng(1);
+  EXPECT_EQ((*ai)->choose(**endgame, rng).info.source, "endgame_db");
+  EXPECT_EQ((*ai)->choose(*game_->initial_state(), rng).info.source, "learned");
+
+  // No model: the alpha-beta baseline probes the same database.
+  auto search = Ai::create(*game_, "", {"", 0.05, dir_.file("endgame")});
+  ASSERT_TRUE(search.ok()) << search.error();
+  const AiChoice choice = (*search)->choose(**endgame, rng);
+  EXPECT_EQ(choice.info.source, "endgame_db");
+  EXPECT_EQ(choice.info.agent, "alphabeta");
+  EXPECT_EQ((*search)->choose(*game_->initial_state(), rng).info.source, "search");
 }
 
 }  // namespace

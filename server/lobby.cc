@@ -32,6 +32,25 @@ void fail(const std::shared_ptr<Client>& client, ErrorCode code, const std::stri
   reply(client, protocol::error(code, message, id));
 }
 
+// The non-terminal position `text` of `rules` ("" = the game's start), or null
+// after answering bad_position or game_over to `request`.
+std::unique_ptr<DynState> position_to_play(const std::shared_ptr<Client>& client,
+                                           const DynGame& rules, const std::string& text,
+                                           const char* request, const protocol::RequestId& id) {
+  if (text.empty()) return rules.initial_state();
+  auto parsed = rules.parse_state(text);
+  if (!parsed) {
+    fail(client, ErrorCode::kBadPosition, std::string(request) + ": " + parsed.error(), id);
+    return nullptr;
+  }
+  if (rules.is_terminal(**parsed)) {
+    fail(client, ErrorCode::kGameOver,
+         std::string(request) + ": the game is over in " + rules.to_text(**parsed), id);
+    return nullptr;
+  }
+  return std::move(parsed).value();
+}
+
 std::uint64_t unix_milliseconds() {
   return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::milliseconds>(
                                         std::chrono::system_clock::now().time_since_epoch())
@@ -408,6 +427,8 @@ void Lobby::new_game(const std::shared_ptr<Client>& client, const protocol::NewG
          "new_game: unknown game \"" + request.game + "\" (the server hosts: " + known + ")", id);
     return;
   }
+  auto start = position_to_play(client, *game_rules, request.position, "new_game", id);
+  if (!start) return;
   auto game = std::make_shared<Game>();
   const std::uint64_t number = next_game_number();
   game->rng = Rng(rng_seed_ + number);
@@ -426,7 +447,9 @@ void Lobby::new_game(const std::shared_ptr<Client>& client, const protocol::NewG
   }
   game->id = game_id(number);
   game->rules = game_rules;
-  game->state = game_rules->initial_state();
+  // A game from another position keeps it (the state's "start", the PDN's FEN).
+  if (!request.position.empty()) game->start = game_rules->to_text(*start);
+  game->state = std::move(start);
   game->seats[you] = player->id;
   game->players[you] = player;
   std::lock_guard game_lock(game->mutex);  // before the game is visible to others
@@ -448,6 +471,7 @@ void Lobby::new_game(const std::shared_ptr<Client>& client, const protocol::NewG
     stored.game = request.game;
     stored.model = game->model;
     stored.seats = game->seats;
+    stored.start = game->start;
     store_->save_game(stored);
   }
   log_line("game " + game->id + " " + request.game + " started: " + game->seat_name(0) + " vs " +
@@ -591,22 +615,8 @@ void Lobby::analyze(const std::shared_ptr<Client>& client, const protocol::Analy
     fail(client, ErrorCode::kUnknownGame, "analyze: unknown game \"" + request.game + "\"", id);
     return;
   }
-  std::unique_ptr<DynState> state;
-  if (request.position.empty()) {
-    state = game_rules->initial_state();
-  } else {
-    auto parsed = game_rules->parse_state(request.position);
-    if (!parsed) {
-      fail(client, ErrorCode::kBadPosition, "analyze: " + parsed.error(), id);
-      return;
-    }
-    state = std::move(parsed).value();
-  }
-  if (game_rules->is_terminal(*state)) {
-    fail(client, ErrorCode::kGameOver,
-         "analyze: the game is over in " + game_rules->to_text(*state), id);
-    return;
-  }
+  auto state = position_to_play(client, *game_rules, request.position, "analyze", id);
+  if (!state) return;
   auto ai = ai_for(*game_rules, request.model);
   if (!ai) {
     fail(client, ErrorCode::kNotFound, "analyze: " + ai.error(), id);

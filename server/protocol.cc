@@ -205,6 +205,7 @@ RequestBody parse_body(const std::string& type, const json& object) {
     request.opponent = one_of(object, "opponent", "ai", {"ai", "human"});
     request.side = one_of(object, "side", "first", {"first", "second", "random"});
     request.model = optional(object, "model", "");
+    request.position = optional(object, "position", "");
     return request;
   }
   if (type == "move") {

@@ -31,7 +31,7 @@ enum class ErrorCode {
   kRateLimited,    // too many messages per second (a flood closes the connection)
   kGameFull,       // join: the game has no open seat
   kTooManyGames,   // new_game/join: the connection's player has the most games allowed
-  kBadPosition,    // analyze: the position text does not parse
+  kBadPosition,    // analyze/new_game: the position text does not parse
   kAlreadyExists,  // create_tournament: the name is taken
   kWrongStatus,    // start/cancel_tournament: not in a status that allows it
 };
@@ -50,6 +50,7 @@ struct NewGame {
   std::string opponent = "ai";  // ai | human
   std::string side = "first";   // first | second | random
   std::string model;            // "" = the server's default for the game
+  std::string position;         // the start position's text; "" = the game's own
 };
 struct MoveRequest {
   std::string game_id;
@@ -137,7 +138,7 @@ std::variant<Request, ErrorReply> parse_request(std::string_view frame);
 // ---- server -> client ----
 
 struct AiInfo {
-  std::string source;  // q_table | learned | search
+  std::string source;  // q_table | learned | search | endgame_db
   std::string agent;   // the agent or model that chose the move
 };
 
@@ -187,7 +188,7 @@ struct Analysis {
   std::string position;
   std::vector<MoveAnalysis> moves;
   std::string best;
-  std::string source;  // q_table | learned | solver
+  std::string source;  // q_table | learned | solver | endgame_db
   std::string model;
 };
 

@@ -43,6 +43,12 @@ TEST(Protocol, ParsesEveryRequestType) {
   auto defaults = std::get<NewGame>(parse_ok(R"({"type":"new_game","game":"tictactoe"})").body);
   EXPECT_EQ(defaults.opponent, "ai");
   EXPECT_EQ(defaults.side, "first");
+  EXPECT_EQ(defaults.position, "");
+  EXPECT_EQ(
+      std::get<NewGame>(
+          parse_ok(R"({"type":"new_game","game":"checkers","position":"B:WK14:BK1,K5"})").body)
+          .position,
+      "B:WK14:BK1,K5");
   auto move = std::get<MoveRequest>(
       parse_ok(R"({"type":"move","game_id":"g1","move":"4","id":"m-1"})").body);
   EXPECT_EQ(move.game_id, "g1");

@@ -12,6 +12,7 @@
 
 #include "engine/registry.h"
 #include "engine/training.h"
+#include "games/checkers/endgame_test_file.h"
 #include "server/game_store.h"
 #include "server/server.h"
 #include "server/ws_client.h"
@@ -152,6 +153,68 @@ TEST(Server, TheLearnedModelAnswersAndNeverLoses) {
   const json analysis = client.request({{"type", "analyze"}, {"game", "tictactoe"}});
   EXPECT_EQ(analysis["source"], "q_table");
   EXPECT_EQ(analysis["q"].size(), 9u);
+}
+
+TEST(Server, AGameFromAnEndgamePositionIsAnsweredFromTheDatabase) {
+  const tabula::testing::ScratchDir scratch("tabula_server_test_");
+  checkers::testing::write_endgame_dir(scratch.file("endgame"), 3);
+  ServerOptions options = test_options();
+  options.endgame_dir = scratch.file("endgame");
+  options.ai_movetime = 0.05;
+  auto server = start(options);
+  WsClient client(server->port());
+  hello(client, "student");
+  // Black's kings on 1 and 5 (the AI) against White's king on 14 (the
+  // student), Black to move: the database's 3 pieces.
+  const std::string position = "B:WK14:BK1,K5";
+  const json started = client.request(
+      {{"type", "new_game"}, {"game", "checkers"}, {"side", "second"}, {"position", position}});
+  ASSERT_EQ(started["type"], "game_started") << started;
+  EXPECT_EQ(started["state"]["start"], position);
+  json state = started["state"];
+  std::mt19937 rng(7);
+  int ai_moves = 0;
+  while (state["status"] == "ongoing") {
+    if (state["to_move"] == 0) {
+      state = client.receive_type("state");  // the AI's move, after its search
+      ASSERT_TRUE(state.contains("ai")) << state;
+      EXPECT_EQ(state["ai"]["source"], "endgame_db") << state;
+      EXPECT_EQ(state["ai"]["agent"], "alphabeta");
+      ++ai_moves;
+    } else {
+      state = client.request(
+          {{"type", "move"}, {"game_id", state["game_id"]}, {"move", random_move(state, rng)}});
+      ASSERT_EQ(state["type"], "state") << state;
+    }
+    ASSERT_LT(ai_moves, 60) << state;
+  }
+  // Two kings beat one, and the database plays the win out.
+  EXPECT_EQ(state["status"], "win") << state;
+  EXPECT_EQ(state["winner"], 0) << state;
+  EXPECT_EQ(state["start"], position);
+}
+
+TEST(Server, ANewGameFromABadOrFinishedPositionIsRefused) {
+  auto server = start(test_options());
+  WsClient client(server->port());
+  hello(client, "student");
+  const json bad =
+      client.request({{"type", "new_game"}, {"game", "checkers"}, {"position", "B:W99:B1"}});
+  EXPECT_EQ(bad["type"], "error") << bad;
+  EXPECT_EQ(bad["code"], "bad_position") << bad;
+  const json over =
+      client.request({{"type", "new_game"}, {"game", "tictactoe"}, {"position", "XXX/OO./..."}});
+  EXPECT_EQ(over["type"], "error") << over;
+  EXPECT_EQ(over["code"], "game_over") << over;
+  // Tic-tac-toe from a position: O to move, and the AI (X) answers.
+  const json started = client.request({{"type", "new_game"},
+                                       {"game", "tictactoe"},
+                                       {"side", "second"},
+                                       {"position", "X../.../..."}});
+  ASSERT_EQ(started["type"], "game_started") << started;
+  EXPECT_EQ(started["state"]["start"], "X../.../...");
+  EXPECT_EQ(started["state"]["to_move"], 1);
+  EXPECT_TRUE(started["state"]["moves"].empty());
 }
 
 TEST(Server, HumanVersusHumanWithASpectatorWhoSeesEveryState) {

@@ -1,6 +1,7 @@
 // The web client (clients/web/) in Debian's headless Chromium, driven by npm's
 // playwright-core (tests/browser/*.mjs), against the real `tabula serve` on a
-// free loopback port: a whole checkers game against the AI by clicks, two
+// free loopback port: a whole checkers game against the AI by clicks (and an
+// endgame from a position, answered from the endgame database), two
 // players by a shared link with a spectator, a server restart under a game, the
 // training page, and a bot tournament followed live on the tournaments page.
 // The PDN files the page downloads are read back with the C++ PDN reader, which
@@ -76,7 +77,8 @@ class WebClient : public ::testing::Test {
 TEST_F(WebClient, AWholeCheckersGameAgainstTheAiByClicks) {
   const testing::ScratchDir scratch("tabula_web_client_");
   const std::string pdn = scratch.file("game.pdn");
-  const auto out = run_script("checkers_ai.mjs", {binary_, shots_, "pdn=" + pdn});
+  const auto out = run_script(
+      "checkers_ai.mjs", {binary_, shots_, "pdn=" + pdn, "endgame=" + scratch.file("endgame")});
   ASSERT_EQ(out.exit_code, 0) << out.out << out.err;
   EXPECT_NE(out.out.find("checkers vs AI: ok"), std::string::npos) << out.out << out.err;
   // The downloaded PDN is the whole game: legal from the start to an end the

@@ -26,3 +26,7 @@ tabula_test(checkers_endgame_learning_slow_test SOURCES endgame_learning_slow_te
 tabula_test(checkers_value_learning_test SOURCES value_learning_test.cc LIBS tabula_games)
 target_compile_definitions(checkers_value_learning_test PRIVATE
   TABULA_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+# Agents and value models say when the endgame database decided their move.
+tabula_test(checkers_agent_oracle_test SOURCES agent_oracle_test.cc LIBS tabula_games)
+target_compile_definitions(checkers_agent_oracle_test PRIVATE
+  TABULA_DATA_DIR="${PROJECT_SOURCE_DIR}/data")

@@ -10,6 +10,7 @@
 
 #include "games/checkers/checkers.h"
 #include "games/checkers/endgame_db.h"
+#include "games/checkers/endgame_test_file.h"
 #include "games/checkers/notation.h"
 #include "tests/scratch_dir.h"
 
@@ -121,11 +122,7 @@ TEST(CheckersSearch, BeatsTheRandomPlayer) {
 // for the expected values.
 struct OracleFixture {
   OracleFixture() : dir("search_oracle") {
-    EndgameBuildOptions options;
-    options.max_pieces = 3;
-    auto solved = build_endgame(options);
-    EXPECT_TRUE(solved.ok());
-    EXPECT_TRUE(write_endgame_file(dir.file(endgame_file_name(3)), *solved, 3).ok());
+    testing::write_endgame_dir(dir.file(""), 3);
     db = *EndgameDb::open(dir.file(endgame_file_name(3)));
     oracle = *game.open_oracle(dir.file(""));
   }
@@ -201,6 +198,23 @@ TEST(CheckersSearch, AboveTheDatabaseACaptureIntoItIsScoredExactly) {
   ASSERT_EQ(f.game.move_to_text(s, result.best), "23x14");
   EXPECT_DOUBLE_EQ(result.score,
                    score_of(f.db->after_move(s.board, f.game.native_move(s, result.best))));
+}
+
+TEST(CheckersSearch, ItSaysWhetherTheOracleKnewTheRoot) {
+  // 3 pieces: inside the database. 4 pieces: outside, though every move is a
+  // capture into it (the root's value comes from the oracle one ply down, the
+  // move from the search).
+  OracleFixture f;
+  const State inside = *f.game.parse_state("B:WK14:BK1,K5");
+  const State above = *f.game.parse_state("W:W23,K32:B18,K1");
+  Search search(f.game, 12);
+  EXPECT_FALSE(search.search(inside, {2, 0.0}).from_oracle);  // no oracle yet
+  search.set_oracle(f.oracle.get());
+  const SearchResult result = search.search(inside, {2, 0.0});
+  EXPECT_TRUE(result.from_oracle);
+  EXPECT_EQ(f.db->after_move(inside.board, f.game.native_move(inside, result.best)),
+            *f.db->probe(inside.board));
+  EXPECT_FALSE(search.search(above, {2, 0.0}).from_oracle);
 }
 
 }  // namespace

@@ -3,16 +3,24 @@
 // a capture is mandatory elsewhere), multi-jumps square by square or by their
 // landing square, to the end, whose result and reason the page must show. The
 // first moves are typed in PDN. The game's PDN is downloaded to pdn=PATH; then
-// a rematch with the colours swapped, resigned, and "play again".
-// Usage: node checkers_ai.mjs binary=TABULA [shots=DIR] [pdn=PATH] [seed=N]
+// a rematch with the colours swapped, resigned, and "play again". Last, an
+// endgame from a position typed in the lobby: the AI (with the 3-piece endgame
+// database, built here into endgame=DIR) says it answered from the database,
+// and its two kings beat ours.
+// Usage: node checkers_ai.mjs binary=TABULA endgame=DIR [shots=DIR] [pdn=PATH] [seed=N]
+import { spawnSync } from "node:child_process";
 import { args, check, main, newPage, random, screenshots, startServer } from "./harness.mjs";
-import { checkBoard, clickMove, isMultiJump, moveList, waitTurn } from "./checkers-page.mjs";
+import { checkBoard, clickMove, fenPieces, isMultiJump, moveList, waitTurn } from "./checkers-page.mjs";
 
-const { binary, shots, pdn, seed = "7" } = args();
+const { binary, shots, pdn, endgame, seed = "7" } = args();
 const shot = screenshots(shots);
 
 main("checkers vs AI", async (browser) => {
-  const server = await startServer(binary, { extra: ["--ai-movetime", "0.01", "--no-train"] });
+  check(endgame, "usage: node checkers_ai.mjs binary=TABULA endgame=DIR");
+  const build = spawnSync(binary, ["endgame", "build", "--pieces", "3", "--threads", "1", "--out", `${endgame}/checkers-3.edb`],
+    { encoding: "utf8", timeout: 60000 });
+  check(build.status === 0, `tabula endgame build: ${build.stderr}`);
+  const server = await startServer(binary, { extra: ["--ai-movetime", "0.01", "--no-train", "--endgame", endgame] });
   try {
     const rng = random(Number(seed));
     const page = await newPage(browser, "player");
@@ -122,9 +130,47 @@ main("checkers vs AI", async (browser) => {
     check(await page.getAttribute("#game-view", "data-you") === "1", "play again keeps White");
     check(await page.isHidden("#result"), "the new game shows no result");
     check(page.errors.length === 0, page.errors.join("; "));
+    const endgameSummary = await playEndgame(page, server.url, rng);
     return `${plies} plies, ${captures} captures of ours, ${multi} multi-jumps (${stepwise} square by square), ` +
-      `${forced.length} forced-capture notices; "${result}"`;
+      `${forced.length} forced-capture notices; "${result}"; ${endgameSummary}`;
   } finally {
     await server.stop();
   }
 });
+
+// An endgame typed into the lobby: Black's kings on 1 and 5 (the AI) against
+// our king on 14. Every answer of the AI comes from the endgame database, and
+// the page says so in words; two kings beat one.
+async function playEndgame(page, url, rng) {
+  const position = "B:WK14:BK1,K5";
+  await page.goto(url);
+  await page.waitForSelector("#connection[data-state=open]");
+  await page.selectOption("#game", "checkers");
+  await page.selectOption("#side", "second");
+  await page.fill("#position", position);
+  await page.click("#new-game");
+  await page.waitForSelector("#board svg[data-board=checkers]");
+  const context = (await page.textContent("#game-context")).trim();
+  check(context === `From the position ${position}`, `game context: ${context}`);
+  let answers = 0;
+  while (true) {
+    // The AI's answer (it moves first, so it made move 2n+1), or the end.
+    await page.waitForFunction((n) => document.querySelectorAll("#moves li").length >= n || !document.getElementById("result").hidden, 2 * answers + 1);
+    if ((await moveList(page)).length >= 2 * answers + 1) {
+      const line = (await page.textContent("#ai-note")).trim();
+      check(line === "The AI answered from the endgame database (alphabeta).", `AI line in the endgame: ${line}`);
+      answers += 1;
+      if (answers === 1) {
+        check(fenPieces(await page.getAttribute("#board svg", "data-position")).length === 3, "the endgame has 3 pieces");
+        await shot(page, "checkers-endgame");
+      }
+    }
+    if (!(await waitTurn(page))) break;
+    await clickMove(page, rng);
+    check(answers < 60, "the database's win takes more than 60 moves");
+  }
+  const result = (await page.textContent("#result")).trim();
+  check(result.startsWith("You lose."), `the endgame's result: ${result}`);
+  check(page.errors.length === 0, page.errors.join("; "));
+  return `the endgame database answered ${answers} times: "${result}"`;
+}

@@ -269,7 +269,7 @@ $("opponent").addEventListener("change", updateSides);
 $("new-game-form").addEventListener("submit", (event) => {
   event.preventDefault();
   startGame({ game: $("game").value, opponent: $("opponent").value, side: $("side").value,
-    model: $("opponent").value === "ai" ? $("model").value.trim() : "" });
+    model: $("opponent").value === "ai" ? $("model").value.trim() : "", position: $("position").value.trim() });
 });
 
 document.addEventListener("click", (event) => {

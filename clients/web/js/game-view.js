@@ -167,12 +167,14 @@ export class GameView {
     $("share").hidden = !(player && open >= 0 && !over);
     if (!$("share").hidden) $("share-link").value = `${location.origin}/?join=${this.id}`;
 
-    $("game-context").hidden = !state.tournament;
+    $("game-context").hidden = !state.tournament && !state.start;
     if (state.tournament) {
       const link = Object.assign(document.createElement("a"), {
         href: `/tournaments.html?name=${encodeURIComponent(state.tournament)}`, textContent: state.tournament });
       $("game-context").replaceChildren("Tournament ", link, state.round ? `, round ${state.round}` : "",
         state.start ? ` — from the opening ${state.start.split(";")[0]}` : "");
+    } else if (state.start) {
+      $("game-context").replaceChildren(`From the position ${state.start}`);
     }
     this.drawClocks();
     $("ai-note").textContent = aiLine(state.ai);
@@ -280,7 +282,8 @@ export class GameView {
     const opponent = known.opponent ?? (state.players.includes("AI") ? "ai" : "human");
     const seat = swap ? 1 - this.you : this.you;
     const side = !swap && known.side === "random" ? "random" : seat === 0 ? "first" : "second";
-    this.onNewGame({ game: state.game, opponent, side, model: known.model ?? "" });
+    // From the same position when the game began from one.
+    this.onNewGame({ game: state.game, opponent, side, model: known.model ?? "", position: known.position ?? state.start?.split(";")[0] ?? "" });
   }
 
   downloadPdn() {

@@ -161,8 +161,8 @@ export class Connection {
     return welcome;
   }
 
-  newGame(game, { opponent = "ai", side = "first", model } = {}) {
-    return this.request({ type: "new_game", game, opponent, side, ...(model ? { model } : {}) });
+  newGame(game, { opponent = "ai", side = "first", model, position } = {}) {
+    return this.request({ type: "new_game", game, opponent, side, ...(model ? { model } : {}), ...(position ? { position } : {}) });
   }
   move(gameId, move) { return this.request({ type: "move", game_id: gameId, move }); }
   resign(gameId) { return this.request({ type: "resign", game_id: gameId }); }
