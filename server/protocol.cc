@@ -218,11 +218,15 @@ RequestBody parse_body(const std::string& type, const json& object) {
   if (type == "subscribe" || type == "unsubscribe") {
     Subscribe request;
     request.on = type == "subscribe";
-    const auto lobby = object.find("lobby");
-    request.lobby = lobby != object.end() && lobby->is_boolean() && lobby->get<bool>();
-    if (!request.lobby) {
+    const auto flag = [&](const char* name) {
+      const auto field = object.find(name);
+      return field != object.end() && field->is_boolean() && field->get<bool>();
+    };
+    request.lobby = flag("lobby");
+    request.tournaments = !request.lobby && flag("tournaments");
+    if (!request.lobby && !request.tournaments) {
       if (!object.contains("tournament")) {
-        throw FieldError{"say which: \"tournament\":NAME or \"lobby\":true"};
+        throw FieldError{"say which: \"tournament\":NAME, \"tournaments\":true or \"lobby\":true"};
       }
       request.tournament = string_field(object, "tournament", nullptr, 64);
     }

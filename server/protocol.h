@@ -75,9 +75,10 @@ struct Analyze {
 
 // subscribe / unsubscribe: a tournament's updates, or the lobby's game list.
 struct Subscribe {
-  std::string tournament;  // "" with lobby
-  bool lobby = false;
-  bool on = true;  // false: unsubscribe
+  std::string tournament;    // "" with lobby or tournaments
+  bool lobby = false;        // the open and running games (game_list)
+  bool tournaments = false;  // the list of tournaments (tournament_list)
+  bool on = true;            // false: unsubscribe
 };
 
 // A tournament game's clock: a limit per move, and/or a Fischer clock.

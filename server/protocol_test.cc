@@ -244,6 +244,13 @@ TEST(Protocol, TournamentRequestsParseWithTheDocumentedDefaults) {
   EXPECT_EQ(move.ms, 37);
   const auto lobby = std::get<Subscribe>(parse_ok(R"({"type":"subscribe","lobby":true})").body);
   EXPECT_TRUE(lobby.lobby);
+  EXPECT_FALSE(lobby.tournaments);
+  const auto list =
+      std::get<Subscribe>(parse_ok(R"({"type":"unsubscribe","tournaments":true})").body);
+  EXPECT_TRUE(list.tournaments);
+  EXPECT_FALSE(list.lobby);
+  EXPECT_FALSE(list.on);
+  EXPECT_EQ(list.tournament, "");
   const auto off = std::get<Subscribe>(parse_ok(R"({"type":"unsubscribe","tournament":"t"})").body);
   EXPECT_FALSE(off.on);
   EXPECT_EQ(off.tournament, "t");
@@ -284,6 +291,7 @@ TEST(Protocol, BadTournamentRequestsSayWhatIsWrong) {
        "concurrency"},
       {R"({"type":"move","game_id":"g","move":"1","ms":-5})", "ms"},
       {R"({"type":"subscribe"})", "lobby"},
+      {R"({"type":"subscribe","tournaments":false})", "tournaments"},
       {R"({"type":"tournament","name":"t","anchor":{"name":"a"}})", "anchor"},
       {R"({"type":"tournament","name":"t","anchor":{"name":"a","rating":"1500"}})", "anchor"},
       {R"({"type":"tournament","name":"t","anchor":{"name":"a","rating":1e300}})", "anchor"},

@@ -114,6 +114,73 @@ TEST(Tournament, OnlyAdminsRunTournamentsAndBotsMoveOnlyInTheirOwnGames) {
   EXPECT_EQ(cancelled["status"], "cancelled");
 }
 
+// The statuses of tournament `name` in the list frames `client` receives
+// (pushes, without an id), each new one once, until it shows `last`.
+std::vector<std::string> list_statuses(WsClient& client, const std::string& name,
+                                       const std::string& last) {
+  std::vector<std::string> seen;
+  while (seen.empty() || seen.back() != last) {
+    const json list = client.receive_type("tournament_list");
+    EXPECT_FALSE(list.contains("id")) << list;
+    for (const json& t : list["tournaments"]) {
+      if (t["name"] != name) continue;
+      if (seen.empty() || seen.back() != t["status"]) seen.push_back(t["status"]);
+      EXPECT_LE(t["games_played"].get<int>(), t["games_total"].get<int>()) << t;
+    }
+    if (seen.size() > 8) break;
+  }
+  return seen;
+}
+
+TEST(Tournament, TheListSubscriptionHearsOfEachTournamentCreatedStartedAndEnded) {
+  testing::ScratchDir dir("tabula-tournament-");
+  const std::string db = dir.file("t.db");
+  const Accounts accounts = make_accounts(db, {"alpha", "beta"});
+  auto server = start(options_for(db));
+  // alpha never answers: each game lasts its 400 ms move time, so the list
+  // shows the tournament running before it has finished.
+  TestBot alpha(server->port(), accounts.bot_tokens.at("alpha"), Behaviour::kSilent);
+  TestBot beta(server->port(), accounts.bot_tokens.at("beta"));
+  std::this_thread::sleep_for(200ms);  // the bots say hello
+  WsClient admin(server->port());
+  hello_with(admin, accounts.admin_token);
+  WsClient watcher(server->port());  // no hello needed
+  const json first = watcher.request({{"type", "subscribe"}, {"tournaments", true}});
+  ASSERT_EQ(first["type"], "tournament_list") << first;
+  EXPECT_TRUE(first["tournaments"].empty());
+
+  // Created, then started: played to its end.
+  ASSERT_EQ(admin.request(create_request("played", "tictactoe", {"alpha", "beta"}))["type"],
+            "tournament");
+  EXPECT_EQ(list_statuses(watcher, "played", "created"), std::vector<std::string>{"created"});
+  ASSERT_EQ(admin.request({{"type", "start_tournament"}, {"name", "played"}})["status"], "running");
+  EXPECT_EQ(list_statuses(watcher, "played", "finished"),
+            (std::vector<std::string>{"running", "finished"}));
+  // Created, then cancelled.
+  ASSERT_EQ(admin.request(create_request("dropped", "tictactoe", {"alpha", "beta"}))["type"],
+            "tournament");
+  EXPECT_EQ(list_statuses(watcher, "dropped", "created"), std::vector<std::string>{"created"});
+  ASSERT_EQ(admin.request({{"type", "cancel_tournament"}, {"name", "dropped"}})["status"],
+            "cancelled");
+  EXPECT_EQ(list_statuses(watcher, "dropped", "cancelled"), std::vector<std::string>{"cancelled"});
+  // The last list has both, as list_tournaments gives them.
+  const json listed = watcher.request({{"type", "list_tournaments"}});
+  ASSERT_EQ(listed["tournaments"].size(), 2u) << listed;
+  EXPECT_EQ(listed["tournaments"][1]["name"], "played");
+  EXPECT_EQ(listed["tournaments"][1]["games_played"], 2);
+
+  // Unsubscribed: a tournament created later sends nothing. The next frame the
+  // watcher gets, well after the update would have gone out, is its own reply.
+  EXPECT_EQ(watcher.request({{"type", "unsubscribe"}, {"tournaments", true}})["type"], "ok");
+  ASSERT_EQ(admin.request(create_request("later", "tictactoe", {"alpha", "beta"}))["type"],
+            "tournament");
+  std::this_thread::sleep_for(300ms);  // more than the 100 ms an update may wait
+  watcher.send({{"type", "list_tournaments"}, {"id", "after"}});
+  const json next = watcher.receive();
+  EXPECT_EQ(next["id"], "after") << next;
+  EXPECT_EQ(next["tournaments"].size(), 3u) << next;
+}
+
 TEST(Tournament, ARoundRobinWithMisbehavingBotsFinishesWithEveryPairingOnce) {
   testing::ScratchDir dir("tabula-tournament-");
   const std::string db = dir.file("t.db");

@@ -63,6 +63,9 @@ std::vector<Opening> ballots() {
 
 }  // namespace
 
+// Updates faster than ten a second share a frame (a tournament's, the list's).
+constexpr auto kPublishInterval = std::chrono::milliseconds(100);
+
 struct Tournaments::Impl {
   // One game of a pairing, as tournament_games has it.
   struct Slot {
@@ -116,6 +119,11 @@ struct Tournaments::Impl {
   std::map<std::int64_t, Tournament*> by_id;
   std::int64_t last_id = 0;
   bool stopping = false;
+  // Subscribers of the list (subscribe "tournaments":true), coalesced like a
+  // tournament's own.
+  std::vector<std::weak_ptr<Client>> list_subscribers;
+  bool list_publish_queued = false;
+  SteadyClock::time_point last_list_publish{};
   // Last member: its thread is joined before the state above goes.
   WorkQueue jobs{1};
 
@@ -127,6 +135,8 @@ struct Tournaments::Impl {
   void cancel(Tournament& t);
   void subscribe(const std::shared_ptr<Client>& client, const protocol::Subscribe& request,
                  const protocol::RequestId& id);
+  void subscribe_list(const std::shared_ptr<Client>& client, bool on,
+                      const protocol::RequestId& id);
   Tournament* require(const std::shared_ptr<Client>& client, const std::string& name,
                       const protocol::RequestId& id);
 
@@ -138,11 +148,15 @@ struct Tournaments::Impl {
   void record(const GameOver& over);
   void changed(Tournament& t);
   void publish(Tournament& t);
+  // A tournament was created or changed: list subscribers get the list.
+  void list_changed();
+  void publish_list();
   void rate(Tournament& t);
 
   // ---- views ----
   protocol::TournamentView view(const Tournament& t, std::optional<RatingAnchor> anchor = {});
   std::vector<protocol::ExportedGame> exported(const Tournament& t);
+  std::vector<protocol::TournamentSummary> summaries() const;
   static int games_total(const Tournament& t);
   static int games_played(const Tournament& t);
   std::vector<PlayedGame> results(const Tournament& t) const;
@@ -220,14 +234,13 @@ void Tournaments::Impl::serve(const std::shared_ptr<Client>& client,
       client->send(frame(protocol::tournament(view(*t, anchor), id)));
     }
   } else if (std::holds_alternative<protocol::ListTournaments>(request.body)) {
-    std::vector<protocol::TournamentSummary> list;
-    for (const auto& [name, t] : by_name) {
-      list.push_back({t->name, t->game, t->format, t->status, iso_utc(t->created_at),
-                      static_cast<int>(t->entrants.size()), games_played(*t), games_total(*t)});
-    }
-    client->send(frame(protocol::tournament_list(list, id)));
+    client->send(frame(protocol::tournament_list(summaries(), id)));
   } else if (const auto* body = std::get_if<protocol::Subscribe>(&request.body)) {
-    subscribe(client, *body, id);
+    if (body->tournaments) {
+      subscribe_list(client, body->on, id);
+    } else {
+      subscribe(client, *body, id);
+    }
   }
 }
 
@@ -309,6 +322,7 @@ void Tournaments::Impl::create(const std::shared_ptr<Client>& client,
   by_id[t->id] = t.get();
   by_name[t->name] = std::move(t);
   client->send(frame(protocol::tournament(view(created), id)));
+  list_changed();
 }
 
 void Tournaments::Impl::start(Tournament& t) {
@@ -356,6 +370,20 @@ void Tournaments::Impl::subscribe(const std::shared_ptr<Client>& client,
   if (request.on) {
     t->subscribers.push_back(client);
     client->send(frame(protocol::tournament(view(*t), id)));
+  } else {
+    client->send(frame(protocol::ok(id)));
+  }
+}
+
+void Tournaments::Impl::subscribe_list(const std::shared_ptr<Client>& client, bool on,
+                                       const protocol::RequestId& id) {
+  std::erase_if(list_subscribers, [&](const auto& weak) {
+    auto subscriber = weak.lock();
+    return !subscriber || subscriber == client;
+  });
+  if (on) {
+    list_subscribers.push_back(client);
+    client->send(frame(protocol::tournament_list(summaries(), id)));
   } else {
     client->send(frame(protocol::ok(id)));
   }
@@ -506,13 +534,12 @@ void Tournaments::Impl::record(const GameOver& over) {
 }
 
 void Tournaments::Impl::changed(Tournament& t) {
+  list_changed();  // its status or its count of games played
   std::erase_if(t.subscribers, [](const auto& weak) { return weak.expired(); });
   if (t.subscribers.empty() || t.publish_queued) return;
   t.publish_queued = true;
-  // Results faster than ten a second share a frame.
-  constexpr auto kInterval = std::chrono::milliseconds(100);
   const std::int64_t tournament = t.id;
-  jobs.post_at(std::max(SteadyClock::now(), t.last_publish + kInterval), [this, tournament] {
+  jobs.post_at(std::max(SteadyClock::now(), t.last_publish + kPublishInterval), [this, tournament] {
     if (const auto it = by_id.find(tournament); it != by_id.end()) publish(*it->second);
   });
 }
@@ -526,6 +553,26 @@ void Tournaments::Impl::publish(Tournament& t) {
   }
   if (subscribers.empty()) return;
   const auto update = frame(protocol::tournament(view(t), {}));
+  for (const auto& subscriber : subscribers) subscriber->send(update);
+}
+
+void Tournaments::Impl::list_changed() {
+  std::erase_if(list_subscribers, [](const auto& weak) { return weak.expired(); });
+  if (list_subscribers.empty() || list_publish_queued) return;
+  list_publish_queued = true;
+  jobs.post_at(std::max(SteadyClock::now(), last_list_publish + kPublishInterval),
+               [this] { publish_list(); });
+}
+
+void Tournaments::Impl::publish_list() {
+  list_publish_queued = false;
+  last_list_publish = SteadyClock::now();
+  std::vector<std::shared_ptr<Client>> subscribers;
+  for (const auto& weak : list_subscribers) {
+    if (auto subscriber = weak.lock()) subscribers.push_back(std::move(subscriber));
+  }
+  if (subscribers.empty()) return;
+  const auto update = frame(protocol::tournament_list(summaries(), {}));
   for (const auto& subscriber : subscribers) subscriber->send(update);
 }
 
@@ -553,6 +600,15 @@ void Tournaments::Impl::rate(Tournament& t) {
 
 // ---------------------------------------------------------------------------
 // Views
+
+std::vector<protocol::TournamentSummary> Tournaments::Impl::summaries() const {
+  std::vector<protocol::TournamentSummary> list;
+  for (const auto& [name, t] : by_name) {
+    list.push_back({t->name, t->game, t->format, t->status, iso_utc(t->created_at),
+                    static_cast<int>(t->entrants.size()), games_played(*t), games_total(*t)});
+  }
+  return list;
+}
 
 int Tournaments::Impl::games_total(const Tournament& t) {
   const int n = static_cast<int>(t.entrants.size());

@@ -1,6 +1,7 @@
 // A tournament on the tournaments page, live: the test's admin (a token from
 // `tabula admin token`) creates a checkers round robin of four bots with
-// `tabula tournament create` and starts it while the page shows it; three bots
+// `tabula tournament create` (a second one, created while the list is shown,
+// appears in it without a reload) and starts it while the page shows it; three bots
 // are `tabula bot run --kind random` processes, the fourth never answers
 // (tests/bots/misbehaving_bot.py silent), so it can only lose, on time. The
 // page must redraw its standings from the subscription as results come in
@@ -66,8 +67,23 @@ main("tournament page", async (browser) => {
 
     // The list, then the tournament, before it starts.
     const page = await newPage(browser, "tournaments");
+    // What the page sends, recorded: live means subscribed, not polling.
+    await page.addInitScript(() => {
+      window.tabulaSent = [];
+      const send = WebSocket.prototype.send;
+      WebSocket.prototype.send = function (data) { window.tabulaSent.push(JSON.parse(data)); return send.call(this, data); };
+    });
     await page.goto(`${server.url}tournaments.html`);
     await page.waitForSelector('#tournaments tr[data-name="evening"][data-status="created"]');
+    // A tournament created while the list is shown appears in it, live (the
+    // marker shows the page was not reloaded); it is never started.
+    await page.evaluate(() => { window.tabulaListed = true; });
+    tabula("tournament", "create", "--url", url, "--admin-token", admin, "--name", "later", "--game", "checkers",
+      "--entrants", players.slice(0, 2).join(","), "--games-per-pair", "1");
+    await page.waitForSelector('#tournaments tr[data-name="later"][data-status="created"]', { timeout: 2000 });
+    check(await page.evaluate(() => window.tabulaListed) === true, "the list page was reloaded");
+    const sent = (await page.evaluate(() => window.tabulaSent)).map((m) => m.type + (m.tournaments ? ":list" : ""));
+    check(sent.includes("subscribe:list") && !sent.includes("list_tournaments"), `the list page sent ${sent.join(", ")}`);
     await shot(page, "tournaments");
     await page.click('#tournaments tr[data-name="evening"] a');
     await page.waitForSelector('#tournament-view[data-status="created"]');

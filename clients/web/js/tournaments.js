@@ -1,5 +1,5 @@
-// The tournaments page: the list of the server's tournaments (list_tournaments,
-// every 3 s), and for one (?name=NAME) its live view from subscribe: standings
+// The tournaments page: the list of the server's tournaments, live from
+// subscribe ("tournaments":true), and for one (?name=NAME) its live view from subscribe: standings
 // with W/D/L, points and rating ± error, the pair table, the rounds with their
 // pairings and games (running ones to watch, finished ones with their reasons).
 // Every tournament frame redraws the whole view.
@@ -9,7 +9,6 @@ import { gameTitle, resultWords } from "./words.js";
 const $ = (id) => document.getElementById(id);
 const connection = new Connection();
 const name = new URLSearchParams(location.search).get("name");
-let listTimer = null;
 
 const FORMATS = { round_robin: "round robin", gauntlet: "gauntlet", swiss: "Swiss" };
 const REASONS = {
@@ -41,24 +40,18 @@ const fillBody = (table, rows, empty) => table.tBodies[0].replaceChildren(...(ro
 
 // --- The list ---------------------------------------------------------------
 
-async function refreshList() {
-  try {
-    const { tournaments } = await connection.request({ type: "list_tournaments" });
-    fillBody($("tournaments"), tournaments.map((t) => row([
-      tdWith(link(`/tournaments.html?name=${encodeURIComponent(t.name)}`, t.name)),
-      gameTitle(t.game), FORMATS[t.format] ?? t.format, t.status, t.entrants,
-      `${t.games_played} of ${t.games_total}`, t.created_at ?? "",
-    ], { name: t.name, status: t.status })), "none yet");
-    showError(null);
-  } catch (error) {
-    showError(unsupported(error));
-  }
+// Each tournament_list frame (the subscription's reply and its updates) redraws the list.
+function drawList({ tournaments }) {
+  fillBody($("tournaments"), tournaments.map((t) => row([
+    tdWith(link(`/tournaments.html?name=${encodeURIComponent(t.name)}`, t.name)),
+    gameTitle(t.game), FORMATS[t.format] ?? t.format, t.status, t.entrants,
+    `${t.games_played} of ${t.games_total}`, t.created_at ?? "",
+  ], { name: t.name, status: t.status })), "none yet");
 }
 
 // A server from before tournaments answers unknown_type: say that in words.
 function unsupported(error) {
   if (error?.code !== "unknown_type") return error;
-  clearInterval(listTimer);
   return new Error("This server does not run tournaments (it answers: " + error.message + ").");
 }
 
@@ -151,6 +144,7 @@ function drawTournament(t) {
 }
 
 connection.on("tournament", (t) => { if (t.name === name) drawTournament(t); });
+connection.on("tournament_list", (list) => { if (!name) drawList(list); });
 connection.on("open", () => { $("connection").dataset.state = "open"; $("connection").textContent = "connected"; });
 connection.on("close", ({ reason }) => {
   $("connection").dataset.state = "closed";
@@ -158,14 +152,9 @@ connection.on("close", ({ reason }) => {
 });
 connection.on("failure", showError);
 connection.on("ready", async () => {
-  if (!name) {
-    clearInterval(listTimer);
-    await refreshList();
-    listTimer = setInterval(refreshList, 3000);
-    return;
-  }
   try {
-    await connection.subscribe({ tournament: name });  // the reply is drawn by the handler above
+    // The reply is drawn by the handlers above, and so is every update.
+    await connection.subscribe(name ? { tournament: name } : { tournaments: true });
     showError(null);
   } catch (error) {
     showError(unsupported(error));
