@@ -107,8 +107,10 @@ class PdnReader {
       return fail("a tag is written [Name \"value\"]");
     }
     ++pos_;
+    // A value is one line: a backslash escapes the next character, but not a
+    // line break (the writer never writes one, so a value always reads back).
     while (pos_ < text_.size() && text_[pos_] != '"' && text_[pos_] != '\n') {
-      if (text_[pos_] == '\\' && pos_ + 1 < text_.size()) ++pos_;
+      if (text_[pos_] == '\\' && pos_ + 1 < text_.size() && text_[pos_ + 1] != '\n') ++pos_;
       value += text_[pos_++];
     }
     if (pos_ == text_.size() || text_[pos_] != '"')
@@ -199,11 +201,14 @@ class PdnReader {
   bool in_game_ = false;  // something of the current game has been read
 };
 
+// A tag value as a PDN string. PDN strings are one line, so a line break in a
+// value set by a program (not read from PDN, which cannot hold one) is written
+// as a space.
 std::string quoted(const std::string& value) {
   std::string out = "\"";
   for (char c : value) {
     if (c == '"' || c == '\\') out += '\\';
-    out += c;
+    out += c == '\n' ? ' ' : c;
   }
   return out + "\"";
 }

@@ -97,6 +97,17 @@ TEST(CheckersPdn, WriterNumbersWhiteFirstMovesAndWrapsLines) {
   EXPECT_EQ(*(*back)[0].tag("Event"), "Shuffle \"test\"");
 }
 
+TEST(CheckersPdn, ALineBreakInATagValueIsWrittenAsASpaceAndReadsBack) {
+  const Checkers game;
+  PdnGame pdn;
+  pdn.tags = {{"Event", "two\nlines"}, {"Annotator", "back\\slash\n"}};
+  auto back = read_pdn(game, write_pdn(game, pdn));
+  ASSERT_TRUE(back.ok()) << back.error();
+  ASSERT_EQ(back->size(), 1u);
+  EXPECT_EQ(*(*back)[0].tag("Event"), "two lines");
+  EXPECT_EQ(*(*back)[0].tag("Annotator"), "back\\slash ");
+}
+
 TEST(CheckersPdn, ErrorsNameTheGameTheMoveAndTheProblem) {
   const Checkers game;
   const struct {
@@ -110,6 +121,9 @@ TEST(CheckersPdn, ErrorsNameTheGameTheMoveAndTheProblem) {
       {"[FEN \"B:W33:B1\"]\n1. 1-5 *", "tag FEN: bad FEN 'B:W33:B1': square 33 is not 1-32"},
       {"[GameType \"20\"]\n1. 32-28 *", "GameType 20 is not English draughts (21)"},
       {"[Event A]\n", "a tag is written [Name \"value\"]"},
+      // A backslash does not carry a value over a line break (found by
+      // tests/fuzz/checkers_pdn_fuzz: the writer could not write it back).
+      {"[Event \"a\\\nb\"]\n1. 11-15 *", "tag Event: the value's '\"' is never closed"},
       {"1. 11-15 ) 22-18", "')' without a matching '('"},
   };
   for (const auto& c : cases) {

@@ -1,5 +1,5 @@
 // PDN game files as users bring them. Invariant: what reads is written back as
-// PDN that reads to the same games (start position, moves, result).
+// PDN that reads to the same games (moves, result, the tags' values).
 #include <cstddef>
 #include <cstdint>
 #include <string_view>
@@ -20,6 +20,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     check(again.ok() && again->size() == 1, "written PDN does not read back as one game");
     check((*again)[0].moves == pdn.moves, "written PDN has other moves");
     check((*again)[0].result == pdn.result, "written PDN has another result");
+    for (const auto& [name, value] : pdn.tags) {
+      if (name == "Result" || name == "SetUp" || name == "FEN") continue;  // written from fields
+      const std::string* back = (*again)[0].tag(name);
+      check(back && *back == *pdn.tag(name), "written PDN has another value of a tag");
+    }
   }
   return 0;
 }
