@@ -1,10 +1,13 @@
 #include "engine/store.h"
 
+#include <sys/resource.h>
 #include <sys/stat.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <array>
+#include <cstdint>
 #include <filesystem>
 
 #include "engine/schema_sql.h"  // generated from data/schema.sql
@@ -12,6 +15,29 @@
 namespace tabula {
 
 namespace sql {
+namespace {
+
+// Why a write to `path` may have failed, as "; ..." words, or "".
+std::string write_failure_cause(const std::string& path) {
+  std::string cause;
+  const std::filesystem::path file(path);
+  struct statvfs disk {};
+  const std::string dir = file.has_parent_path() ? file.parent_path().string() : ".";
+  if (statvfs(dir.c_str(), &disk) == 0) {
+    const auto free_bytes = static_cast<std::uint64_t>(disk.f_bavail) * disk.f_frsize;
+    if (free_bytes < (std::uint64_t{1} << 20)) {
+      cause += "; the disk holding it is full (" + std::to_string(free_bytes / 1024) + " KiB free)";
+    }
+  }
+  rlimit limit{};
+  if (getrlimit(RLIMIT_FSIZE, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY) {
+    cause += "; this process may not write files past " + std::to_string(limit.rlim_cur) +
+             " bytes (the file size limit, ulimit -f)";
+  }
+  return cause;
+}
+
+}  // namespace
 
 Result<std::unique_ptr<Database>> Database::open(const std::string& path, Access access) {
   sqlite3* db = nullptr;
@@ -50,6 +76,10 @@ Error Database::error(std::string_view what) const {
   }
   if (code == SQLITE_CORRUPT) return make_error(path_ + ": database file is corrupt (" + why + ")");
   if (code == SQLITE_READONLY) why = "file is read-only (" + why + ")";
+  // A failed write: SQLite says "database or disk is full" or a bare "disk I/O
+  // error" (a write past `ulimit -f`, EFBIG), and its errno is often gone by
+  // now; so look at the disk and the limit and say which one it was.
+  if (code == SQLITE_FULL || code == SQLITE_IOERR) why += write_failure_cause(path_);
   return make_error(path_ + ": " + std::string(what) + ": " + why);
 }
 

@@ -1,10 +1,12 @@
 // The store as a user meets it, through the real `tabula` binary and real files:
 // a run killed with SIGKILL leaves a database that passes integrity_check and
-// resumes; SIGINT checkpoints; missing, corrupt, foreign, newer-schema and
+// resumes; SIGINT checkpoints; a checkpoint that meets a full disk is a clear
+// error and the previous one stays; missing, corrupt, foreign, newer-schema and
 // read-only files give a one-line error naming the file, exit code 1, and stay
 // byte for byte as they were.
 #include <signal.h>
 #include <sqlite3.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -35,8 +37,12 @@ std::string read_bytes(const std::string& path) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-// `tabula` started in the background (stdout to `out`, stderr to /dev/null).
-pid_t spawn_tabula(const std::vector<std::string>& args, const std::string& out = "/dev/null") {
+// `tabula` started in the background (stdout to `out`, stderr to `err`), its
+// files limited to `file_limit` bytes (`ulimit -f`: a write past it fails with
+// EFBIG, as a write to a full disk fails with ENOSPC; SIGXFSZ is ignored, as a
+// shell's `trap '' XFSZ` does).
+pid_t spawn_tabula(const std::vector<std::string>& args, const std::string& out = "/dev/null",
+                   const std::string& err = "/dev/null", rlim_t file_limit = RLIM_INFINITY) {
   const pid_t pid = fork();
   if (pid == 0) {
     std::vector<char*> argv;
@@ -44,8 +50,13 @@ pid_t spawn_tabula(const std::vector<std::string>& args, const std::string& out 
     argv.push_back(const_cast<char*>(binary.c_str()));
     for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);
-    if (FILE* null = std::fopen("/dev/null", "w")) dup2(fileno(null), STDERR_FILENO);
+    if (FILE* file = std::fopen(err.c_str(), "w")) dup2(fileno(file), STDERR_FILENO);
     if (FILE* file = std::fopen(out.c_str(), "w")) dup2(fileno(file), STDOUT_FILENO);
+    if (file_limit != RLIM_INFINITY) {
+      signal(SIGXFSZ, SIG_IGN);
+      const rlimit limit{file_limit, file_limit};
+      setrlimit(RLIMIT_FSIZE, &limit);
+    }
     execv(binary.c_str(), argv.data());
     _exit(127);
   }
@@ -121,6 +132,30 @@ class StoreTest : public ::testing::Test {
             "5"};
   }
 
+  // Model m in `db` stands at `saved` episodes with its table and counters from
+  // one transaction, and train_args() resumes from there.
+  void expect_whole_checkpoint_that_resumes(const std::string& db, std::int64_t saved) {
+    {
+      auto store = Store::open(db, sql::Database::Access::kRead);
+      ASSERT_TRUE(store.ok()) << store.error();
+      auto info = (*store)->require_model("m");
+      ASSERT_TRUE(info.ok());
+      EXPECT_EQ(info->episodes, saved);
+      QTable table;
+      ASSERT_TRUE((*store)->load_table(info->id, table).ok());
+      EXPECT_EQ(table.num_entries(), info->entries);
+    }
+    auto args = train_args(db, saved + 4096);
+    args.push_back("--json");
+    const auto resumed = run_process(tabula_binary(), args);
+    ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+    const auto report = nlohmann::json::parse(resumed.out);
+    EXPECT_EQ(report["resumed"], true);
+    EXPECT_EQ(report["episodes_before"], saved);
+    EXPECT_EQ(report["episodes"], saved + 4096);
+    EXPECT_EQ(integrity_check(db), "ok");
+  }
+
   // A small trained model in `db`, changed by `sql`, then out of WAL mode so the
   // file alone is the whole database.
   void trained_then(const std::string& db, const std::string& sql) {
@@ -163,26 +198,7 @@ TEST_F(StoreTest, SigkillMidRunLeavesAConsistentDatabaseThatResumes) {
   const std::int64_t saved = checkpointed_episodes(db, "m");
   EXPECT_GT(saved, 0);
   EXPECT_EQ(saved % 1024, 0);  // a checkpoint (every 1024 episodes) is all or nothing
-  {
-    auto store = Store::open(db, sql::Database::Access::kRead);
-    ASSERT_TRUE(store.ok()) << store.error();
-    auto info = (*store)->require_model("m");
-    ASSERT_TRUE(info.ok());
-    QTable table;
-    ASSERT_TRUE((*store)->load_table(info->id, table).ok());
-    EXPECT_EQ(table.num_entries(), info->entries);  // table and counters from one transaction
-  }
-  const auto resumed = run_process(tabula_binary(), [&] {
-    auto args = train_args(db, saved + 4096);
-    args.push_back("--json");
-    return args;
-  }());
-  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
-  const auto report = nlohmann::json::parse(resumed.out);
-  EXPECT_EQ(report["resumed"], true);
-  EXPECT_EQ(report["episodes_before"], saved);
-  EXPECT_EQ(report["episodes"], saved + 4096);
-  EXPECT_EQ(integrity_check(db), "ok");
+  expect_whole_checkpoint_that_resumes(db, saved);
 }
 
 // The default checkpoints, by wall time: watched from outside (the file read every
@@ -331,6 +347,94 @@ TEST_F(StoreTest, SigintCheckpointsAndTheSameCommandContinues) {
   ASSERT_TRUE(*(*statement)->step());
   EXPECT_EQ((*statement)->column_text(0), "interrupted");
   EXPECT_EQ((*statement)->column_int(1), checkpointed_episodes(db, "m"));
+}
+
+// `tabula args` run to its end with its files limited to `bytes` (as
+// spawn_tabula); its exit code and standard error.
+testing::ProcessResult run_with_file_limit(const std::vector<std::string>& args, rlim_t bytes,
+                                           const std::string& err_file) {
+  testing::ProcessResult result;
+  int status = 0;
+  waitpid(spawn_tabula(args, "/dev/null", err_file, bytes), &status, 0);
+  if (WIFEXITED(status)) result.exit_code = WEXITSTATUS(status);
+  result.err = read_bytes(err_file);
+  return result;
+}
+
+// The count in "keeps the checkpoint at N UNIT" of a failed run's error, or -1.
+std::int64_t kept_checkpoint(const std::string& err, const std::string& unit) {
+  const std::string words = "keeps the checkpoint at ";
+  const auto at = err.find(words);
+  if (at == std::string::npos) return -1;
+  std::size_t end = 0;
+  const std::int64_t count = std::stoll(err.substr(at + words.size()), &end);
+  return err.compare(at + words.size() + end, unit.size() + 1, " " + unit) == 0 ? count : -1;
+}
+
+// A full disk in the middle of training: the checkpoint that cannot be written
+// is a one-line error that says so and where the database stands; the file
+// passes integrity_check, holds the previous checkpoint whole, and the same
+// command resumes from it once there is room.
+TEST_F(StoreTest, AFullDiskDuringACheckpointIsAClearErrorAndKeepsThePreviousOne) {
+  const std::string db = path("full.db");
+  ASSERT_EQ(run_process(tabula_binary(), train_args(db, 20 * 1024)).exit_code, 0);
+  // 128 KiB: room to open the file and start, not for many checkpoints (the
+  // write-ahead log grows with each, the file with the table).
+  const auto full = run_with_file_limit(train_args(db, 2'000'000), 128 * 1024, path("full.err"));
+  EXPECT_EQ(full.exit_code, 1) << full.err;
+  EXPECT_EQ(std::count(full.err.begin(), full.err.end(), '\n'), 1) << full.err;
+  EXPECT_NE(full.err.find(db), std::string::npos) << full.err;
+  EXPECT_NE(full.err.find("not saved: "), std::string::npos) << full.err;
+  EXPECT_NE(full.err.find("file size limit"), std::string::npos) << full.err;
+  const std::int64_t kept = kept_checkpoint(full.err, "episodes");
+  EXPECT_GE(kept, 20 * 1024) << full.err;
+  EXPECT_EQ(kept % 1024, 0) << full.err;
+
+  EXPECT_EQ(integrity_check(db), "ok");
+  EXPECT_EQ(checkpointed_episodes(db, "m"), kept);
+  expect_whole_checkpoint_that_resumes(db, kept);
+}
+
+TEST_F(StoreTest, AFullDiskDuringAValueModelCheckpointKeepsThePreviousWeights) {
+  const std::string db = path("full.db");
+  const auto args = [&](int games) {
+    return std::vector<std::string>{"train",
+                                    "--game",
+                                    "checkers",
+                                    "--learner",
+                                    "ntuple",
+                                    "--model",
+                                    "v",
+                                    "--episodes",
+                                    std::to_string(games),
+                                    "--checkpoint-every",
+                                    "100",
+                                    "--eval-pairs",
+                                    "0",
+                                    "--seed",
+                                    "3",
+                                    "--db",
+                                    db};
+  };
+  ASSERT_EQ(run_process(tabula_binary(), args(200)).exit_code, 0);
+  const auto weights = [&] {
+    auto store = Store::open(db, sql::Database::Access::kRead);
+    EXPECT_TRUE(store.ok());
+    auto model = (*store)->require_model("v");
+    EXPECT_TRUE(model.ok());
+    auto checkpoint = load_value_checkpoint(**store, model->id, std::nullopt);
+    EXPECT_TRUE(checkpoint.ok() && checkpoint->has_value());
+    return std::make_pair((*checkpoint)->games, (*checkpoint)->weights);
+  };
+  const auto before = weights();
+  ASSERT_EQ(before.first, 200);
+  // A checkpoint's weights are more than a megabyte: the next one cannot be written.
+  const auto full = run_with_file_limit(args(6000), 512 * 1024, path("full.err"));
+  EXPECT_EQ(full.exit_code, 1) << full.err;
+  EXPECT_NE(full.err.find("checkpoint at 300 games not saved: "), std::string::npos) << full.err;
+  EXPECT_EQ(kept_checkpoint(full.err, "games"), 200) << full.err;
+  EXPECT_EQ(integrity_check(db), "ok");
+  EXPECT_EQ(weights(), before);
 }
 
 TEST_F(StoreTest, EvalModelsExportAndImportSpeakTheDocumentedShapes) {

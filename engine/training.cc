@@ -230,7 +230,9 @@ Result<TrainReport> train_model(const DynGame& game, const TrainOptions& options
     c.hyperparams = hyperparams_json(options);
     c.metrics = metrics.dump();
     c.status = status;
-    if (auto saved = store.save_checkpoint(c, table); !saved) return make_error(saved.error());
+    if (auto saved = store.save_checkpoint(c, table); !saved) {
+      return make_error(checkpoint_not_saved(done, last_checkpoint, "episodes", saved.error()));
+    }
     const auto saved = Clock::now();
     next_checkpoint =
         saved + std::max(seconds(options.checkpoint_seconds),
@@ -272,6 +274,15 @@ Result<TrainReport> train_model(const DynGame& game, const TrainOptions& options
   report.episodes_per_second =
       report.seconds > 0 ? static_cast<double>(done - report.episodes_before) / report.seconds : 0;
   return report;
+}
+
+std::string checkpoint_not_saved(std::int64_t at, std::int64_t kept, const char* unit,
+                                 const std::string& why) {
+  const std::string count = " " + std::string(unit);
+  return "checkpoint at " + std::to_string(at) + count + " not saved: " + why +
+         (kept > 0 ? "; the database keeps the checkpoint at " + std::to_string(kept) + count +
+                         " (run the same command again to resume from it)"
+                   : "; the database keeps the model as it was before this run");
 }
 
 }  // namespace tabula

@@ -96,4 +96,10 @@ std::string hyperparams_json(const TrainOptions& options);
 // GameParams as the JSON object stored in models.game_params.
 std::string game_params_json(const GameParams& params);
 
+// The error of a checkpoint that could not be written (a full disk, say): what
+// was lost, why, and what the database still holds. `unit` is "episodes" or
+// "games"; `kept` is where the last saved checkpoint stands (0: none).
+std::string checkpoint_not_saved(std::int64_t at, std::int64_t kept, const char* unit,
+                                 const std::string& why);
+
 }  // namespace tabula

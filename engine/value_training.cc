@@ -205,6 +205,7 @@ Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrain
   const auto start = Clock::now();
   double eval_seconds = 0;
   std::int64_t games = report.games_before;
+  std::int64_t saved_games = games;  // where the last saved checkpoint stands
   std::int64_t window_games = 0, window_plies = 0;
   const auto learning_seconds = [&] { return seconds_since(start) - eval_seconds; };
   ValueTrainProgress tick;
@@ -235,8 +236,11 @@ Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrain
     checkpoint.games = games;
     checkpoint.seconds = report.total_seconds + learning_seconds();
     checkpoint.weights = net->serialize();
-    return save_value_checkpoint(store, progress_row, checkpoint,
-                                 static_cast<std::int64_t>(net->num_weights()));
+    auto saved = save_value_checkpoint(store, progress_row, checkpoint,
+                                       static_cast<std::int64_t>(net->num_weights()));
+    if (!saved) return make_error(checkpoint_not_saved(games, saved_games, "games", saved.error()));
+    saved_games = games;
+    return saved;
   };
   const auto measure = [&]() -> Result<sql::Unit> {
     if (options.eval_pairs == 0) return sql::Unit{};
