@@ -20,6 +20,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "engine/ntuple.h"
 #include "engine/store.h"
 #include "engine/value_store.h"
 #include "tests/process.h"
@@ -329,6 +330,92 @@ TEST_F(StoreTest, SigkillDuringValueLearningResumesToTheUninterruptedWeights) {
     return (*checkpoint)->weights;
   };
   EXPECT_EQ(newest_weights(db), newest_weights(straight));
+}
+
+// Whether the write-ahead log `wal` ends in a transaction that was never
+// committed: its last frame of the current generation (the header's salts) is
+// not a commit frame (a commit frame records the database size;
+// sqlite.org/fileformat2.html#walformat).
+bool wal_ends_mid_transaction(const std::string& wal) {
+  const std::string bytes = read_bytes(wal);
+  const auto word = [&](std::size_t at) {
+    const auto b = [&](std::size_t i) {
+      return static_cast<std::uint32_t>(static_cast<unsigned char>(bytes[at + i]));
+    };
+    return b(0) << 24 | b(1) << 16 | b(2) << 8 | b(3);
+  };
+  if (bytes.size() < 32) return false;
+  const std::size_t page_size = word(8);
+  bool last_commits = true;
+  for (std::size_t at = 32; at + 24 + page_size <= bytes.size(); at += 24 + page_size) {
+    if (word(at + 8) != word(16) || word(at + 12) != word(20)) break;  // an older generation
+    last_commits = word(at + 4) != 0;
+  }
+  return !last_commits;
+}
+
+// SIGKILL while a checkpoint is being written (the n-tuple learner writes 1.2 MB
+// of weights per checkpoint; the test kills when the write-ahead log has grown
+// by a quarter of that, and reads the log to make sure the kill did land inside
+// a transaction): the
+// file passes integrity_check, the newest checkpoint is a whole one, and the same
+// command resumes from it.
+TEST_F(StoreTest, SigkillInTheMiddleOfAValueCheckpointKeepsTheOneBefore) {
+  const std::string db = path("mid.db");
+  const auto args = [&](std::int64_t games) {
+    return std::vector<std::string>{"train",
+                                    "--game",
+                                    "checkers",
+                                    "--learner",
+                                    "ntuple",
+                                    "--model",
+                                    "v",
+                                    "--episodes",
+                                    std::to_string(games),
+                                    "--checkpoint-every",
+                                    "100",
+                                    "--eval-pairs",
+                                    "0",
+                                    "--seed",
+                                    "3",
+                                    "--db",
+                                    db};
+  };
+  ASSERT_EQ(run_process(tabula_binary(), args(200)).exit_code, 0);  // checkpoints to keep
+  const std::string wal = db + "-wal";
+  int torn = 0;
+  for (int attempt = 0; attempt < 8 && torn == 0; ++attempt) {
+    const pid_t pid = spawn_tabula(args(1'000'000));
+    ASSERT_GT(pid, 0);
+    // Past the start of the run (a few pages), into a checkpoint's 300 pages.
+    std::error_code error;
+    const std::uintmax_t before = fs::exists(wal) ? fs::file_size(wal) : 0;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (std::chrono::steady_clock::now() < deadline) {
+      const std::uintmax_t size = fs::file_size(wal, error);
+      if (!error && size >= before + 256 * 1024) break;
+    }
+    ASSERT_TRUE(WIFSIGNALED(signal_and_wait(pid, SIGKILL)));
+    if (wal_ends_mid_transaction(wal)) ++torn;
+
+    EXPECT_EQ(integrity_check(db), "ok");
+    auto store = Store::open(db, sql::Database::Access::kRead);
+    ASSERT_TRUE(store.ok()) << store.error();
+    auto model = (*store)->require_model("v");
+    ASSERT_TRUE(model.ok()) << model.error();
+    auto checkpoint = load_value_checkpoint(**store, model->id, std::nullopt);
+    ASSERT_TRUE(checkpoint.ok() && checkpoint->has_value());
+    EXPECT_EQ((*checkpoint)->games % 100, 0);
+    EXPECT_EQ((*checkpoint)->games, model->episodes);
+    EXPECT_TRUE(NTupleNetwork::deserialize((*checkpoint)->weights).ok());
+  }
+  EXPECT_GE(torn, 1) << "no kill landed inside a checkpoint's transaction in 8 tries";
+  const std::int64_t saved = checkpointed_episodes(db, "v");
+  auto resumed_args = args(saved + 100);
+  resumed_args.push_back("--json");
+  const auto resumed = run_process(tabula_binary(), resumed_args);
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_EQ(nlohmann::json::parse(resumed.out)["episodes_before"], saved);
 }
 
 TEST_F(StoreTest, SigintCheckpointsAndTheSameCommandContinues) {
