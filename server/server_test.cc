@@ -15,6 +15,7 @@
 #include "games/checkers/endgame_test_file.h"
 #include "server/game_store.h"
 #include "server/server.h"
+#include "server/test_server.h"
 #include "server/ws_client.h"
 #include "tests/scratch_dir.h"
 
@@ -22,24 +23,6 @@ namespace tabula::server {
 namespace {
 
 using nlohmann::json;
-
-ServerOptions test_options(const std::string& db = "") {
-  ServerOptions options;
-  options.port = 0;
-  options.db_path = db;
-  options.threads = 2;
-  options.log = std::getenv("TABULA_TEST_LOG") != nullptr;
-  options.max_messages_per_second = 10000;
-  options.shutdown_grace = 2;
-  return options;
-}
-
-std::unique_ptr<Server> start(const ServerOptions& options) {
-  auto server = std::make_unique<Server>(options);
-  auto started = server->start();
-  if (!started) throw std::runtime_error(started.error());
-  return server;
-}
 
 json hello(WsClient& client, const std::string& name) {
   json welcome = client.request({{"type", "hello"}, {"protocol", 1}, {"name", name}});
@@ -82,7 +65,7 @@ json play_out_against_ai(WsClient& client, json state, int you, std::mt19937& rn
 }
 
 TEST(Server, AiNeverLosesATicTacToeGame) {
-  auto server = start(test_options());
+  auto server = start(loopback_options(""));
   WsClient client(server->port());
   const json welcome = hello(client, "alice");
   EXPECT_EQ(welcome["protocol"], 1);
@@ -128,7 +111,7 @@ TEST(Server, TheLearnedModelAnswersAndNeverLoses) {
   train.model = "tictactoe";
   auto trained = train_model(**game, train);
   ASSERT_TRUE(trained.ok()) << trained.error();
-  auto server = start(test_options(db));
+  auto server = start(loopback_options(db));
   WsClient client(server->port());
   hello(client, "student");
   std::mt19937 rng(2024);
@@ -218,7 +201,7 @@ TEST(Server, ANewGameFromABadOrFinishedPositionIsRefused) {
 }
 
 TEST(Server, HumanVersusHumanWithASpectatorWhoSeesEveryState) {
-  auto server = start(test_options());
+  auto server = start(loopback_options(""));
   WsClient alice(server->port()), bob(server->port()), carol(server->port());
   hello(alice, "alice");
   hello(bob, "bob");
@@ -263,7 +246,7 @@ TEST(Server, HumanVersusHumanWithASpectatorWhoSeesEveryState) {
 }
 
 TEST(Server, ResumeWithTheTokenAfterADisconnect) {
-  auto server = start(test_options());
+  auto server = start(loopback_options(""));
   std::string token, player, game_id;
   {
     WsClient client(server->port());
@@ -305,7 +288,7 @@ TEST(Server, NewGameIdsExceedEveryIdOnFileWhateverTheClock) {
     (*store)->save_game(game);
     (*store)->finish_game(ahead, "draw", -1, "");
   }
-  auto server = start(test_options(db));
+  auto server = start(loopback_options(db));
   WsClient client(server->port());
   hello(client, "later");
   std::string previous = ahead;
@@ -323,7 +306,7 @@ TEST(Server, NewGameIdsExceedEveryIdOnFileWhateverTheClock) {
 TEST(Server, AGameSurvivesAServerRestart) {
   const tabula::testing::ScratchDir scratch("tabula_server_test_");
   const std::string db = scratch.file("tabula.db");
-  ServerOptions options = test_options(db);
+  ServerOptions options = loopback_options(db);
   std::string token, game_id;
   json state;
   {
@@ -366,7 +349,7 @@ TEST(Server, AGameSurvivesAServerRestart) {
 class ErrorCodes : public ::testing::Test {
  protected:
   void SetUp() override {
-    ServerOptions options = test_options();
+    ServerOptions options = loopback_options("");
     options.max_games_per_connection = 2;
     server_ = start(options);
     client_ = std::make_unique<WsClient>(server_->port());
@@ -469,7 +452,7 @@ TEST_F(ErrorCodes, EachIsReportedAndTheConnectionStaysUsable) {
 }
 
 TEST(Limits, AFrameOverTheSizeLimitGetsTooLargeAndACloseFrame) {
-  ServerOptions options = test_options();
+  ServerOptions options = loopback_options("");
   options.max_frame_bytes = 1024;
   auto server = start(options);
   WsClient client(server->port());
@@ -491,7 +474,7 @@ TEST(Limits, AFrameOverTheSizeLimitGetsTooLargeAndACloseFrame) {
 }
 
 TEST(Limits, RateLimitRefusesThenAFloodCloses) {
-  ServerOptions options = test_options();
+  ServerOptions options = loopback_options("");
   options.max_messages_per_second = 20;
   auto server = start(options);
   {
@@ -520,7 +503,7 @@ TEST(Limits, RateLimitRefusesThenAFloodCloses) {
 }
 
 TEST(Limits, AClientThatDoesNotReadIsDroppedAndTheServerGoesOn) {
-  ServerOptions options = test_options();
+  ServerOptions options = loopback_options("");
   options.max_messages_per_second = 1000000;
   auto server = start(options);
   WsClient hoarder(server->port());
@@ -555,7 +538,7 @@ TEST(Limits, AClientThatDoesNotReadIsDroppedAndTheServerGoesOn) {
 }
 
 TEST(Limits, ConnectionsBeyondTheLimitAreRefused) {
-  ServerOptions options = test_options();
+  ServerOptions options = loopback_options("");
   options.max_connections = 3;
   auto server = start(options);
   std::vector<std::unique_ptr<WsClient>> clients;
@@ -583,7 +566,7 @@ TEST(Limits, ConnectionsBeyondTheLimitAreRefused) {
 }
 
 TEST(Limits, GamesPerConnection) {
-  ServerOptions options = test_options();
+  ServerOptions options = loopback_options("");
   options.max_games_per_connection = 2;
   auto server = start(options);
   WsClient client(server->port());
@@ -599,7 +582,7 @@ TEST(Limits, GamesPerConnection) {
 // A checkers AI without a model searches for a fixed time; with one I/O thread the
 // server must still answer other requests meanwhile (the search runs on a worker).
 TEST(Server, AnAiSearchDoesNotHoldUpTheIoThread) {
-  ServerOptions options = test_options();
+  ServerOptions options = loopback_options("");
   options.threads = 1;
   options.ai_movetime = 0.6;
   auto server = start(options);
@@ -644,7 +627,7 @@ TEST(WsClientDeadline, AServerThatNeverAnswersFailsTheTestInsteadOfHangingIt) {
 }
 
 TEST(Http, ServesTheWebClientHealthAndGames) {
-  auto server = start(test_options());
+  auto server = start(loopback_options(""));
   const auto index = http_get(server->port(), "/");
   EXPECT_EQ(index.status, 200);
   EXPECT_EQ(index.content_type, "text/html; charset=utf-8");
@@ -664,7 +647,7 @@ TEST(Http, ServesTheWebClientHealthAndGames) {
 }
 
 TEST(Analyze, GivesAValueForEveryLegalMove) {
-  auto server = start(test_options());
+  auto server = start(loopback_options(""));
   WsClient client(server->port());
   // X to move can win at once in cell 2: its value is the best, +1.
   const json analysis =
