@@ -141,7 +141,7 @@ TEST(Server, TheLearnedModelAnswersAndNeverLoses) {
 TEST(Server, AGameFromAnEndgamePositionIsAnsweredFromTheDatabase) {
   const tabula::testing::ScratchDir scratch("tabula_server_test_");
   checkers::testing::write_endgame_dir(scratch.file("endgame"), 3);
-  ServerOptions options = test_options();
+  ServerOptions options = loopback_options("");
   options.endgame_dir = scratch.file("endgame");
   options.ai_movetime = 0.05;
   auto server = start(options);
@@ -178,7 +178,7 @@ TEST(Server, AGameFromAnEndgamePositionIsAnsweredFromTheDatabase) {
 }
 
 TEST(Server, ANewGameFromABadOrFinishedPositionIsRefused) {
-  auto server = start(test_options());
+  auto server = start(loopback_options(""));
   WsClient client(server->port());
   hello(client, "student");
   const json bad =
