@@ -4,15 +4,10 @@
 
 #include "engine/store.h"
 #include "server/tokens.h"
+#include "server/unix_time.h"
 
 namespace tabula::server {
 namespace {
-
-std::int64_t unix_seconds() {
-  return std::chrono::duration_cast<std::chrono::seconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 
 Role role_of(std::string_view text) {
   return text == "bot" ? Role::kBot : text == "admin" ? Role::kAdmin : Role::kPlayer;

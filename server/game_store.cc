@@ -1,4 +1,5 @@
 #include "server/game_store.h"
+#include "server/unix_time.h"
 
 #include <algorithm>
 #include <chrono>
@@ -177,12 +178,6 @@ Result<bool> migrate(sql::Database& db) {
 // How long the writer gathers writes into one transaction (see writer_loop).
 constexpr auto kCommitInterval = std::chrono::milliseconds(10);
 
-std::int64_t unix_seconds() {
-  return std::chrono::duration_cast<std::chrono::seconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
 }  // namespace
 
 Result<bool> GameStore::Statements::run(const char* text,
@@ -337,7 +332,7 @@ void GameStore::save_game(const StoredGame& game) {
           s.bind_text(4, game.seats[0]);
           s.bind_text(5, game.seats[1]);
           s.bind_text(6, std::string_view(game.status));
-          s.bind(7, unix_seconds());
+          s.bind(7, game.created_at > 0 ? game.created_at : unix_seconds());
           s.bind(8, game.slot ? game.slot->tournament : std::int64_t{0});
           s.bind(9, static_cast<std::int64_t>(game.slot ? game.slot->round : 0));
           s.bind_text(10, std::string_view(game.start));
@@ -398,7 +393,8 @@ void GameStore::add_move(const std::string& game_id, int ply, const std::string&
 }
 
 void GameStore::finish_game(const std::string& game_id, const std::string& status, int winner,
-                            const std::string& reason, const std::optional<TournamentSlot>& slot) {
+                            const std::string& reason, const std::optional<TournamentSlot>& slot,
+                            std::int64_t finished_at) {
   enqueue([=](Statements& db) -> Result<bool> {
     auto finished =
         db.run("UPDATE games SET status = ?, winner = ?, reason = ?, finished_at = ? WHERE id = ?",
@@ -406,7 +402,7 @@ void GameStore::finish_game(const std::string& game_id, const std::string& statu
                  s.bind_text(1, std::string_view(status));
                  s.bind(2, static_cast<std::int64_t>(winner));
                  s.bind_text(3, reason);
-                 s.bind(4, unix_seconds());
+                 s.bind(4, finished_at > 0 ? finished_at : unix_seconds());
                  s.bind_text(5, std::string_view(game_id));
                });
     if (!finished || !slot) return finished;

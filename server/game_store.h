@@ -64,6 +64,7 @@ struct StoredGame {
   std::string start;            // the start position's text, "" for the game's own
   StoredClock clock;
   std::vector<std::int64_t> move_ms;  // each move's time by the server's clock (0: untimed)
+  std::int64_t created_at = 0;        // unix seconds; 0: when it is written
 };
 
 // Opens (or creates) `path` as Tabula's database with the server's tables
@@ -111,8 +112,10 @@ class GameStore {
   void add_move(const std::string& game_id, int ply, const std::string& move,
                 std::optional<std::int64_t> ms = {}, std::optional<std::int64_t> bot_ms = {});
   // The result; a tournament game's slot gets it in the same transaction.
+  // `finished_at` in unix seconds (0: when it is written).
   void finish_game(const std::string& game_id, const std::string& status, int winner,
-                   const std::string& reason, const std::optional<TournamentSlot>& slot = {});
+                   const std::string& reason, const std::optional<TournamentSlot>& slot = {},
+                   std::int64_t finished_at = 0);
 
   // Queues any write (tournament records, server/tournament_store.h).
   void enqueue(Write write);

@@ -12,6 +12,7 @@
 #include "server/game_store.h"
 #include "server/log.h"
 #include "server/tokens.h"
+#include "server/unix_time.h"
 
 namespace tabula::server {
 
@@ -746,7 +747,9 @@ void Lobby::finish(Game& game, const std::string& status, int winner, const std:
   game.status = status;
   game.winner = winner;
   game.reason = reason;
-  if (store_) store_->finish_game(game.id, status, winner, reason, game.slot);
+  // One time for the database and the director's export, so a restart exports the same.
+  const std::int64_t finished_at = unix_seconds();
+  if (store_) store_->finish_game(game.id, status, winner, reason, game.slot, finished_at);
   const std::string why = reason.empty() ? "" : " (" + reason + ")";
   log_line("game " + game.id +
            " over: " + (status == "win" ? game.seat_name(winner) + " wins" + why : status + why) +
@@ -763,8 +766,8 @@ void Lobby::finish(Game& game, const std::string& status, int winner, const std:
     }
   }
   if (TournamentHost* host = tournaments_.load(); game.slot && host) {
-    host->game_over(
-        {game.id, *game.slot, status, winner, reason, game.moves, game.move_ms, game.bot_ms});
+    host->game_over({game.id, *game.slot, status, winner, reason, game.moves, game.move_ms,
+                     game.bot_ms, finished_at});
   }
   lobby_changed();
 }

@@ -69,6 +69,7 @@ struct TournamentGameSpec {
   std::array<std::string, 2> players;  // the bots' player ids, seat 0 first
   std::string start;                   // start position text, "" for the game's own
   StoredClock clock;
+  std::int64_t started_at = 0;  // unix seconds, as the director records it
 };
 
 // How a tournament game ended, for the director.
@@ -83,6 +84,7 @@ struct GameOver {
   std::vector<std::string> moves;
   std::vector<std::int64_t> move_ms;
   std::vector<std::optional<std::int64_t>> bot_ms;
+  std::int64_t finished_at = 0;  // unix seconds, as the database stores it
 };
 
 // The tournament director as the lobby sees it (server/tournaments.h): it

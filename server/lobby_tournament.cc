@@ -62,6 +62,7 @@ Result<std::string> Lobby::start_tournament_game(const TournamentGameSpec& spec)
     stored.slot = spec.slot;
     stored.start = spec.start;
     stored.clock = spec.clock;
+    stored.created_at = spec.started_at;
     store_->save_game(stored);
   }
   log_line("game " + game->id + " " + spec.game + " (" + spec.tournament + " round " +

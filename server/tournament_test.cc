@@ -336,6 +336,23 @@ TEST(Tournament, CheckersPairsShareABallotWithColoursSwappedAndExportHasTheTimes
     if (game["result"] == "1/2-1/2") {
       EXPECT_TRUE(game["reason"] == "forty_move" || game["reason"] == "repetition") << game;
     }
+    // Each game's times, within the tournament's (ISO 8601 UTC compares as text).
+    ASSERT_TRUE(game["started_at"].is_string() && game["finished_at"].is_string()) << game;
+    EXPECT_EQ(game["started_at"].get<std::string>().size(), 20u) << game;
+    EXPECT_LE(t["started_at"].get<std::string>(), game["started_at"].get<std::string>());
+    EXPECT_LE(game["started_at"].get<std::string>(), game["finished_at"].get<std::string>());
+    EXPECT_LE(game["finished_at"].get<std::string>(), t["finished_at"].get<std::string>());
+  }
+  // The times are the games' own, stored: a restarted server exports the same.
+  server->stop();
+  server = start(options_for(db));
+  WsClient again(server->port());
+  hello_with(again, accounts.admin_token);
+  const json reexported = again.request({{"type", "export_tournament"}, {"name", "ck"}});
+  ASSERT_EQ(reexported["games"].size(), 4u);
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(reexported["games"][i]["started_at"], exported["games"][i]["started_at"]);
+    EXPECT_EQ(reexported["games"][i]["finished_at"], exported["games"][i]["finished_at"]);
   }
 }
 

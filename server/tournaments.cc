@@ -11,6 +11,7 @@
 #include "server/ballots_txt.h"
 #include "server/log.h"
 #include "server/tournament_plan.h"
+#include "server/unix_time.h"
 
 namespace tabula::server {
 
@@ -21,12 +22,6 @@ namespace {
 
 std::shared_ptr<const std::string> frame(std::string text) {
   return std::make_shared<const std::string>(std::move(text));
-}
-
-std::int64_t unix_seconds() {
-  return std::chrono::duration_cast<std::chrono::seconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
 }
 
 std::string iso_utc(std::int64_t seconds) {
@@ -79,6 +74,7 @@ struct Tournaments::Impl {
     std::vector<std::string> moves;
     std::vector<std::int64_t> move_ms;
     std::vector<std::optional<std::int64_t>> bot_ms;
+    std::int64_t started_at = 0, finished_at = 0;  // unix seconds, 0: not yet
     bool finished() const { return status != "pending" && status != "ongoing"; }
   };
   struct Pairing {
@@ -478,6 +474,8 @@ void Tournaments::Impl::fill(Tournament& t) {
         // Ongoing before the lobby starts it: a forfeit at once comes back as
         // a game end that must find the slot running.
         slot.status = "ongoing";
+        slot.started_at = unix_seconds();
+        spec.started_at = slot.started_at;
         ++t.running;
         auto started = lobby.start_tournament_game(spec);
         if (!started) {
@@ -528,6 +526,7 @@ void Tournaments::Impl::record(const GameOver& over) {
   slot.moves = over.moves;
   slot.move_ms = over.move_ms;
   slot.bot_ms = over.bot_ms;
+  slot.finished_at = over.finished_at;
   --t.running;
   fill(t);
   changed(t);
@@ -731,6 +730,8 @@ std::vector<protocol::ExportedGame> Tournaments::Impl::exported(const Tournament
         game.status = slot.status;
         game.winner = slot.winner;
         game.reason = slot.reason;
+        game.started_at = iso_utc(slot.started_at);
+        game.finished_at = iso_utc(slot.finished_at);
         games.push_back(std::move(game));
       }
     }
@@ -895,8 +896,10 @@ Result<int> Tournaments::Impl::load() {
     }
     auto slots = sql::Statement::prepare(
         db,
-        "SELECT tournament, round, pairing, game_index, first, second, opening, game, status, "
-        "winner, reason FROM tournament_games ORDER BY tournament, round, pairing, game_index");
+        "SELECT s.tournament, s.round, s.pairing, s.game_index, s.first, s.second, s.opening, "
+        "s.game, s.status, s.winner, s.reason, g.created_at, g.finished_at "
+        "FROM tournament_games s LEFT JOIN games g ON g.id = s.game "
+        "ORDER BY s.tournament, s.round, s.pairing, s.game_index");
     if (!slots) return make_error(slots.error());
     while (true) {
       auto row = (*slots)->step();
@@ -920,6 +923,8 @@ Result<int> Tournaments::Impl::load() {
       slot.status = r.column_text(8);
       slot.winner = static_cast<int>(r.column_int(9));
       slot.reason = r.column_text(10);
+      slot.started_at = r.column_int(11);  // NULL (not started, not finished): 0
+      slot.finished_at = r.column_int(12);
       if (pairings.size() < pairing + 1) {
         pairings.resize(pairing + 1);
         pairings[pairing].a = slot.first;
