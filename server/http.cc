@@ -1,5 +1,7 @@
 #include "server/http.h"
 
+#include <sqlite3.h>
+
 #include <fstream>
 #include <sstream>
 
@@ -47,8 +49,9 @@ http::message_generator answer_http(ServerContext& context, HttpRequest&& reques
       std::lock_guard lock(context.mutex);
       connections = context.connections;
     }
-    return respond(request, http::status::ok, "application/json",
-                   protocol::health(connections, context.lobby->stats().ongoing));
+    return respond(
+        request, http::status::ok, "application/json",
+        protocol::health(connections, context.lobby->stats().ongoing, sqlite3_memory_used()));
   }
   if (path == "/api/games") {
     std::vector<std::pair<std::string, std::string>> games;

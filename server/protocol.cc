@@ -473,12 +473,14 @@ std::string api_games(const std::vector<std::pair<std::string, std::string>>& ga
   return end_message(out, {});
 }
 
-std::string health(std::int64_t connections, std::int64_t ongoing_games) {
+std::string health(std::int64_t connections, std::int64_t ongoing_games,
+                   std::int64_t sqlite_memory_bytes) {
   Writer out;
   out.begin_object();
   out.key("status").value("ok");
   out.key("connections").value(connections);
   out.key("ongoing_games").value(ongoing_games);
+  out.key("sqlite_memory_bytes").value(sqlite_memory_bytes);
   return end_message(out, {});
 }
 

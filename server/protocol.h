@@ -288,7 +288,10 @@ std::string result_text(const std::string& status, int winner);
 // open and running games) and GET /healthz.
 std::string api_games(const std::vector<std::pair<std::string, std::string>>& games,
                       const std::vector<GameSummary>& active);
-std::string health(std::int64_t connections, std::int64_t ongoing_games);
+// `sqlite_memory_bytes`: what SQLite holds on the heap (its page caches
+// above all), so that a soak can tell the server's memory from the cache's.
+std::string health(std::int64_t connections, std::int64_t ongoing_games,
+                   std::int64_t sqlite_memory_bytes);
 inline std::string error(const ErrorReply& reply) {
   return error(reply.code, reply.message, reply.id);
 }

@@ -194,8 +194,10 @@ TEST(Protocol, AnalysisListsEveryMoveWithItsValueAndVisits) {
   EXPECT_EQ(list["games"][0]["players"], json({nullptr, "bob"}));
   EXPECT_EQ(list["games"][0]["moves"], 2);
   EXPECT_FALSE(list.contains("id"));
-  EXPECT_EQ(json::parse(health(3, 1)),
-            json({{"status", "ok"}, {"connections", 3}, {"ongoing_games", 1}}));
+  EXPECT_EQ(json::parse(health(3, 1, 65536)), json({{"status", "ok"},
+                                                    {"connections", 3},
+                                                    {"ongoing_games", 1},
+                                                    {"sqlite_memory_bytes", 65536}}));
 }
 
 TEST(Protocol, ErrorCodeNamesAreTheContract) {

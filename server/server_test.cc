@@ -641,6 +641,7 @@ TEST(Http, ServesTheWebClientHealthAndGames) {
   const auto health = http_get(server->port(), "/healthz");
   EXPECT_EQ(health.status, 200);
   EXPECT_EQ(json::parse(health.body)["status"], "ok");
+  EXPECT_GE(json::parse(health.body)["sqlite_memory_bytes"].get<std::int64_t>(), 0);
   const auto games = json::parse(http_get(server->port(), "/api/games").body);
   EXPECT_EQ(games["games"][0]["name"], "tictactoe");
   EXPECT_TRUE(games["active"].is_array());
