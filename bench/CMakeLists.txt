@@ -7,11 +7,20 @@ add_executable(learner_bench learner_bench.cc)
 target_link_libraries(learner_bench PRIVATE tabula_games benchmark::benchmark)
 add_executable(protocol_bench protocol_bench.cc)
 target_link_libraries(protocol_bench PRIVATE tabula_server_core benchmark::benchmark)
-# The game server's load generator (a Beast client; figures in docs/benchmarks.md, "Server").
+# The game server's load generator (a Beast client; figures in docs/benchmarks.md, "Server")
+# and its soak mode (bench/soak.h; figures in docs/reliability.md, "Soak").
 if(TARGET tabula_server)
-  add_executable(server_load server_load.cc)
+  add_executable(server_load server_load.cc load_client.cc soak.cc)
+  target_include_directories(server_load PRIVATE ${PROJECT_SOURCE_DIR})
   target_link_libraries(server_load PRIVATE tabula_server)
   add_dependencies(server_load tabula)
+  # A short soak, so that `ctest -L slow` runs its code path (the real one is
+  # `scripts/test --soak`: 1,000 connections for 10 minutes).
+  add_test(NAME Soak.ShortSoakKeepsEveryGameAndAnswersEveryError
+    COMMAND server_load --soak --tabula $<TARGET_FILE:tabula> --connections 100 --seconds 20
+      --rate 4 --disconnect-every 5)
+  set_tests_properties(Soak.ShortSoakKeepsEveryGameAndAnswersEveryError PROPERTIES
+    LABELS slow TIMEOUT 300)
 endif()
 add_executable(progress_bench progress_bench.cc)
 target_link_libraries(progress_bench PRIVATE tabula_progress benchmark::benchmark)

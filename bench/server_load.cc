@@ -12,21 +12,21 @@
 //   build/bench/server_load --tabula build/tabula --connections 1000 --seconds 10
 //   build/bench/server_load --tabula build/tabula --connections 1000 --seconds 10 --rate 10
 //
+// With --soak as its first argument it runs the soak test instead
+// (bench/soak.h: reconnects, malformed frames, records checked in SQLite).
+//
 // The server runs one I/O thread unless --server-threads says otherwise: this
 // generator takes most of a core itself, and on a 2-core machine a second I/O
 // thread costs more in locking and wake-ups than it brings (docs/benchmarks.md).
 //
 // Frames are scanned as text, not parsed: the client shares the machine with
-// the server, and a full JSON parse per frame would measure the client.
-#include <fcntl.h>
+// the server, and a full JSON parse per frame would measure the client. What
+// this and the soak share is bench/load_client.h.
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <algorithm>
-#include <boost/asio/connect.hpp>
 #include <boost/asio/ip/tcp.hpp>
-#include <boost/asio/steady_timer.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/websocket.hpp>
 #include <charconv>
@@ -35,22 +35,21 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <functional>
 #include <iostream>
-#include <iterator>
 #include <memory>
-#include <queue>
 #include <random>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
+
+#include "bench/load_client.h"
+#include "bench/soak.h"
 
 namespace beast = boost::beast;
 namespace websocket = beast::websocket;
 namespace net = boost::asio;
 using tcp = net::ip::tcp;
-using Clock = std::chrono::steady_clock;
+using namespace tabula::bench;
 
 namespace {
 
@@ -72,58 +71,6 @@ struct Totals {
   std::vector<Clock::time_point> sent_at;
   int connected = 0, idle_ready = 0;
   bool playing = false, stop = false;
-};
-
-// Finds `"key":` in a frame and returns what follows.
-std::string_view after(std::string_view frame, std::string_view key) {
-  const auto at = frame.find(key);
-  return at == std::string_view::npos ? std::string_view{} : frame.substr(at + key.size());
-}
-
-// Sends the paced moves of every connection from one timer: a timer per
-// connection costs this client a timer update and a wake-up per move (20,000 a
-// second), on the two cores it shares with the server it measures. The timer
-// wakes at most once per kTick and sends every move then due, so a move may go
-// up to kTick after its slot; its round trip is timed from when it goes.
-class Pacer {
- public:
-  static constexpr auto kTick = std::chrono::microseconds(500);
-
-  explicit Pacer(net::io_context& io) : timer_(io) {}
-
-  void at(Clock::time_point when, std::function<void()> send) {
-    due_.push({when, std::move(send)});
-    if (!armed_ || when < armed_for_) arm();
-  }
-
- private:
-  struct Due {
-    Clock::time_point when;
-    std::function<void()> send;
-    bool operator>(const Due& other) const { return when > other.when; }
-  };
-
-  void arm() {
-    armed_ = true;
-    armed_for_ = std::max(due_.top().when, last_wake_ + kTick);
-    timer_.expires_at(armed_for_);
-    timer_.async_wait([this](beast::error_code ec) {
-      if (ec) return;  // re-armed earlier, or stopped
-      armed_ = false;
-      last_wake_ = Clock::now();
-      while (!due_.empty() && due_.top().when <= last_wake_) {
-        auto send = std::move(const_cast<Due&>(due_.top()).send);
-        due_.pop();
-        send();
-      }
-      if (!due_.empty()) arm();
-    });
-  }
-
-  net::steady_timer timer_;
-  std::priority_queue<Due, std::vector<Due>, std::greater<>> due_;
-  bool armed_ = false;
-  Clock::time_point armed_for_{}, last_wake_{};
 };
 
 class Player : public std::enable_shared_from_this<Player> {
@@ -279,81 +226,6 @@ class Player : public std::enable_shared_from_this<Player> {
   Clock::time_point sent_;
 };
 
-long rss_kib(pid_t pid) {
-  std::ifstream status("/proc/" + std::to_string(pid) + "/status");
-  std::string line;
-  while (std::getline(status, line)) {
-    if (line.rfind("VmRSS:", 0) == 0) return std::atol(line.c_str() + 6);
-  }
-  return -1;
-}
-
-// Starts `tabula serve` and returns its pid and port (read from its first line).
-std::pair<pid_t, unsigned short> spawn_server(const Options& options, const std::string& db) {
-  int out[2];
-  if (pipe(out) != 0) std::exit(1);
-  const pid_t pid = fork();
-  if (pid == 0) {
-    dup2(out[1], STDOUT_FILENO);
-    close(out[0]);
-    // The server logs a line per connection and per game: not what is measured.
-    const int null = open("/dev/null", O_WRONLY);
-    dup2(null, STDERR_FILENO);
-    const std::string threads = std::to_string(options.server_threads);
-    const std::string connections = std::to_string(options.connections + 100);
-    const std::string db_flag = options.persist ? db : "";
-    execl(options.tabula.c_str(), options.tabula.c_str(), "serve", "--port", "0", "--db",
-          db_flag.c_str(), "--threads", threads.c_str(), "--max-connections", connections.c_str(),
-          "--max-rate", "100000", static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  close(out[1]);
-  std::string text;
-  char c;
-  unsigned short port = 0;
-  while (read(out[0], &c, 1) == 1) {
-    text += c;
-    const auto at = text.find("http://127.0.0.1:");
-    if (c == '\n' && at != std::string::npos) {
-      port = static_cast<unsigned short>(std::atoi(text.c_str() + at + 17));
-      break;
-    }
-  }
-  if (port == 0) {
-    std::cerr << "server_load: tabula serve did not start:\n" << text;
-    std::exit(1);
-  }
-  return {pid, port};
-}
-
-// CPU seconds (user + system) the process `pid` has used so far.
-double cpu_seconds(pid_t pid) {
-  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
-  std::string text((std::istreambuf_iterator<char>(stat)), std::istreambuf_iterator<char>());
-  std::istringstream fields(text.substr(text.rfind(')') + 2));
-  std::string skip;
-  for (int i = 0; i < 11; ++i) fields >> skip;  // state .. cmajflt (fields 3-13)
-  double user = 0, system = 0;
-  fields >> user >> system;
-  return (user + system) / static_cast<double>(sysconf(_SC_CLK_TCK));
-}
-
-// Times the threads of process `pid` have slept (voluntary context switches). A
-// thread that never sleeps is saturated, whatever its CPU time says: on this
-// VM a busy thread gets well under a full core.
-double voluntary_switches(pid_t pid) {
-  double total = 0;
-  const std::string tasks = "/proc/" + std::to_string(pid) + "/task";
-  for (const auto& task : std::filesystem::directory_iterator(tasks)) {
-    std::ifstream status(task.path() / "status");
-    std::string line;
-    while (std::getline(status, line)) {
-      if (line.rfind("voluntary_ctxt_switches:", 0) == 0) total += std::atof(line.c_str() + 24);
-    }
-  }
-  return total;
-}
-
 // One line per measured move: when it was sent (ms into the measurement) and
 // its round trip (us), to see how the latency moves over time.
 void write_trace(const std::string& path, const Totals& totals, Clock::time_point start) {
@@ -365,16 +237,10 @@ void write_trace(const std::string& path, const Totals& totals, Clock::time_poin
   if (!out) std::cerr << "server_load: cannot write " << path << "\n";
 }
 
-double percentile(std::vector<double>& values, double p) {
-  if (values.empty()) return 0;
-  const auto k = static_cast<std::size_t>(p * static_cast<double>(values.size() - 1));
-  std::nth_element(values.begin(), values.begin() + static_cast<long>(k), values.end());
-  return values[k];
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc > 1 && std::string_view(argv[1]) == "--soak") return run_soak(argc - 1, argv + 1);
   Options options;
   for (int i = 1; i < argc; i += 2) {
     std::string flag = argv[i];
@@ -399,14 +265,19 @@ int main(int argc, char** argv) {
     else {
       std::cerr
           << "usage: server_load [--tabula PATH] [--connections N] [--seconds S] "
-             "[--server-threads N] [--rate MOVES_PER_S_PER_CONNECTION] [--no-db] [--trace FILE]\n";
+             "[--server-threads N] [--rate MOVES_PER_S_PER_CONNECTION] [--no-db] [--trace FILE]\n"
+             "       server_load --soak ... (server_load --soak --help)\n";
       return 2;
     }
   }
   const std::string db =
       (std::filesystem::temp_directory_path() / ("tabula_load_" + std::to_string(getpid()) + ".db"))
           .string();
-  const auto [pid, port] = spawn_server(options, db);
+  const auto [pid, port] = spawn_server({options.tabula,
+                                         options.persist ? db : "",
+                                         options.server_threads,
+                                         options.connections + 100,
+                                         {}});
   net::io_context io;
   Pacer pacer(io);
   Totals totals;
