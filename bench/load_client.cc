@@ -119,6 +119,18 @@ double voluntary_switches(pid_t pid) {
   return total;
 }
 
+double run_queue_seconds(pid_t pid) {
+  double total = 0;
+  const std::string tasks = "/proc/" + std::to_string(pid) + "/task";
+  std::error_code ec;
+  for (const auto& task : std::filesystem::directory_iterator(tasks, ec)) {
+    std::ifstream schedstat(task.path() / "schedstat");
+    double running = 0, waiting = 0;
+    if (schedstat >> running >> waiting) total += waiting / 1e9;
+  }
+  return total;
+}
+
 double load_average() {
   std::ifstream loadavg("/proc/loadavg");
   double one_minute = -1;

@@ -77,6 +77,10 @@ long rss_kib(pid_t pid);
 double cpu_seconds(pid_t pid);
 // Times the threads of process `pid` have slept (voluntary context switches).
 double voluntary_switches(pid_t pid);
+// Seconds the threads of process `pid` have waited for a CPU while runnable
+// (the run queue delay in /proc/PID/task/*/schedstat): on a shared machine,
+// what tells a stall of the measured program from one of the machine.
+double run_queue_seconds(pid_t pid);
 // The 1-minute load average (/proc/loadavg).
 double load_average();
 

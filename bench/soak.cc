@@ -759,6 +759,13 @@ int run_soak(int argc, char** argv) {
   double load_middle = -1;
   const int seconds = static_cast<int>(options.seconds);
   const int warm_second = static_cast<int>(options.warmup);
+  // Per second of the run: how long the server's threads and this client
+  // waited for a CPU.
+  std::vector<double> server_waited(static_cast<std::size_t>(seconds) + 1),
+      client_waited(server_waited.size());
+  double server_wait_before = run_queue_seconds(pid),
+         client_wait_before = run_queue_seconds(getpid());
+  const double server_wait_start = server_wait_before, client_wait_start = client_wait_before;
   for (int second = 1; second <= seconds; ++second) {
     io.run_until(start + std::chrono::seconds(second));
     int status = 0;
@@ -767,6 +774,11 @@ int run_soak(int argc, char** argv) {
       server_died = true;
       break;
     }
+    const double server_wait = run_queue_seconds(pid), client_wait = run_queue_seconds(getpid());
+    server_waited[static_cast<std::size_t>(second - 1)] = server_wait - server_wait_before;
+    client_waited[static_cast<std::size_t>(second - 1)] = client_wait - client_wait_before;
+    server_wait_before = server_wait;
+    client_wait_before = client_wait;
     const long rss = rss_kib(pid);
     if (second >= warm_second) rss_max_after_warm = std::max(rss_max_after_warm, rss);
     // A line at every tenth of the run: how the memory moves over time.
@@ -876,9 +888,13 @@ int run_soak(int argc, char** argv) {
   std::printf("moves answered after over 100 ms: %lld, sent in %zu different seconds%s",
               static_cast<long long>(slow_total), slow.size(), slow.empty() ? "" : "; most at");
   for (std::size_t i = 0; i < std::min<std::size_t>(5, slow.size()); ++i) {
-    std::printf(" %d s (%d)", slow[i].first, slow[i].second);
+    const auto at = static_cast<std::size_t>(std::min(std::max(slow[i].first, 0), seconds));
+    std::printf(" %d s (%d; CPU waits: server %.2f s, client %.2f s)", slow[i].first,
+                slow[i].second, server_waited[at], client_waited[at]);
   }
   std::printf("\n");
+  std::printf("waited for a CPU over the run: server threads %.1f s, this client %.1f s\n",
+              server_wait_before - server_wait_start, client_wait_before - client_wait_start);
   std::printf(
       "SQLite: %lld games (%lld finished), %lld players; clients saw %lld games, %lld of them "
       "finish (%lld checkers); %lld stored games no client saw (new_game replies cut)\n",
