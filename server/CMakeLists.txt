@@ -44,7 +44,8 @@ target_compile_definitions(tabula_server PRIVATE TABULA_WEB_ROOT="${PROJECT_SOUR
 target_compile_definitions(tabula_server PUBLIC BOOST_ASIO_NO_DEPRECATED)
 
 tabula_test(server_core_test SOURCES protocol_test.cc static_files_test.cc game_store_test.cc
-  rate_limit_test.cc log_test.cc models_api_test.cc move_clock_test.cc LIBS tabula_server_core)
+  rate_limit_test.cc log_test.cc models_api_test.cc move_clock_test.cc work_queue_test.cc
+  LIBS tabula_server_core)
 
 # The AI with the committed learned checkers model (issue 14).
 tabula_test(ai_test SOURCES ai_test.cc LIBS tabula_server_core)

@@ -95,7 +95,11 @@ class WorkQueue {
           if (timed_.empty()) {
             ready_.wait(lock);
           } else {
-            ready_.wait_until(lock, timed_.top().when);
+            // A copy: wait_until reads its deadline again after waking, when a
+            // post may have moved the heap's storage or the destructor freed it
+            // (a heap-use-after-free AddressSanitizer found).
+            const Clock::time_point deadline = timed_.top().when;
+            ready_.wait_until(lock, deadline);
           }
         }
       }
