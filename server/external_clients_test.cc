@@ -270,6 +270,59 @@ std::string query_one(const std::string& db, const std::string& sql) {
 
 using nlohmann::json;
 
+// SIGKILL in the middle of a game against the AI: what was committed (the
+// moves, once the database holds them) is there after a restart, the file
+// passes integrity_check, and the player's token resumes the game, which goes on.
+TEST(ServeCommand, SigkillMidGameKeepsWhatWasCommittedAndTheGameGoesOn) {
+  const tabula::testing::ScratchDir scratch("tabula_external_clients_");
+  const std::string db = scratch.file("tabula.db");
+  ServeProcess first = spawn_serve(db);
+  ASSERT_GT(first.port, 0) << "tabula serve printed no URL";
+  std::string token, game_id;
+  {
+    WsClient client(first.port);
+    token = client.request({{"type", "hello"}, {"protocol", 1}, {"name", "ops"}})["token"];
+    game_id = client.request({{"type", "new_game"}, {"game", "tictactoe"}})["game_id"];
+    client.request({{"type", "move"}, {"game_id", game_id}, {"move", "4"}});
+    client.receive_type("state");  // the AI's answer
+    // The writer commits in groups: wait until the file holds both moves.
+    const std::string count = "SELECT COUNT(*) FROM game_moves WHERE game_id = '" + game_id + "'";
+    for (int i = 0; i < 500 && query_one(db, count) != "2"; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    ASSERT_EQ(query_one(db, count), "2");
+    ASSERT_EQ(kill(first.pid, SIGKILL), 0);
+    waitpid(first.pid, nullptr, 0);
+  }
+  EXPECT_EQ(query_one(db, "PRAGMA integrity_check"), "ok");
+  ServeProcess second = spawn_serve(db, first.port);
+  ASSERT_EQ(second.port, first.port) << second.first_line;
+  {
+    WsClient client(second.port);
+    client.request({{"type", "hello"}, {"protocol", 1}, {"token", token}});
+    const json resumed = client.receive_type("game_started");
+    EXPECT_EQ(resumed["game_id"], game_id);
+    const json moves = resumed["state"]["moves"];
+    ASSERT_EQ(moves.size(), 2u) << resumed;
+    EXPECT_EQ(moves[0], "4");
+    std::string free_cell;
+    for (const char* cell : {"0", "1", "2", "3", "5", "6", "7", "8"}) {
+      if (moves[1] != cell) {
+        free_cell = cell;
+        break;
+      }
+    }
+    const json played =
+        client.request({{"type", "move"}, {"game_id", game_id}, {"move", free_cell}});
+    EXPECT_EQ(played["type"], "state") << played;
+    EXPECT_GE(played["moves"].size(), 3u) << played;
+    client.close();
+  }
+  kill(second.pid, SIGTERM);
+  EXPECT_EQ(wait_exit(second.pid, 10), 0);
+  EXPECT_EQ(query_one(db, "PRAGMA integrity_check"), "ok");
+}
+
 TEST(ServeCommand, SigkillMidTournamentThenARestartFinishesItWithEveryGameOnce) {
   const tabula::testing::ScratchDir scratch("tabula_external_clients_");
   const std::string db = scratch.file("tabula.db");
