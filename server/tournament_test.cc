@@ -297,6 +297,60 @@ TEST(Tournament, ARoundRobinWithMisbehavingBotsFinishesWithEveryPairingOnce) {
   sqlite3_finalize(statement);
 }
 
+// A game over on the board when the server died, its last move written but not
+// its result: the restarted lobby finishes it at once, before the director has
+// counted the games it resumes. The tournament must still finish with every
+// game once (found under load by ServeCommand.SigkillMidTournament...: the
+// director counted games fill() had just started as resumed ones, its count of
+// running games never came down again, and the tournament hung).
+TEST(Tournament, AResumedGameThatEndsAtOnceDoesNotStallTheTournament) {
+  testing::ScratchDir dir("tabula-tournament-");
+  const std::string db = dir.file("t.db");
+  const std::vector<std::string> names = {"p1", "p2", "p3", "p4"};
+  const Accounts accounts = make_accounts(db, names);
+  {
+    auto server = start(options_for(db));
+    WsClient admin(server->port());
+    hello_with(admin, accounts.admin_token);
+    json request = create_request("st", "tictactoe", names);
+    request["games_per_pair"] = 2;
+    request["concurrency"] = 2;
+    ASSERT_EQ(admin.request(request)["games_total"], 12);
+    admin.request({{"type", "start_tournament"}, {"name", "st"}});
+    server->stop();  // no bot connected: two games ongoing, without moves
+  }
+  {
+    auto store = open_server_database(db);
+    ASSERT_TRUE(store.ok()) << store.error();
+    sqlite3* handle = (*store)->database().handle();
+    sqlite3_stmt* statement = nullptr;
+    sqlite3_prepare_v2(handle,
+                       "SELECT game FROM tournament_games WHERE status = 'ongoing' "
+                       "ORDER BY round, pairing, game_index LIMIT 1",
+                       -1, &statement, nullptr);
+    ASSERT_EQ(sqlite3_step(statement), SQLITE_ROW);
+    const std::string game = reinterpret_cast<const char*>(sqlite3_column_text(statement, 0));
+    sqlite3_finalize(statement);
+    // The first mover wins on the top row: 0 3 1 4 2.
+    const std::string moves = "INSERT INTO game_moves(game_id, ply, move) VALUES ('" + game +
+                              "',0,'0'),('" + game + "',1,'3'),('" + game + "',2,'1'),('" + game +
+                              "',3,'4'),('" + game + "',4,'2')";
+    ASSERT_EQ(sqlite3_exec(handle, moves.c_str(), nullptr, nullptr, nullptr), SQLITE_OK)
+        << sqlite3_errmsg(handle);
+  }
+  auto server = start(options_for(db));
+  std::vector<std::unique_ptr<TestBot>> bots;
+  for (const auto& name : names) {
+    bots.push_back(std::make_unique<TestBot>(server->port(), accounts.bot_tokens.at(name)));
+  }
+  WsClient admin(server->port());
+  hello_with(admin, accounts.admin_token);
+  const json t = wait_finished(admin, "st", 60s);
+  ASSERT_EQ(t["status"], "finished") << t.dump(1);
+  EXPECT_EQ(t["games_played"], 12);
+  EXPECT_EQ(all_games(t).size(), 12u);
+}
+
 TEST(Tournament, CheckersPairsShareABallotWithColoursSwappedAndExportHasTheTimes) {
   testing::ScratchDir dir("tabula-tournament-");
   const std::string db = dir.file("t.db");

@@ -75,6 +75,9 @@ struct Tournaments::Impl {
     std::vector<std::int64_t> move_ms;
     std::vector<std::optional<std::int64_t>> bot_ms;
     std::int64_t started_at = 0, finished_at = 0;  // unix seconds, 0: not yet
+    // Ongoing when the server stopped, and not yet counted in `running` by
+    // resume(): its game may end (and be recorded) before resume() runs.
+    bool awaiting_resume = false;
     bool finished() const { return status != "pending" && status != "ongoing"; }
   };
   struct Pairing {
@@ -527,7 +530,13 @@ void Tournaments::Impl::record(const GameOver& over) {
   slot.move_ms = over.move_ms;
   slot.bot_ms = over.bot_ms;
   slot.finished_at = over.finished_at;
-  --t.running;
+  // A game resumed after a restart that ends before resume() has counted it
+  // was never in `running`.
+  if (slot.awaiting_resume) {
+    slot.awaiting_resume = false;
+  } else {
+    --t.running;
+  }
   fill(t);
   changed(t);
 }
@@ -921,6 +930,7 @@ Result<int> Tournaments::Impl::load() {
       if (slot.opening >= static_cast<int>(t.openings.size())) slot.opening = -1;
       slot.game_id = r.column_text(7);
       slot.status = r.column_text(8);
+      slot.awaiting_resume = slot.status == "ongoing";
       slot.winner = static_cast<int>(r.column_int(9));
       slot.reason = r.column_text(10);
       slot.started_at = r.column_int(11);  // NULL (not started, not finished): 0
@@ -991,6 +1001,10 @@ void Tournaments::resume() {
       for (Impl::Round& round : t->schedule) {
         for (Impl::Pairing& pairing : round.pairings) {
           for (Impl::Slot& slot : pairing.games) {
+            // Only the games ongoing at the restart: games fill() started
+            // since (a resumed game ended first) are counted already.
+            if (!slot.awaiting_resume) continue;
+            slot.awaiting_resume = false;
             if (slot.status != "ongoing") continue;
             if (impl->lobby.moves_played(slot.game_id) >= 0) {
               ++t->running;  // the lobby resumed it from its moves
