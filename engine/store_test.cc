@@ -133,6 +133,28 @@ class StoreTest : public ::testing::Test {
             "5"};
   }
 
+  // `tabula train` of the n-tuple checkers model v in `db` to `games` games,
+  // a checkpoint every 100, without matches.
+  std::vector<std::string> value_train_args(const std::string& db, std::int64_t games) const {
+    return {"train",
+            "--game",
+            "checkers",
+            "--learner",
+            "ntuple",
+            "--model",
+            "v",
+            "--episodes",
+            std::to_string(games),
+            "--checkpoint-every",
+            "100",
+            "--eval-pairs",
+            "0",
+            "--seed",
+            "3",
+            "--db",
+            db};
+  }
+
   // Model m in `db` stands at `saved` episodes with its table and counters from
   // one transaction, and train_args() resumes from there.
   void expect_whole_checkpoint_that_resumes(const std::string& db, std::int64_t saved) {
@@ -362,25 +384,7 @@ bool wal_ends_mid_transaction(const std::string& wal) {
 // command resumes from it.
 TEST_F(StoreTest, SigkillInTheMiddleOfAValueCheckpointKeepsTheOneBefore) {
   const std::string db = path("mid.db");
-  const auto args = [&](std::int64_t games) {
-    return std::vector<std::string>{"train",
-                                    "--game",
-                                    "checkers",
-                                    "--learner",
-                                    "ntuple",
-                                    "--model",
-                                    "v",
-                                    "--episodes",
-                                    std::to_string(games),
-                                    "--checkpoint-every",
-                                    "100",
-                                    "--eval-pairs",
-                                    "0",
-                                    "--seed",
-                                    "3",
-                                    "--db",
-                                    db};
-  };
+  const auto args = [&](std::int64_t games) { return value_train_args(db, games); };
   ASSERT_EQ(run_process(tabula_binary(), args(200)).exit_code, 0);  // checkpoints to keep
   const std::string wal = db + "-wal";
   int torn = 0;
@@ -484,25 +488,7 @@ TEST_F(StoreTest, AFullDiskDuringACheckpointIsAClearErrorAndKeepsThePreviousOne)
 
 TEST_F(StoreTest, AFullDiskDuringAValueModelCheckpointKeepsThePreviousWeights) {
   const std::string db = path("full.db");
-  const auto args = [&](int games) {
-    return std::vector<std::string>{"train",
-                                    "--game",
-                                    "checkers",
-                                    "--learner",
-                                    "ntuple",
-                                    "--model",
-                                    "v",
-                                    "--episodes",
-                                    std::to_string(games),
-                                    "--checkpoint-every",
-                                    "100",
-                                    "--eval-pairs",
-                                    "0",
-                                    "--seed",
-                                    "3",
-                                    "--db",
-                                    db};
-  };
+  const auto args = [&](std::int64_t games) { return value_train_args(db, games); };
   ASSERT_EQ(run_process(tabula_binary(), args(200)).exit_code, 0);
   const auto weights = [&] {
     auto store = Store::open(db, sql::Database::Access::kRead);
