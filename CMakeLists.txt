@@ -17,6 +17,7 @@ option(TABULA_FUZZ "Build tests/fuzz as libFuzzer programs (clang; scripts/fuzz)
 
 find_package(Threads REQUIRED)
 find_package(SQLite3 REQUIRED)
+find_package(PostgreSQL REQUIRED)  # libpq (Debian libpq-dev): the store's PostgreSQL backend
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(GTest REQUIRED)
@@ -30,23 +31,31 @@ endif()
 include(GoogleTest)
 enable_testing()
 
-# tabula_test(NAME SOURCES... LIBS lib...): one GoogleTest binary, its tests
-# registered with ctest. Tests labelled "slow" are left out of the default run.
+# tabula_test(NAME SOURCES... LIBS lib... [POSTGRES]): one GoogleTest binary, its
+# tests registered with ctest. Tests labelled "slow" are left out of the default
+# run. POSTGRES: some of its tests run on PostgreSQL too (tests/test_database.h):
+# they share the server the ctest fixture "postgres" starts
+# (tests/postgres_server.h).
 function(tabula_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "POSTGRES" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main)
+  set(properties TIMEOUT 120)
+  if(ARG_LABELS)
+    set(properties TIMEOUT 300 LABELS "${ARG_LABELS}")
+  endif()
+  if(ARG_POSTGRES)
+    target_link_libraries(${name} PRIVATE tabula_test_database)
+    list(APPEND properties FIXTURES_REQUIRED postgres)
+  endif()
   # TIMEOUT: a test that hangs (a socket read that never returns) fails in bounded
   # time instead of stalling the run; the slowest default test takes seconds.
-  if(ARG_LABELS)
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS "${ARG_LABELS}")
-  else()
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
-  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${properties})
 endfunction()
 
 add_subdirectory(engine)
 add_subdirectory(games)
+add_subdirectory(store)
 if(TABULA_BUILD_SERVER)
   add_subdirectory(server)
 endif()

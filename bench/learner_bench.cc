@@ -3,18 +3,23 @@
 // Self-play: tic-tac-toe episodes per second (items_per_second) with the default
 // hyper-parameters, through the same TrainerOf<G> rounds `tabula train` runs, on
 // one thread and merged over two. Store: saving a 1,000,000-entry table to a
-// fresh SQLite file and loading it back; a lazy per-state query for comparison;
+// fresh database and loading it back; a lazy per-state query for comparison;
 // one training checkpoint of that table once saved, with 100%, 10% or 1% of its
-// states changed since the previous checkpoint (Store::save_checkpoint writes
-// those rows only).
+// states changed since the previous checkpoint (ModelRepository::save_checkpoint
+// writes those rows only). The database is a SQLite file in the temporary
+// folder, or TABULA_BENCH_DB (a --db URL: postgresql://... to measure
+// PostgreSQL; its models are deleted first).
 #include <benchmark/benchmark.h>
 
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 
-#include "engine/store.h"
 #include "engine/training_impl.h"
 #include "games/tictactoe/tictactoe.h"
+#include "store/database.h"
+#include "store/models.h"
 
 namespace {
 
@@ -55,45 +60,64 @@ tabula::QTable million_entries() {
   return table;
 }
 
-std::unique_ptr<tabula::Store> fresh_store(const std::string& path, std::int64_t& model_id) {
-  for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(path + suffix);
-  auto store = tabula::Store::open(path, tabula::sql::Database::Access::kWrite);
-  auto model = (*store)->create_model("bench", "tictactoe", "{}", "{}");
-  model_id = model->id;
-  return std::move(store).value();
+const std::string kDbPath = (fs::temp_directory_path() / "tabula_learner_bench.db").string();
+
+std::string bench_url() {
+  const char* url = std::getenv("TABULA_BENCH_DB");
+  return url && *url ? url : kDbPath;
 }
 
-const std::string kDbPath = (fs::temp_directory_path() / "tabula_learner_bench.db").string();
+// A database with no models but "bench" (model_id), open for writing.
+std::unique_ptr<tabula::store::Connection> fresh_store(std::int64_t& model_id) {
+  const std::string url = bench_url();
+  if (url == kDbPath) {
+    for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(url + suffix);
+  }
+  auto db = tabula::store::open_database(url, tabula::store::Access::kWrite);
+  if (!db) {
+    std::fprintf(stderr, "%s\n", db.error().c_str());
+    std::exit(1);
+  }
+  (void)(*db)->exec(
+      "DELETE FROM value_checkpoints; DELETE FROM training_runs; "
+      "DELETE FROM q_values; DELETE FROM models");
+  auto model = tabula::store::ModelRepository(**db).create("bench", "tictactoe", "{}", "{}");
+  model_id = model->id;
+  return std::move(db).value();
+}
 
 void BM_StoreSave1M(benchmark::State& state) {
   tabula::QTable table = million_entries();
   for (auto _ : state) {
     state.PauseTiming();
     std::int64_t id = 0;
-    auto store = fresh_store(kDbPath, id);
+    auto db = fresh_store(id);
+    tabula::store::ModelRepository store(*db);
     table.mark_all_dirty();
     tabula::Checkpoint checkpoint;
     checkpoint.model_id = id;
     state.ResumeTiming();
-    auto saved = store->save_checkpoint(checkpoint, table);
+    auto saved = store.save_checkpoint(checkpoint, table);
     if (!saved) state.SkipWithError(saved.error().c_str());
   }
   state.SetItemsProcessed(state.iterations() * table.num_entries());
 }
 BENCHMARK(BM_StoreSave1M)->Unit(benchmark::kMillisecond)->Iterations(3);
 
-// A fresh file holding `table` as model 1, saved whole; `checkpoint` says so.
-std::unique_ptr<tabula::Store> saved_store(tabula::QTable& table, tabula::Checkpoint& checkpoint) {
-  auto store = fresh_store(kDbPath, checkpoint.model_id);
+// A fresh database holding `table` as its model, saved whole; `checkpoint` says so.
+std::unique_ptr<tabula::store::Connection> saved_store(tabula::QTable& table,
+                                                       tabula::Checkpoint& checkpoint) {
+  auto db = fresh_store(checkpoint.model_id);
   table.mark_all_dirty();
-  (void)store->save_checkpoint(checkpoint, table);
-  return store;
+  (void)tabula::store::ModelRepository(*db).save_checkpoint(checkpoint, table);
+  return db;
 }
 
 void BM_Checkpoint1M(benchmark::State& state) {
   tabula::QTable table = million_entries();
   tabula::Checkpoint checkpoint;
-  auto store = saved_store(table, checkpoint);
+  auto db = saved_store(table, checkpoint);
+  tabula::store::ModelRepository store(*db);
   // Every stride-th state learned something since the last checkpoint.
   const int stride = static_cast<int>(100 / state.range(0));
   std::int64_t written = 0;
@@ -108,7 +132,7 @@ void BM_Checkpoint1M(benchmark::State& state) {
     }
     ++checkpoint.episodes;
     state.ResumeTiming();
-    auto saved = store->save_checkpoint(checkpoint, table);
+    auto saved = store.save_checkpoint(checkpoint, table);
     if (!saved) state.SkipWithError(saved.error().c_str());
   }
   state.SetItemsProcessed(written);  // entries written per second
@@ -118,15 +142,18 @@ void BM_Checkpoint1M(benchmark::State& state) {
 BENCHMARK(BM_Checkpoint1M)->Arg(100)->Arg(10)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(5);
 
 void BM_StoreLoad1M(benchmark::State& state) {
+  std::int64_t model_id = 0;
   {
     tabula::QTable table = million_entries();
     tabula::Checkpoint checkpoint;
     saved_store(table, checkpoint);
+    model_id = checkpoint.model_id;
   }
-  auto store = tabula::Store::open(kDbPath, tabula::sql::Database::Access::kRead);
+  auto db = tabula::store::open_database(bench_url(), tabula::store::Access::kRead);
+  tabula::store::ModelRepository store(**db);
   tabula::QTable loaded;
   for (auto _ : state) {
-    auto done = (*store)->load_table(1, loaded);
+    auto done = store.load_table(model_id, loaded);
     if (!done) state.SkipWithError(done.error().c_str());
   }
   state.SetItemsProcessed(state.iterations() * loaded.num_entries());
@@ -134,7 +161,7 @@ void BM_StoreLoad1M(benchmark::State& state) {
   const auto start = std::chrono::steady_clock::now();
   constexpr int kQueries = 10'000;
   for (int r = 0; r < kQueries; ++r) {
-    benchmark::DoNotOptimize((*store)->load_state(1, loaded.key_of(r * 11)));
+    benchmark::DoNotOptimize(store.load_state(model_id, loaded.key_of(r * 11)));
   }
   state.counters["lazy_query_us"] =
       std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count() /

@@ -25,7 +25,7 @@
 #include <vector>
 
 #include "bench/load_client.h"
-#include "engine/store.h"
+#include "store/database.h"
 
 namespace tabula::bench {
 namespace {
@@ -548,13 +548,18 @@ struct StoredGame {
 std::unordered_map<std::string, StoredGame> read_database(const std::string& path, Stats& stats,
                                                           std::int64_t* players) {
   std::unordered_map<std::string, StoredGame> games;
-  auto db = sql::Database::open(path, sql::Database::Access::kRead);
+  auto url = store::parse_database_url(path);
+  if (!url) {
+    stats.fail(url.error());
+    return games;
+  }
+  auto db = store::connect(*url, store::Access::kRead);
   if (!db) {
     stats.fail(db.error());
     return games;
   }
-  auto query = [&](const char* text, const std::function<void(sql::Statement&)>& row) {
-    auto statement = sql::Statement::prepare(**db, text);
+  auto query = [&](const char* text, const std::function<void(store::Statement&)>& row) {
+    auto statement = (*db)->prepare(text);
     if (!statement) return stats.fail(statement.error());
     while (true) {
       auto step = (*statement)->step();
@@ -563,27 +568,28 @@ std::unordered_map<std::string, StoredGame> read_database(const std::string& pat
       row(**statement);
     }
   };
-  query("PRAGMA integrity_check", [&](sql::Statement& s) {
+  query("PRAGMA integrity_check", [&](store::Statement& s) {
     if (s.column_text(0) != "ok") stats.fail("integrity_check: " + std::string(s.column_text(0)));
   });
-  query("SELECT COUNT(*) FROM players", [&](sql::Statement& s) { *players = s.column_int(0); });
-  query("SELECT id, status, winner FROM games", [&](sql::Statement& s) {
+  query("SELECT COUNT(*) FROM players", [&](store::Statement& s) { *players = s.column_int(0); });
+  query("SELECT id, status, winner FROM games", [&](store::Statement& s) {
     StoredGame& game = games[std::string(s.column_text(0))];
     game.status = s.column_text(1);
     game.winner = static_cast<int>(s.column_int(2));
   });
-  query("SELECT game_id, ply, move FROM game_moves ORDER BY game_id, ply", [&](sql::Statement& s) {
-    const std::string game_id(s.column_text(0));
-    StoredGame& game = games[game_id];
-    if (s.column_int(1) != game.plies) {
-      stats.fail("game " + game_id + ": ply " + std::to_string(s.column_int(1)) + " after " +
-                 std::to_string(game.plies) + " moves");
-    }
-    if (game.plies++ > 0) game.moves += ',';
-    game.moves += '"';
-    game.moves += s.column_text(2);
-    game.moves += '"';
-  });
+  query("SELECT game_id, ply, move FROM game_moves ORDER BY game_id, ply",
+        [&](store::Statement& s) {
+          const std::string game_id(s.column_text(0));
+          StoredGame& game = games[game_id];
+          if (s.column_int(1) != game.plies) {
+            stats.fail("game " + game_id + ": ply " + std::to_string(s.column_int(1)) + " after " +
+                       std::to_string(game.plies) + " moves");
+          }
+          if (game.plies++ > 0) game.moves += ',';
+          game.moves += '"';
+          game.moves += s.column_text(2);
+          game.moves += '"';
+        });
   return games;
 }
 

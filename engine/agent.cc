@@ -63,10 +63,17 @@ Result<std::unique_ptr<Agent>> make_agent(const DynGame& game, std::string_view 
     return std::unique_ptr<Agent>(std::make_unique<MinimaxAgent>(std::move(solver).value()));
   }
   if (spec == "alphabeta") return game.make_search_agent(options);
-  // Anything else names a learned model in options.db_path ("model:NAME" or NAME).
+  // Anything else names a learned model in options.models ("model:NAME" or NAME).
   const bool prefixed = spec.substr(0, 6) == "model:";
-  const std::string db = options.db_path.empty() ? "data/tabula.db" : options.db_path;
-  auto model = load_model(db, std::string(prefixed ? spec.substr(6) : spec), game, &options);
+  const std::string name(prefixed ? spec.substr(6) : spec);
+  if (!options.models) {
+    const std::string why = "model '" + name + "': no model database given (--db)";
+    if (prefixed) return make_error(why);
+    return make_error("unknown opponent '" + std::string(spec) + "' for " +
+                      std::string(game.name()) +
+                      " (known: random, minimax, alphabeta, or a model: " + why + ")");
+  }
+  auto model = load_model(*options.models, name, game, &options);
   if (model) return std::unique_ptr<Agent>(std::make_unique<ModelAgent>(std::move(model).value()));
   if (prefixed) return make_error(model.error());
   return make_error("unknown opponent '" + std::string(spec) + "' for " + std::string(game.name()) +

@@ -5,8 +5,8 @@
 //   minimax     a uniformly random optimal move (perfect play; small games only)
 //   alphabeta   iterative-deepening alpha-beta (engine/search.h; games with an
 //               evaluation), limited by AgentOptions depth / movetime
-//   model:NAME  the greedy policy of the learned model NAME in AgentOptions::db_path
-//               (NAME@GAMES: a value model's checkpoint; engine/value_store.h)
+//   model:NAME  the greedy policy of the learned model NAME in AgentOptions::models
+//               (NAME@GAMES: a value model's checkpoint; engine/model_source.h)
 //   NAME        any other spec is looked up as a model name the same way
 #pragma once
 
@@ -39,8 +39,11 @@ class Agent {
   virtual bool last_move_from_oracle() const { return false; }
 };
 
+class ModelSource;  // engine/model_source.h
+
 struct AgentOptions {
-  std::string db_path;    // where learned models live
+  // Where learned models live (the store's ModelLibrary); null: none.
+  std::shared_ptr<const ModelSource> models;
   int depth = 0;          // search depth limit (0: the agent's default)
   double movetime = 0.0;  // search time limit in seconds (0: the agent's default)
   // alphabeta and value models: exact values (engine/oracle.h) from this

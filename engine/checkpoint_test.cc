@@ -1,17 +1,15 @@
 // Checkpoints of train_model (engine/training.h): by wall time by default, by
-// episodes on request, and each one writing only the Q-table rows changed since
-// the previous one. Ground truth: the clock, the episode counts, and SQLite's own
-// count of the rows a transaction changed (sqlite3_total_changes64).
-#include <sqlite3.h>
-
+// episodes on request (that a checkpoint writes only the rows changed since the
+// previous one is store/repositories_test.cc's). Ground truth: the clock and
+// the episode counts.
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <vector>
 
 #include "engine/registry.h"
-#include "engine/store.h"
 #include "engine/training.h"
+#include "store/models.h"
 #include "tests/scratch_dir.h"
 
 namespace tabula {
@@ -29,7 +27,6 @@ class CheckpointTest : public ::testing::Test {
 
   TrainOptions options(const std::string& name) const {
     TrainOptions o;
-    o.db_path = dir_.file(name + ".db");
     o.model = name;
     return o;
   }
@@ -43,7 +40,10 @@ class CheckpointTest : public ::testing::Test {
   std::vector<Saved> checkpoints_of(const TrainOptions& o) {
     std::vector<Saved> saved;
     const auto start = Clock::now();
-    auto report = train_model(*game_, o, [&](const TrainProgress& p) {
+    auto sink = store::TrainingStore::open(dir_.file(o.model + ".db"));
+    EXPECT_TRUE(sink.ok()) << sink.error();
+    if (!sink) return saved;
+    auto report = train_model(*game_, o, **sink, [&](const TrainProgress& p) {
       if (p.checkpoint) {
         saved.push_back({p.episodes, std::chrono::duration<double>(Clock::now() - start).count()});
       }
@@ -101,48 +101,6 @@ TEST_F(CheckpointTest, BadIntervalsAreRejected) {
   o.checkpoint_seconds = 1;
   o.checkpoint_every = -5;
   EXPECT_TRUE(check_train_options(o).has_value());
-}
-
-// Rows of `table` with keys "0".."n-1", two entries each.
-QTable table_of_rows(int n) {
-  QTable table;
-  for (int r = 0; r < n; ++r) {
-    const std::string key = std::to_string(r);
-    const QEntry entries[] = {{0, 1, 0.5}, {1, 2, -0.25}};
-    table.insert_entries(key, static_cast<std::uint64_t>(r) * 0x9E3779B97F4A7C15ULL, entries);
-  }
-  return table;
-}
-
-TEST_F(CheckpointTest, ACheckpointWritesOnlyTheRowsChangedSinceThePreviousOne) {
-  auto store = Store::open(dir_.file("dirty.db"), sql::Database::Access::kWrite);
-  ASSERT_TRUE(store.ok()) << store.error();
-  auto model = (*store)->create_model("m", "tictactoe", "{}", "{}");
-  ASSERT_TRUE(model.ok()) << model.error();
-  QTable table = table_of_rows(1000);
-  sqlite3* db = (*store)->database().handle();
-  Checkpoint c;
-  c.model_id = model->id;
-  const auto rows_written = [&] {
-    const sqlite3_int64 before = sqlite3_total_changes64(db);
-    EXPECT_TRUE((*store)->save_checkpoint(c, table).ok());
-    EXPECT_TRUE(table.dirty_rows().empty());
-    return sqlite3_total_changes64(db) - before - 1;  // and the models row
-  };
-  table.mark_all_dirty();
-  EXPECT_EQ(rows_written(), 2000);  // every entry, the first time
-  EXPECT_EQ(rows_written(), 0);     // nothing changed since
-
-  // Three states learned something: only their six entries are written.
-  for (int r : {7, 500, 999}) {
-    table.row(r)[1].q += 1;
-    ++table.row(r)[1].visits;
-    table.mark_dirty(r);
-  }
-  EXPECT_EQ(rows_written(), 6);
-  QTable loaded;
-  ASSERT_TRUE((*store)->load_table(model->id, loaded).ok());
-  EXPECT_TRUE(loaded.same_values(table));  // and they are the new values
 }
 
 }  // namespace

@@ -2,8 +2,8 @@
 //
 // Loaded fully, not lazily: reading a model once costs one scan (about 0.2 s per
 // million entries, docs/benchmarks.md "Q-learner") and then every query is a hash
-// probe (well under a microsecond), while a lazy read is a SQLite query per
-// position (10-20 us) and keeps the file open for the model's lifetime. Tabula's
+// probe (well under a microsecond), while a lazy read is a database query per
+// position (10-20 us with SQLite) and keeps the database open for the model's lifetime. Tabula's
 // tables are small enough to hold (tic-tac-toe: 2,270 entries), and the server
 // queries the same positions over and over.
 #include "engine/model.h"
@@ -11,9 +11,7 @@
 #include "engine/agent.h"
 #include "engine/ntuple.h"
 #include "engine/qtable.h"
-#include "engine/store.h"
 #include "engine/training.h"
-#include "engine/value_store.h"
 
 namespace tabula {
 namespace {
@@ -74,27 +72,26 @@ class TableModel final : public LearnedModel {
 
 }  // namespace
 
-Result<std::unique_ptr<LearnedModel>> load_model(const std::string& db_path,
+Result<std::unique_ptr<LearnedModel>> load_model(const ModelSource& source,
                                                  const std::string& model, const DynGame& game,
                                                  const AgentOptions* options) {
   auto spec = parse_model_spec(model);
-  if (!spec) return make_error(spec.error());
-  auto store = Store::open(db_path, sql::Database::Access::kRead);
-  if (!store) return make_error(store.error());
-  auto found = (*store)->require_model(spec->name);
-  if (!found) return make_error(found.error());
-  if (auto same = check_model_game(*found, game, db_path); !same) return make_error(same.error());
+  if (!spec) return spec.failure();
+  const std::string db = source.where();
+  auto found = require_model(source, spec->name);
+  if (!found) return found.failure();
+  if (auto same = check_model_game(*found, game, db); !same) return same.failure();
   if (is_value_model(*found)) {
-    auto checkpoint = load_value_checkpoint(**store, found->id, spec->games);
-    if (!checkpoint) return make_error(checkpoint.error());
+    auto checkpoint = source.load_value_checkpoint(found->id, spec->games);
+    if (!checkpoint) return checkpoint.failure();
     if (!*checkpoint) {
-      return make_error(db_path + ": model '" + spec->name + "' has " +
+      return make_error(db + ": model '" + spec->name + "' has " +
                         (spec->games ? "no checkpoint at " + std::to_string(*spec->games) +
                                            " games (tabula models --checkpoints " + spec->name + ")"
                                      : std::string("no weights yet")));
     }
     auto net = NTupleNetwork::deserialize((*checkpoint)->weights);
-    if (!net) return make_error(db_path + ": model '" + model + "': " + net.error());
+    if (!net) return make_error(db + ": model '" + model + "': " + net.error());
     return game.make_value_model(model, std::make_shared<const NTupleNetwork>(std::move(*net)),
                                  options ? *options : AgentOptions{});
   }
@@ -105,9 +102,7 @@ Result<std::unique_ptr<LearnedModel>> load_model(const std::string& db_path,
                       spec->name + "' is a Q-table");
   }
   QTable table;
-  if (auto loaded = (*store)->load_table(found->id, table); !loaded) {
-    return make_error(loaded.error());
-  }
+  if (auto loaded = source.load_table(found->id, table); !loaded) return loaded.failure();
   return std::unique_ptr<LearnedModel>(std::make_unique<TableModel>(model, game, std::move(table)));
 }
 

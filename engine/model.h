@@ -1,10 +1,11 @@
 // A learned model as the players of games use it: the Q-values of a position's
-// moves, read from the SQLite store. The server's AI, `analyze`, `tabula eval`
-// and the terminal `play --vs MODEL` go through this.
+// moves, read through a ModelSource (engine/model_source.h; the store's
+// ModelLibrary). The server's AI, `analyze`, `tabula eval` and the terminal
+// `play --vs MODEL` go through this.
 //
-// Contract (implemented by the learner/store layer, issue 3):
-//  - load() opens `db_path` read-only for play, finds `model` and checks it was
-//    trained on `game` (same name and parameters); errors name the file/model.
+// Contract:
+//  - load_model() finds `model` in the source and checks it was trained on
+//    `game` (same name and parameters); errors name the database and model.
 //  - move_values(state) lists every legal move of a non-terminal state with its
 //    learned Q-value and visit count, in the state's own frame (moves mapped back
 //    through the canonical transform); moves never visited have q 0, visits 0.
@@ -19,6 +20,7 @@
 #include <vector>
 
 #include "engine/dyn_game.h"
+#include "engine/model_source.h"
 #include "engine/result.h"
 
 namespace tabula {
@@ -52,9 +54,9 @@ class LearnedModel {
 };
 
 // `game` must outlive the model. `model` is a name, or NAME@GAMES for a kept
-// checkpoint of a value model (engine/value_store.h). A value model searches
+// checkpoint of a value model (engine/model_source.h). A value model searches
 // with `options`' depth, movetime and oracle_dir (engine/value_search.h).
-Result<std::unique_ptr<LearnedModel>> load_model(const std::string& db_path,
+Result<std::unique_ptr<LearnedModel>> load_model(const ModelSource& source,
                                                  const std::string& model, const DynGame& game,
                                                  const AgentOptions* options = nullptr);
 

@@ -12,9 +12,9 @@
 #include <string>
 #include <string_view>
 
+#include "engine/model_source.h"
 #include "engine/qtable.h"
 #include "engine/result.h"
-#include "engine/store.h"
 
 namespace tabula {
 

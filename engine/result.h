@@ -13,7 +13,12 @@ namespace tabula {
 
 struct Error {
   std::string message;  // names the input and what is wrong with it
+  // What kind of failure, for callers that act on it (the store's Fault,
+  // store/backend.h: busy, disk full, connection lost...); 0 when it does not matter.
+  int code = 0;
 };
+
+struct Unit {};  // the value of a Result that has nothing to return
 
 template <class T>
 class [[nodiscard]] Result {
@@ -45,13 +50,19 @@ class [[nodiscard]] Result {
     assert(!ok());
     return std::get<1>(data_).message;
   }
+  // The whole error, code included, to pass on unchanged.
+  const Error& failure() const {
+    assert(!ok());
+    return std::get<1>(data_);
+  }
+  int code() const { return ok() ? 0 : std::get<1>(data_).code; }
 
  private:
   std::variant<T, Error> data_;
 };
 
-inline Error make_error(std::string message) {
-  return Error{std::move(message)};
+inline Error make_error(std::string message, int code = 0) {
+  return Error{std::move(message), code};
 }
 
 }  // namespace tabula

@@ -2,18 +2,14 @@
 
 #include <algorithm>
 #include <chrono>
-#include <filesystem>
 #include <memory>
 
 #include <nlohmann/json.hpp>
-
-#include "engine/store.h"
 
 namespace tabula {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-using Access = sql::Database::Access;
 
 const char* schedule_name(EpsilonSchedule schedule) {
   switch (schedule) {
@@ -36,22 +32,21 @@ struct Opponent {
   std::shared_ptr<const QTable> table;
 };
 
-Result<Opponent> resolve_opponent(const TrainOptions& options, const DynGame& game, Store& store) {
+Result<Opponent> resolve_opponent(const TrainOptions& options, const DynGame& game,
+                                  const ModelSource& models) {
   if (options.opponent == "self") return Opponent{};
   if (options.opponent == "random") return Opponent{OpponentKind::kRandom, nullptr};
   if (options.opponent == "minimax") return Opponent{OpponentKind::kMinimax, nullptr};
   const std::string name = strip_model_prefix(options.opponent);
-  auto found = store.find_model(name);
-  if (!found) return make_error(found.error());
+  auto found = models.find_model(name);
+  if (!found) return found.failure();
   if (!*found) {
     return make_error("unknown opponent '" + options.opponent +
-                      "': not self, random, minimax or a model in " + store.path());
+                      "': not self, random, minimax or a model in " + models.where());
   }
-  if (auto same = check_model_game(**found, game, store.path()); !same)
-    return make_error(same.error());
+  if (auto same = check_model_game(**found, game, models.where()); !same) return same.failure();
   auto table = std::make_shared<QTable>();
-  if (auto loaded = store.load_table((*found)->id, *table); !loaded)
-    return make_error(loaded.error());
+  if (auto loaded = models.load_table((*found)->id, *table); !loaded) return loaded.failure();
   return Opponent{OpponentKind::kModel, std::move(table)};
 }
 
@@ -118,38 +113,25 @@ std::optional<std::string> check_train_options(const TrainOptions& o) {
   return std::nullopt;
 }
 
-Result<bool> model_exists(const std::string& db_path, const std::string& name) {
-  std::error_code ec;
-  if (!std::filesystem::exists(db_path, ec)) return false;
-  auto store = Store::open(db_path, Access::kRead);
-  if (!store) return make_error(store.error());
-  auto found = (*store)->find_model(name);
-  if (!found) return make_error(found.error());
-  return found->has_value();
-}
-
 Result<TrainReport> train_model(const DynGame& game, const TrainOptions& options,
-                                const TrainProgressFn& progress) {
+                                CheckpointSink& sink, const TrainProgressFn& progress) {
   if (auto problem = check_train_options(options)) return make_error(*problem);
-  auto opened = Store::open(options.db_path, Access::kWrite);
-  if (!opened) return make_error(opened.error());
-  Store& store = **opened;
+  const std::shared_ptr<const ModelSource> models = sink.models();
 
   TrainReport report;
   report.model = options.model;
-  report.db_path = options.db_path;
-  auto found = store.find_model(options.model);
-  if (!found) return make_error(found.error());
+  report.db_path = sink.where();
+  auto found = models->find_model(options.model);
+  if (!found) return found.failure();
   QTable table;
   ModelInfo model;
   if (*found) {
     model = **found;
-    if (auto same = check_model_game(model, game, store.path()); !same)
-      return make_error(same.error());
-    if (auto loaded = store.load_table(model.id, table); !loaded) return make_error(loaded.error());
+    if (auto same = check_model_game(model, game, sink.where()); !same) return same.failure();
+    if (auto loaded = models->load_table(model.id, table); !loaded) return loaded.failure();
     report.resumed = true;
   }
-  auto opponent = resolve_opponent(options, game, store);
+  auto opponent = resolve_opponent(options, game, *models);
   if (!opponent) return make_error(opponent.error());
 
   TrainerConfig config;
@@ -164,14 +146,14 @@ Result<TrainReport> train_model(const DynGame& game, const TrainOptions& options
   if (!trainer) return make_error(trainer.error());
 
   if (!*found) {
-    auto made = store.create_model(options.model, std::string(game.name()),
-                                   game_params_json(game.params()), hyperparams_json(options));
-    if (!made) return make_error(made.error());
+    auto made = sink.create_model(options.model, std::string(game.name()),
+                                  game_params_json(game.params()), hyperparams_json(options));
+    if (!made) return made.failure();
     model = *made;
   }
   auto run_id =
-      store.begin_run(model.id, model.episodes, options.seed, options.threads, options.opponent);
-  if (!run_id) return make_error(run_id.error());
+      sink.begin_run({model.id, model.episodes, options.seed, options.threads, options.opponent});
+  if (!run_id) return run_id.failure();
 
   const auto start = Clock::now();
   // One thread: rounds of kRoundEpisodes (the clock is read and progress
@@ -209,7 +191,7 @@ Result<TrainReport> train_model(const DynGame& game, const TrainOptions& options
     p.checkpoint = checkpoint;
     return p;
   };
-  const auto checkpoint = [&](const char* status) -> Result<bool> {
+  const auto checkpoint = [&](RunStatus status) -> Result<bool> {
     const TrainProgress p = snapshot(true);
     if (window.episodes > 0) {
       metrics.push_back({{"episodes", p.episodes},
@@ -230,7 +212,7 @@ Result<TrainReport> train_model(const DynGame& game, const TrainOptions& options
     c.hyperparams = hyperparams_json(options);
     c.metrics = metrics.dump();
     c.status = status;
-    if (auto saved = store.save_checkpoint(c, table); !saved) {
+    if (auto saved = sink.save_checkpoint(c, table); !saved) {
       return make_error(checkpoint_not_saved(done, last_checkpoint, "episodes", saved.error()));
     }
     const auto saved = Clock::now();
@@ -258,14 +240,15 @@ Result<TrainReport> train_model(const DynGame& game, const TrainOptions& options
         (options.checkpoint_every > 0 && done - last_checkpoint >= options.checkpoint_every) ||
         (by_time && Clock::now() >= next_checkpoint);
     if (due && done < options.episodes) {
-      if (auto saved = checkpoint("running"); !saved) return make_error(saved.error());
+      if (auto saved = checkpoint(RunStatus::kRunning); !saved) return saved.failure();
     } else if (progress) {
       progress(snapshot(false));
     }
   }
   report.interrupted = done < options.episodes;
-  if (auto saved = checkpoint(report.interrupted ? "interrupted" : "finished"); !saved) {
-    return make_error(saved.error());
+  if (auto saved = checkpoint(report.interrupted ? RunStatus::kInterrupted : RunStatus::kFinished);
+      !saved) {
+    return saved.failure();
   }
   report.episodes = done;
   report.states = table.num_rows();

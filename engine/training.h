@@ -1,12 +1,13 @@
 // Training a model: the run-time API behind `tabula train` and the server's first
-// start. train_model() opens (or creates) the store, creates the model or resumes
-// it from its last checkpoint, runs the learner round by round and checkpoints
+// start. train_model() creates the model in the database behind `sink`
+// (engine/model_source.h; the store implements it) or resumes it from its last
+// checkpoint, runs the learner round by round and checkpoints
 // every `checkpoint_seconds` of wall time and/or every `checkpoint_every`
 // episodes, at the end, and when `stop` is set (the CLI's SIGINT/SIGTERM
 // handler). A checkpoint writes only the Q-table rows changed since the previous
 // one (QTable's dirty rows). A run killed outright loses at most the work since
-// the last checkpoint, and the file stays consistent (one transaction per
-// checkpoint, WAL).
+// the last checkpoint, and the database stays consistent (one transaction per
+// checkpoint).
 //
 // Time, not episodes, by default: a fixed episode interval is either too often
 // for a fast game (tic-tac-toe's 627-state table rewritten every 5 ms) or too
@@ -26,15 +27,14 @@
 #include <string>
 
 #include "engine/dyn_game.h"
+#include "engine/model_source.h"
 #include "engine/result.h"
-#include "engine/store.h"
 #include "engine/trainer.h"
 
 namespace tabula {
 
 // Every `tabula train` flag.
 struct TrainOptions {
-  std::string db_path = "data/tabula.db";
   std::string model;
   std::int64_t episodes = 50'000;  // the model's total after the run
   std::string opponent = "self";   // self, random, minimax, or a model name ("model:NAME")
@@ -68,7 +68,7 @@ using TrainProgressFn = std::function<void(const TrainProgress&)>;
 
 struct TrainReport {
   std::string model;
-  std::string db_path;
+  std::string db_path;       // the database (CheckpointSink::where)
   bool resumed = false;      // the model existed
   bool interrupted = false;  // stopped by `stop`
   std::int64_t episodes_before = 0, episodes = 0;
@@ -81,14 +81,10 @@ struct TrainReport {
 std::optional<std::string> check_train_options(const TrainOptions& options);
 
 Result<TrainReport> train_model(const DynGame& game, const TrainOptions& options,
-                                const TrainProgressFn& progress = {});
+                                CheckpointSink& sink, const TrainProgressFn& progress = {});
 
-// Whether `db_path` holds model `name` (false if the file does not exist; an
-// error if it cannot be read).
-Result<bool> model_exists(const std::string& db_path, const std::string& name);
-
-// Whether `model` (from `db`) was trained on `game` with the same parameters;
-// the error says what differs.
+// Whether `model` (from the database `db`) was trained on `game` with the same
+// parameters; the error says what differs.
 Result<bool> check_model_game(const ModelInfo& model, const DynGame& game, const std::string& db);
 
 // The learner settings as stored in models.hyperparams, and back (export/import).

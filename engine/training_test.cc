@@ -1,5 +1,6 @@
 // The learner on tic-tac-toe through the run-time API (train_model, load_model,
-// the model agent, evaluation), with a real SQLite file. Ground truth: the
+// the model agent, evaluation), with a real database: a SQLite file, and for the
+// tests of resuming and of the stored table, a PostgreSQL database too. Ground truth: the
 // negamax solver, exhaustive enumeration of the opponent's replies, and the
 // published counts in /work/shared/REFERENCES.md (4,520 non-terminal positions).
 #include "engine/training.h"
@@ -9,21 +10,24 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
 
 #include "engine/agent.h"
 #include "engine/evaluate.h"
 #include "engine/model.h"
 #include "engine/model_io.h"
 #include "engine/registry.h"
-#include "engine/store.h"
+#include "store/models.h"
 #include "tests/scratch_dir.h"
+#include "tests/test_database.h"
 
 namespace tabula {
 namespace {
 
 namespace fs = std::filesystem;
 
-// A fresh database path in a per-test temporary directory.
+// Databases in a per-test temporary directory (SQLite) or on the tests'
+// PostgreSQL server; each model trains into the database options() gave it.
 class TrainingTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -31,36 +35,54 @@ class TrainingTest : public ::testing::Test {
     ASSERT_TRUE(made.ok()) << made.error();
     game_ = std::move(made).value();
   }
-  std::string db(const std::string& name = "tabula.db") const { return dir_.file(name); }
+  virtual store::Backend backend() const { return store::Backend::kSqlite; }
+  // The database `name` (its file on SQLite), made on first use.
+  std::string db(const std::string& name = "tabula.db") {
+    auto& made = databases_[name];
+    if (!made) made = std::make_unique<testing::TestDatabase>(backend(), dir_, name);
+    return made->url();
+  }
+  const testing::TestDatabase& database(const std::string& name = "tabula.db") {
+    db(name);
+    return *databases_[name];
+  }
 
-  TrainOptions options(const std::string& model, const std::string& db_path) const {
+  TrainOptions options(const std::string& model, const std::string& url) {
     TrainOptions o;
-    o.db_path = db_path;
     o.model = model;
     o.seed = 2026;
+    db_of_[model] = url;
     return o;
   }
 
+  // train_model() into the model's database, through the store's sink.
+  Result<TrainReport> run(const TrainOptions& o, const TrainProgressFn& progress = {}) {
+    auto sink = store::TrainingStore::open(db_of_.at(o.model));
+    if (!sink) return sink.failure();
+    return train_model(*game_, o, **sink, progress);
+  }
+
   TrainReport train(const TrainOptions& o) {
-    auto report = train_model(*game_, o);
+    auto report = run(o);
     EXPECT_TRUE(report.ok()) << report.error();
     return report.ok() ? *report : TrainReport{};
   }
 
-  QTable table_of(const std::string& db_path, const std::string& model) {
+  QTable table_of(const std::string& url, const std::string& model) {
     QTable table;
-    auto store = Store::open(db_path, sql::Database::Access::kRead);
-    EXPECT_TRUE(store.ok()) << store.error();
-    auto info = (*store)->require_model(model);
+    auto models = store::ModelLibrary::open(url);
+    EXPECT_TRUE(models.ok()) << models.error();
+    if (!models) return table;
+    auto info = require_model(**models, model);
     EXPECT_TRUE(info.ok()) << info.error();
-    auto loaded = (*store)->load_table(info->id, table);
+    auto loaded = (*models)->load_table(info->id, table);
     EXPECT_TRUE(loaded.ok()) << loaded.error();
     return table;
   }
 
-  std::unique_ptr<Agent> policy(const std::string& db_path, const std::string& model) {
+  std::unique_ptr<Agent> policy(const std::string& url, const std::string& model) {
     AgentOptions agent_options;
-    agent_options.db_path = db_path;
+    agent_options.models = store::ModelLibrary::at(url);
     auto agent = make_agent(*game_, "model:" + model, agent_options);
     EXPECT_TRUE(agent.ok()) << agent.error();
     return std::move(agent).value();
@@ -68,7 +90,18 @@ class TrainingTest : public ::testing::Test {
 
   testing::ScratchDir dir_{"tabula_training_"};
   std::unique_ptr<DynGame> game_;
+  std::map<std::string, std::unique_ptr<testing::TestDatabase>> databases_;
+  std::map<std::string, std::string> db_of_;  // model -> its database
 };
+
+// The tests of what the database keeps, on both backends.
+class TrainingOnBothTest : public TrainingTest,
+                           public ::testing::WithParamInterface<store::Backend> {
+ protected:
+  store::Backend backend() const override { return GetParam(); }
+};
+INSTANTIATE_TEST_SUITE_P(Backends, TrainingOnBothTest,
+                         ::testing::ValuesIn(testing::both_backends()), testing::backend_test_name);
 
 TEST_F(TrainingTest, DefaultSelfPlayLearnsPerfectTicTacToeIn50000Episodes) {
   TrainOptions o = options("ttt", db());
@@ -155,7 +188,7 @@ TEST_F(TrainingTest, OneThreadRunDoesNotDependOnItsCheckpoints) {
   EXPECT_TRUE(table_of(db("a.db"), "a").same_values(table_of(db("b.db"), "b")));
 }
 
-TEST_F(TrainingTest, ResumedRunEqualsTheUninterruptedRun) {
+TEST_P(TrainingOnBothTest, ResumedRunEqualsTheUninterruptedRun) {
   TrainOptions whole = options("whole", db("whole.db"));
   whole.episodes = 30'720;
   whole.checkpoint_every = 5'000;
@@ -171,14 +204,14 @@ TEST_F(TrainingTest, ResumedRunEqualsTheUninterruptedRun) {
   std::atomic<bool> stop{false};
   cut.stop = &stop;
   int checkpoints = 0;
-  auto first = train_model(*game_, cut, [&](const TrainProgress& p) {
+  auto first = run(cut, [&](const TrainProgress& p) {
     if (p.checkpoint && ++checkpoints == 2) stop = true;
   });
   ASSERT_TRUE(first.ok()) << first.error();
   EXPECT_TRUE(first->interrupted);
   EXPECT_LT(first->episodes, whole.episodes);
   stop = false;
-  auto second = train_model(*game_, cut);
+  auto second = run(cut);
   ASSERT_TRUE(second.ok()) << second.error();
   EXPECT_TRUE(second->resumed);
   EXPECT_EQ(second->episodes_before, first->episodes);
@@ -186,7 +219,7 @@ TEST_F(TrainingTest, ResumedRunEqualsTheUninterruptedRun) {
   EXPECT_TRUE(table_of(db("whole.db"), "whole").same_values(table_of(db("cut.db"), "cut")));
 }
 
-TEST_F(TrainingTest, SaveAndLoadRoundTripTheTableExactly) {
+TEST_P(TrainingOnBothTest, SaveAndLoadRoundTripTheTableExactly) {
   // Awkward values: tiny, huge, negative zero-adjacent, long visit counts.
   QTable table;
   Rng rng(1);
@@ -201,24 +234,24 @@ TEST_F(TrainingTest, SaveAndLoadRoundTripTheTableExactly) {
     }
     table.insert_entries(key, rng.next(), entries);
   }
-  auto store = Store::open(db(), sql::Database::Access::kWrite);
-  ASSERT_TRUE(store.ok()) << store.error();
-  auto model = (*store)->create_model("m", "tictactoe", "{}", "{}");
+  auto sink = store::TrainingStore::open(db());
+  ASSERT_TRUE(sink.ok()) << sink.error();
+  auto model = (*sink)->create_model("m", "tictactoe", "{}", "{}");
   ASSERT_TRUE(model.ok()) << model.error();
   table.mark_all_dirty();
   Checkpoint c;
   c.model_id = model->id;
   c.episodes = 1;
-  ASSERT_TRUE((*store)->save_checkpoint(c, table).ok());
+  ASSERT_TRUE((*sink)->save_checkpoint(c, table).ok());
   EXPECT_TRUE(table.dirty_rows().empty());
   QTable loaded;
-  ASSERT_TRUE((*store)->load_table(model->id, loaded).ok());
+  ASSERT_TRUE((*sink)->models()->load_table(model->id, loaded).ok());
   EXPECT_TRUE(loaded.same_values(table));
   EXPECT_EQ(loaded.num_entries(), table.num_entries());
 
   // Through both export formats and back.
   for (ModelFormat format : {ModelFormat::kJson, ModelFormat::kCsv}) {
-    auto info = (*store)->require_model("m");
+    auto info = require_model(*(*sink)->models(), "m");
     ASSERT_TRUE(info.ok());
     auto imported = import_model_text(export_model(*info, loaded, format), "export");
     ASSERT_TRUE(imported.ok()) << imported.error();
@@ -247,11 +280,11 @@ TEST(ModelImport, CountsThatAreNoWholeNumberInRangeAreErrors) {
   EXPECT_EQ(fine->model.episodes, 9223372036854775807);
 }
 
-TEST_F(TrainingTest, LearnedModelAnswersInTheStatesOwnFrame) {
+TEST_P(TrainingOnBothTest, LearnedModelAnswersInTheStatesOwnFrame) {
   TrainOptions o = options("ttt", db());
   o.episodes = 20'000;
   train(o);
-  auto model = load_model(db(), "ttt", *game_);
+  auto model = load_model(*store::ModelLibrary::at(db()), "ttt", *game_);
   ASSERT_TRUE(model.ok()) << model.error();
   auto solver = game_->make_solver();
   ASSERT_TRUE(solver.ok());
@@ -275,33 +308,30 @@ TEST_F(TrainingTest, LearnedModelAnswersInTheStatesOwnFrame) {
   }
 }
 
-TEST_F(TrainingTest, AModelOnlyResumesWithTheSameGame) {
+TEST_P(TrainingOnBothTest, AModelOnlyResumesWithTheSameGame) {
   TrainOptions o = options("ttt", db());
   o.episodes = 1'000;
   train(o);
-  auto store = Store::open(db(), sql::Database::Access::kWrite);
-  ASSERT_TRUE(store.ok());
-  ASSERT_TRUE((*store)->database().exec("UPDATE models SET game_params = '{\"size\":\"4\"}'").ok());
-  store->reset();
+  ASSERT_TRUE(database().exec("UPDATE models SET game_params = '{\"size\":\"4\"}'"));
   o.episodes = 2'000;
-  auto resumed = train_model(*game_, o);
+  auto resumed = run(o);
   ASSERT_FALSE(resumed.ok());
   EXPECT_NE(resumed.error().find("game parameters"), std::string::npos) << resumed.error();
-  EXPECT_FALSE(load_model(db(), "ttt", *game_).ok());
+  EXPECT_FALSE(load_model(*store::ModelLibrary::at(db()), "ttt", *game_).ok());
 }
 
-TEST_F(TrainingTest, BadOptionsAreRejectedBeforeTheFileIsTouched) {
+TEST_P(TrainingOnBothTest, BadOptionsAreRejectedBeforeAnythingIsWritten) {
   TrainOptions o = options("x", db());
   o.learner.alpha = 0;
-  auto report = train_model(*game_, o);
+  auto report = run(o);
   ASSERT_FALSE(report.ok());
   EXPECT_NE(report.error().find("--alpha"), std::string::npos);
-  EXPECT_FALSE(fs::exists(db()));
   o = options("x", db());
   o.opponent = "nobody";
-  report = train_model(*game_, o);
+  report = run(o);
   ASSERT_FALSE(report.ok());
   EXPECT_NE(report.error().find("unknown opponent 'nobody'"), std::string::npos) << report.error();
+  EXPECT_EQ(database().query("SELECT count(*) FROM models"), "0");
 }
 
 }  // namespace

@@ -10,16 +10,13 @@
 
 #include "engine/agent.h"
 #include "engine/opening_match.h"
-#include "engine/store.h"
 #include "engine/trainer.h"
 #include "engine/training.h"
-#include "engine/value_store.h"
 
 namespace tabula {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-using Access = sql::Database::Access;
 
 double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
@@ -90,7 +87,8 @@ std::optional<std::string> check_value_train_options(const ValueTrainOptions& o)
   return std::nullopt;
 }
 
-Result<std::string> evaluate_checkpoint(const DynGame& game, const std::string& db_path,
+Result<std::string> evaluate_checkpoint(const DynGame& game,
+                                        const std::shared_ptr<const ModelSource>& models,
                                         const std::string& model_spec,
                                         const ValueTrainOptions& options) {
   std::vector<std::unique_ptr<DynState>> openings;
@@ -100,7 +98,7 @@ Result<std::string> evaluate_checkpoint(const DynGame& game, const std::string& 
     openings = std::move(loaded).value();
   }
   AgentOptions learned;
-  learned.db_path = db_path;
+  learned.models = models;
   learned.depth = options.eval_depth;
   learned.oracle_dir = options.oracle_dir;
   const AgentFactory player = [&] { return make_agent(game, "model:" + model_spec, learned); };
@@ -132,11 +130,11 @@ Result<std::string> evaluate_checkpoint(const DynGame& game, const std::string& 
 }
 
 Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrainOptions& options,
+                                           CheckpointSink& sink,
                                            const ValueTrainProgressFn& progress) {
   if (auto problem = check_value_train_options(options)) return make_error(*problem);
-  auto store_or = Store::open(options.db_path, Access::kWrite);
-  if (!store_or) return make_error(store_or.error());
-  Store& store = **store_or;
+  const std::shared_ptr<const ModelSource> models = sink.models();
+  const std::string db = sink.where();
 
   ValueTrainerConfig config;
   config.params = options.learner;
@@ -149,31 +147,29 @@ Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrain
 
   ValueTrainReport report;
   report.model = options.model;
-  report.db_path = options.db_path;
-  auto found = store.find_model(options.model);
-  if (!found) return make_error(found.error());
+  report.db_path = db;
+  auto found = models->find_model(options.model);
+  if (!found) return found.failure();
   ModelInfo model;
   std::optional<NTupleNetwork> net;
   if (*found) {
     model = **found;
-    if (auto same = check_model_game(model, game, options.db_path); !same)
-      return make_error(same.error());
+    if (auto same = check_model_game(model, game, db); !same) return same.failure();
     if (!is_value_model(model)) {
-      return make_error(options.db_path + ": model '" + model.name +
+      return make_error(db + ": model '" + model.name +
                         "' is a Q-table (train it with --learner table)");
     }
     if (auto changed = changed_parameter(model, options)) {
-      return make_error(options.db_path + ": model '" + model.name + "' was trained with " +
-                        *changed + "; resume it with the same settings or train a new model");
+      return make_error(db + ": model '" + model.name + "' was trained with " + *changed +
+                        "; resume it with the same settings or train a new model");
     }
-    auto checkpoint = load_value_checkpoint(store, model.id, std::nullopt);
-    if (!checkpoint) return make_error(checkpoint.error());
+    auto checkpoint = models->load_value_checkpoint(model.id, std::nullopt);
+    if (!checkpoint) return checkpoint.failure();
     if (*checkpoint) {
       auto loaded = NTupleNetwork::deserialize((*checkpoint)->weights);
-      if (!loaded)
-        return make_error(options.db_path + ": model '" + model.name + "': " + loaded.error());
+      if (!loaded) return make_error(db + ": model '" + model.name + "': " + loaded.error());
       if (!(loaded->layout() == trainer.layout())) {
-        return make_error(options.db_path + ": model '" + model.name +
+        return make_error(db + ": model '" + model.name +
                           "': its n-tuple layout is not this game's");
       }
       net.emplace(std::move(loaded).value());
@@ -182,9 +178,9 @@ Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrain
     }
     report.resumed = true;
   } else {
-    auto made = store.create_model(options.model, std::string(game.name()),
-                                   game_params_json(game.params()), hyperparams(options));
-    if (!made) return make_error(made.error());
+    auto made = sink.create_model(options.model, std::string(game.name()),
+                                  game_params_json(game.params()), hyperparams(options));
+    if (!made) return made.failure();
     model = *made;
   }
   if (!net) {
@@ -194,8 +190,8 @@ Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrain
   }
 
   auto run_id =
-      store.begin_run(model.id, report.games_before, options.seed, options.threads, "self");
-  if (!run_id) return make_error(run_id.error());
+      sink.begin_run({model.id, report.games_before, options.seed, options.threads, "self"});
+  if (!run_id) return run_id.failure();
   Checkpoint progress_row;
   progress_row.model_id = model.id;
   progress_row.run_id = *run_id;
@@ -223,7 +219,7 @@ Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrain
   };
   send(false, "");
 
-  const auto save = [&](const char* status) -> Result<sql::Unit> {
+  const auto save = [&](RunStatus status) -> Result<Unit> {
     metrics.push_back({{"games", games},
                        {"seconds", learning_seconds()},
                        {"mean_plies", window_games ? double(window_plies) / window_games : 0.0}});
@@ -236,28 +232,28 @@ Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrain
     checkpoint.games = games;
     checkpoint.seconds = report.total_seconds + learning_seconds();
     checkpoint.weights = net->serialize();
-    auto saved = save_value_checkpoint(store, progress_row, checkpoint,
-                                       static_cast<std::int64_t>(net->num_weights()));
+    auto saved = sink.save_value_checkpoint(progress_row, checkpoint,
+                                            static_cast<std::int64_t>(net->num_weights()));
     if (!saved) return make_error(checkpoint_not_saved(games, saved_games, "games", saved.error()));
     saved_games = games;
     return saved;
   };
-  const auto measure = [&]() -> Result<sql::Unit> {
-    if (options.eval_pairs == 0) return sql::Unit{};
+  const auto measure = [&]() -> Result<Unit> {
+    if (options.eval_pairs == 0) return Unit{};
     const auto eval_start = Clock::now();
-    auto evaluation = evaluate_checkpoint(game, options.db_path,
-                                          options.model + "@" + std::to_string(games), options);
+    auto evaluation =
+        evaluate_checkpoint(game, models, options.model + "@" + std::to_string(games), options);
     eval_seconds += seconds_since(eval_start);
-    if (!evaluation) return make_error(evaluation.error());
-    if (auto set = set_checkpoint_evaluation(store, model.id, games, *evaluation); !set) return set;
+    if (!evaluation) return evaluation.failure();
+    if (auto set = sink.set_checkpoint_evaluation(model.id, games, *evaluation); !set) return set;
     send(true, *evaluation);
-    return sql::Unit{};
+    return Unit{};
   };
 
   const std::int64_t round_size = DynValueTrainer::kRoundGamesPerThread * options.threads;
   bool interrupted = false;
   if (games == 0 && options.games > 0) {  // the empty network is the curve's first point
-    if (auto saved = save("running"); !saved) return make_error(saved.error());
+    if (auto saved = save(RunStatus::kRunning); !saved) return saved.failure();
     if (auto measured = measure(); !measured) return make_error(measured.error());
   }
   while (games < options.games) {
@@ -275,14 +271,15 @@ Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrain
     send(false, "");
     if (games % options.checkpoint_every == 0 || games == options.games) {
       const bool last = games == options.games;
-      if (auto saved = save(last ? "finished" : "running"); !saved)
-        return make_error(saved.error());
+      if (auto saved = save(last ? RunStatus::kFinished : RunStatus::kRunning); !saved) {
+        return saved.failure();
+      }
       send(true, "");
       if (auto measured = measure(); !measured) return make_error(measured.error());
     }
   }
   if (interrupted) {
-    if (auto saved = save("interrupted"); !saved) return make_error(saved.error());
+    if (auto saved = save(RunStatus::kInterrupted); !saved) return saved.failure();
     send(true, "");
   }
   report.interrupted = interrupted;
@@ -298,23 +295,20 @@ Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrain
 
 namespace tabula {
 
-Result<bool> install_value_model(const DynGame& game, const std::string& db_path,
-                                 const std::string& name, const std::string& weights_path,
-                                 const std::string& hyperparams, std::int64_t games,
-                                 double seconds) {
+Result<bool> install_value_model(const DynGame& game, CheckpointSink& sink, const std::string& name,
+                                 const std::string& weights_path, const std::string& hyperparams,
+                                 std::int64_t games, double seconds) {
   std::ifstream in(weights_path, std::ios::binary);
   if (!in) return make_error(weights_path + ": cannot read the model's weights");
   std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   auto net = NTupleNetwork::deserialize(bytes);
   if (!net) return make_error(weights_path + ": " + net.error());
-  auto store = Store::open(db_path, Access::kWrite);
-  if (!store) return make_error(store.error());
-  auto found = (*store)->find_model(name);
-  if (!found) return make_error(found.error());
+  auto found = sink.models()->find_model(name);
+  if (!found) return found.failure();
   if (*found) return false;
-  auto model = (*store)->create_model(name, std::string(game.name()),
-                                      game_params_json(game.params()), hyperparams);
-  if (!model) return make_error(model.error());
+  auto model = sink.create_model(name, std::string(game.name()), game_params_json(game.params()),
+                                 hyperparams);
+  if (!model) return model.failure();
   Checkpoint progress;
   progress.model_id = model->id;
   progress.hyperparams = hyperparams;
@@ -322,10 +316,10 @@ Result<bool> install_value_model(const DynGame& game, const std::string& db_path
   checkpoint.games = games;
   checkpoint.seconds = seconds;
   checkpoint.weights = std::move(bytes);
-  if (auto saved = save_value_checkpoint(**store, progress, checkpoint,
-                                         static_cast<std::int64_t>(net->num_weights()));
+  if (auto saved = sink.save_value_checkpoint(progress, checkpoint,
+                                              static_cast<std::int64_t>(net->num_weights()));
       !saved) {
-    return make_error(saved.error());
+    return saved.failure();
   }
   return true;
 }

@@ -1,6 +1,6 @@
 // Training a value model: `tabula train --learner ntuple` and the server's
 // default checkers model. Like train_model() (engine/training.h) for Q-tables:
-// opens or creates the store, creates the model or resumes it from its newest
+// creates the model through the CheckpointSink or resumes it from its newest
 // checkpoint, runs the self-play learner (engine/value_learner.h) round by round,
 // and checkpoints every `checkpoint_every` games, at the end, and when `stop` is
 // set. A run killed outright loses at most the games since the last checkpoint;
@@ -21,13 +21,13 @@
 #include <string>
 
 #include "engine/dyn_game.h"
+#include "engine/model_source.h"
 #include "engine/result.h"
 #include "engine/value_trainer.h"
 
 namespace tabula {
 
 struct ValueTrainOptions {
-  std::string db_path = "data/tabula.db";
   std::string model;
   std::int64_t games = 50'000;  // the model's total after the run
   ValueLearnerParams learner;
@@ -54,7 +54,7 @@ struct ValueTrainProgress {
 using ValueTrainProgressFn = std::function<void(const ValueTrainProgress&)>;
 
 struct ValueTrainReport {
-  std::string model, db_path;
+  std::string model, db_path;  // db_path: the database (CheckpointSink::where)
   bool resumed = false, interrupted = false;
   std::int64_t games_before = 0, games = 0;
   std::int64_t weights = 0;
@@ -67,11 +67,13 @@ struct ValueTrainReport {
 std::optional<std::string> check_value_train_options(const ValueTrainOptions& options);
 
 Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrainOptions& options,
+                                           CheckpointSink& sink,
                                            const ValueTrainProgressFn& progress = {});
 
 // The matches of one checkpoint (as stored): {"depth":D,"pairs":P,"vs":{"random":
 // {"win":..,"draw":..,"loss":..,"score":..,"elo":..,"elo_error":..},...}}.
-Result<std::string> evaluate_checkpoint(const DynGame& game, const std::string& db_path,
+Result<std::string> evaluate_checkpoint(const DynGame& game,
+                                        const std::shared_ptr<const ModelSource>& models,
                                         const std::string& model_spec,
                                         const ValueTrainOptions& options);
 
@@ -80,13 +82,12 @@ Result<std::string> evaluate_checkpoint(const DynGame& game, const std::string& 
 namespace tabula {
 
 // Installs a value model from a weights file (NTupleNetwork::serialize(), as
-// data/checkers-ntuple.weights) under `name` in `db_path`, unless the database
-// has a model of that name already: the server's default checkers model.
-// `hyperparams` (JSON) records how the weights were made; `games` and
+// data/checkers-ntuple.weights) under `name` through `sink`, unless the
+// database has a model of that name already: the server's default checkers
+// model. `hyperparams` (JSON) records how the weights were made; `games` and
 // `seconds` their training. True when it installed the model.
-Result<bool> install_value_model(const DynGame& game, const std::string& db_path,
-                                 const std::string& name, const std::string& weights_path,
-                                 const std::string& hyperparams, std::int64_t games,
-                                 double seconds);
+Result<bool> install_value_model(const DynGame& game, CheckpointSink& sink, const std::string& name,
+                                 const std::string& weights_path, const std::string& hyperparams,
+                                 std::int64_t games, double seconds);
 
 }  // namespace tabula

@@ -1,12 +1,11 @@
 # The Boost.Beast game server (issue 5). Beast is slow to compile: it is kept to
 # listener.cc, session.cc, http.cc and server.cc; the rest (lobby, protocol,
-# store, AI) builds and tests without it.
+# AI; the store is store/) builds and tests without it.
 find_package(OpenSSL REQUIRED)  # libcrypto's SHA-256 for stored resume tokens
 
 add_library(tabula_server_core STATIC
   accounts.cc
   ai.cc
-  game_store.cc
   lobby.cc
   lobby_tournament.cc
   log.cc
@@ -14,16 +13,15 @@ add_library(tabula_server_core STATIC
   move_clock.cc
   protocol.cc
   protocol_tournaments.cc
-  serve_lock.cc
   static_files.cc
   tokens.cc
   tournament_plan.cc
   tournaments.cc
 )
-target_link_libraries(tabula_server_core PUBLIC tabula_games SQLite::SQLite3
+target_link_libraries(tabula_server_core PUBLIC tabula_games tabula_store
   nlohmann_json::nlohmann_json PRIVATE OpenSSL::Crypto)
 # The checkers three-move ballots (data/three-move-openings.txt), embedded like
-# the schema: tournaments draw their openings from them by default.
+# a raw string: tournaments draw their openings from them by default.
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
   ${PROJECT_SOURCE_DIR}/data/three-move-openings.txt)
 file(READ ${PROJECT_SOURCE_DIR}/data/three-move-openings.txt TABULA_BALLOTS_TXT)
@@ -43,9 +41,9 @@ target_compile_definitions(tabula_server PRIVATE TABULA_WEB_ROOT="${PROJECT_SOUR
 # PUBLIC: every translation unit of a program must see Asio the same way.
 target_compile_definitions(tabula_server PUBLIC BOOST_ASIO_NO_DEPRECATED)
 
-tabula_test(server_core_test SOURCES protocol_test.cc static_files_test.cc game_store_test.cc
+tabula_test(server_core_test SOURCES protocol_test.cc static_files_test.cc
   rate_limit_test.cc log_test.cc models_api_test.cc move_clock_test.cc work_queue_test.cc
-  LIBS tabula_server_core)
+  LIBS tabula_server_core POSTGRES)
 
 # The AI with the committed learned checkers model (issue 14).
 tabula_test(ai_test SOURCES ai_test.cc LIBS tabula_server_core)
@@ -54,14 +52,14 @@ target_compile_definitions(ai_test PRIVATE TABULA_DATA_DIR="${PROJECT_SOURCE_DIR
 # End-to-end: the real server on loopback, driven by a Beast client.
 add_library(tabula_ws_client STATIC ws_client.cc)
 target_link_libraries(tabula_ws_client PUBLIC tabula_server)
-tabula_test(server_test SOURCES server_test.cc LIBS tabula_ws_client)
-tabula_test(tournament_test SOURCES tournament_test.cc LIBS tabula_ws_client)
+tabula_test(server_test SOURCES server_test.cc LIBS tabula_ws_client POSTGRES)
+tabula_test(tournament_test SOURCES tournament_test.cc LIBS tabula_ws_client POSTGRES)
 # What a hostile client cannot do (docs/reliability.md, "Security").
 tabula_test(security_test SOURCES security_test.cc LIBS tabula_ws_client)
 
 # Independent clients: Python websockets (the example bot), headless Chromium, and
 # the real `tabula serve` stopped by a signal.
-tabula_test(external_clients_test SOURCES external_clients_test.cc LIBS tabula_ws_client)
+tabula_test(external_clients_test SOURCES external_clients_test.cc LIBS tabula_ws_client POSTGRES)
 target_compile_definitions(external_clients_test PRIVATE TABULA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   TABULA_BINARY="$<TARGET_FILE:tabula>" TABULA_SCREENSHOT_DIR="${PROJECT_BINARY_DIR}/browser-screenshots")
 add_dependencies(external_clients_test tabula)

@@ -25,13 +25,13 @@ std::string default_model_name(std::string_view game) {
 Result<std::shared_ptr<Ai>> Ai::create(const DynGame& game, const std::string& model,
                                        const AiOptions& options) {
   std::shared_ptr<Ai> ai(new Ai(game));
-  ai->agent_options_.db_path = options.db_path;
+  ai->agent_options_.models = options.models;
   ai->agent_options_.movetime = options.search_movetime;
   ai->agent_options_.oracle_dir = options.endgame_dir;
-  if (!options.db_path.empty()) {
+  if (options.models) {
     const std::string name = model.empty() ? default_model_name(game.name()) : model;
     // A value model searches within the same move time as the fallback.
-    auto loaded = load_model(options.db_path, name, game, &ai->agent_options_);
+    auto loaded = load_model(*options.models, name, game, &ai->agent_options_);
     if (loaded) {
       ai->model_ = std::move(loaded).value();
     } else if (!model.empty()) {

@@ -27,9 +27,9 @@
 namespace tabula::server {
 
 struct AiOptions {
-  std::string db_path;           // where learned models live ("" = none)
-  double search_movetime = 0.2;  // seconds per move of the alpha-beta fallback
-  std::string endgame_dir;       // the alpha-beta's endgame databases ("" = none)
+  std::shared_ptr<const ModelSource> models;  // where learned models live (null: none)
+  double search_movetime = 0.2;               // seconds per move of the alpha-beta fallback
+  std::string endgame_dir;                    // the alpha-beta's endgame databases ("" = none)
 };
 
 struct AiChoice {

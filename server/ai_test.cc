@@ -15,6 +15,7 @@
 #include "engine/registry.h"
 #include "engine/value_training.h"
 #include "games/checkers/endgame_test_file.h"
+#include "store/models.h"
 #include "tests/scratch_dir.h"
 
 namespace tabula::server {
@@ -26,13 +27,15 @@ class LearnedAiTest : public ::testing::Test {
     auto made = make_game("checkers");
     ASSERT_TRUE(made.ok()) << made.error();
     game_ = std::move(made).value();
+    auto sink = store::TrainingStore::open(db());
+    ASSERT_TRUE(sink.ok()) << sink.error();
     auto installed =
-        install_value_model(*game_, db(), "checkers", TABULA_DATA_DIR "/checkers-ntuple.weights",
+        install_value_model(*game_, **sink, "checkers", TABULA_DATA_DIR "/checkers-ntuple.weights",
                             R"({"learner":"ntuple"})", 200000, 0);
     ASSERT_TRUE(installed.ok()) << installed.error();
   }
   std::string db() const { return dir_.file("ai.db"); }
-  AiOptions options() const { return {db(), 0.05, ""}; }
+  AiOptions options() const { return {store::ModelLibrary::at(db()), 0.05, ""}; }
 
   tabula::testing::ScratchDir dir_{"learned_ai_test_"};
   std::unique_ptr<DynGame> game_;
@@ -101,7 +104,7 @@ TEST_F(LearnedAiTest, InTheEndgameDatabaseTheModelAndTheSearchSayTheyAnsweredFro
   EXPECT_EQ((*ai)->choose(*game_->initial_state(), rng).info.source, "learned");
 
   // No model: the alpha-beta baseline probes the same database.
-  auto search = Ai::create(*game_, "", {"", 0.05, dir_.file("endgame")});
+  auto search = Ai::create(*game_, "", {nullptr, 0.05, dir_.file("endgame")});
   ASSERT_TRUE(search.ok()) << search.error();
   const AiChoice choice = (*search)->choose(**endgame, rng);
   EXPECT_EQ(choice.info.source, "endgame_db");

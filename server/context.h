@@ -11,6 +11,7 @@
 
 #include "server/lobby.h"
 #include "server/server.h"
+#include "store/models.h"
 
 namespace tabula::server {
 
@@ -24,6 +25,7 @@ class Closable {
 struct ServerContext {
   ServerOptions options;
   Lobby* lobby = nullptr;
+  std::shared_ptr<const store::ModelLibrary> models;  // null: the server keeps no database
   std::atomic<bool> stopping{false};
 
   std::mutex mutex;

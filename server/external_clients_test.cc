@@ -16,14 +16,14 @@
 #include <filesystem>
 #include <string>
 
-#include <sqlite3.h>
-
 #include <map>
 
 #include "server/server.h"
 #include "server/test_bot.h"
 #include "server/ws_client.h"
+#include "tests/postgres_server.h"
 #include "tests/scratch_dir.h"
+#include "tests/test_database.h"
 
 namespace tabula::server {
 namespace {
@@ -253,29 +253,95 @@ std::string last_line(const std::string& text) {
   return trimmed.substr(trimmed.rfind('\n') + 1);
 }
 
-std::string query_one(const std::string& db, const std::string& sql) {
-  sqlite3* handle = nullptr;
-  std::string value;
-  if (sqlite3_open_v2(db.c_str(), &handle, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK) {
-    sqlite3_stmt* statement = nullptr;
-    if (sqlite3_prepare_v2(handle, sql.c_str(), -1, &statement, nullptr) == SQLITE_OK &&
-        sqlite3_step(statement) == SQLITE_ROW) {
-      value = reinterpret_cast<const char*>(sqlite3_column_text(statement, 0));
+using nlohmann::json;
+using tabula::testing::TestDatabase;
+
+// `tabula serve` killed and restarted, on both backends.
+class ServeCommandOnBothTest : public ::testing::TestWithParam<store::Backend> {
+ protected:
+  std::string query_one(const std::string& sql) const { return database_.query(sql); }
+  tabula::testing::ScratchDir scratch_{"tabula_external_clients_"};
+  TestDatabase database_{GetParam(), scratch_};
+};
+INSTANTIATE_TEST_SUITE_P(Backends, ServeCommandOnBothTest,
+                         ::testing::ValuesIn(tabula::testing::both_backends()),
+                         tabula::testing::backend_test_name);
+
+const std::vector<std::string> kFour = {"ann", "bob", "cid", "dot"};
+
+// Four bots and an admin token in `db`, made with the command line as a user
+// makes them.
+struct CommandLineAccounts {
+  std::map<std::string, std::string> bot_tokens;
+  std::string admin_token;
+};
+CommandLineAccounts accounts_by_command_line(const std::string& db) {
+  const std::string tabula = TABULA_BINARY;
+  CommandLineAccounts accounts;
+  for (const std::string& name : kFour) {
+    const Output added = run(tabula + " bot add " + name + " --json --db " + db);
+    EXPECT_EQ(added.exit_code, 0) << added.text;
+    if (added.exit_code == 0) {
+      accounts.bot_tokens[name] = nlohmann::json::parse(added.text)["token"];
     }
-    sqlite3_finalize(statement);
   }
-  sqlite3_close(handle);
-  return value;
+  const Output admin = run(tabula + " admin token --db " + db);
+  EXPECT_EQ(admin.exit_code, 0) << admin.text;
+  accounts.admin_token = last_line(admin.text);
+  return accounts;
 }
 
-using nlohmann::json;
+// The bots, each on its connection to `port`, thinking `think` a move.
+std::vector<std::unique_ptr<TestBot>> connect_bots(unsigned short port,
+                                                   const CommandLineAccounts& accounts,
+                                                   std::chrono::milliseconds think) {
+  std::vector<std::unique_ptr<TestBot>> bots;
+  for (const auto& [name, token] : accounts.bot_tokens) {
+    bots.push_back(std::make_unique<TestBot>(port, token, Behaviour::kFirstMove, think));
+  }
+  return bots;
+}
+
+// A tic-tac-toe round robin of the four, created and started by `admin`;
+// its games_total.
+int start_round_robin(WsClient& admin, const std::string& name, int games_per_pair,
+                      int move_time_ms) {
+  const json created = admin.request({{"type", "create_tournament"},
+                                      {"name", name},
+                                      {"game", "tictactoe"},
+                                      {"entrants", kFour},
+                                      {"games_per_pair", games_per_pair},
+                                      {"move_time_ms", move_time_ms},
+                                      {"concurrency", 2}});
+  EXPECT_EQ(admin.request({{"type", "start_tournament"}, {"name", name}})["status"], "running");
+  return created.value("games_total", 0);
+}
+
+// Waits until `admin` sees `games_played` of the tournament reach `games`.
+void wait_played(WsClient& admin, const std::string& name, int games) {
+  for (int i = 0; i < 1000; ++i) {
+    if (admin.request({{"type", "tournament"}, {"name", name}})["games_played"] >= games) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
+// The tournament once it is no longer running (or after `seconds`).
+json wait_over(WsClient& admin, const std::string& name, int seconds) {
+  json t;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
+  while (std::chrono::steady_clock::now() < deadline) {
+    t = admin.request({{"type", "tournament"}, {"name", name}});
+    if (t["status"] != "running") break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return t;
+}
 
 // SIGKILL in the middle of a game against the AI: what was committed (the
 // moves, once the database holds them) is there after a restart, the file
 // passes integrity_check, and the player's token resumes the game, which goes on.
-TEST(ServeCommand, SigkillMidGameKeepsWhatWasCommittedAndTheGameGoesOn) {
-  const tabula::testing::ScratchDir scratch("tabula_external_clients_");
-  const std::string db = scratch.file("tabula.db");
+TEST_P(ServeCommandOnBothTest, SigkillMidGameKeepsWhatWasCommittedAndTheGameGoesOn) {
+  const std::string db = database_.url();
   ServeProcess first = spawn_serve(db);
   ASSERT_GT(first.port, 0) << "tabula serve printed no URL";
   std::string token, game_id;
@@ -287,14 +353,14 @@ TEST(ServeCommand, SigkillMidGameKeepsWhatWasCommittedAndTheGameGoesOn) {
     client.receive_type("state");  // the AI's answer
     // The writer commits in groups: wait until the file holds both moves.
     const std::string count = "SELECT COUNT(*) FROM game_moves WHERE game_id = '" + game_id + "'";
-    for (int i = 0; i < 500 && query_one(db, count) != "2"; ++i) {
+    for (int i = 0; i < 500 && query_one(count) != "2"; ++i) {
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
-    ASSERT_EQ(query_one(db, count), "2");
+    ASSERT_EQ(query_one(count), "2");
     ASSERT_EQ(kill(first.pid, SIGKILL), 0);
     waitpid(first.pid, nullptr, 0);
   }
-  EXPECT_EQ(query_one(db, "PRAGMA integrity_check"), "ok");
+  EXPECT_EQ(database_.integrity(), "ok");
   ServeProcess second = spawn_serve(db, first.port);
   ASSERT_EQ(second.port, first.port) << second.first_line;
   {
@@ -320,52 +386,27 @@ TEST(ServeCommand, SigkillMidGameKeepsWhatWasCommittedAndTheGameGoesOn) {
   }
   kill(second.pid, SIGTERM);
   EXPECT_EQ(wait_exit(second.pid, 10), 0);
-  EXPECT_EQ(query_one(db, "PRAGMA integrity_check"), "ok");
+  EXPECT_EQ(database_.integrity(), "ok");
 }
 
-TEST(ServeCommand, SigkillMidTournamentThenARestartFinishesItWithEveryGameOnce) {
-  const tabula::testing::ScratchDir scratch("tabula_external_clients_");
-  const std::string db = scratch.file("tabula.db");
-  const std::string tabula = TABULA_BINARY;
-  // Accounts as a user makes them, with the command line.
-  std::map<std::string, std::string> tokens;
-  for (const char* name : {"ann", "bob", "cid", "dot"}) {
-    const Output added = run(tabula + " bot add " + name + " --json --db " + db);
-    ASSERT_EQ(added.exit_code, 0) << added.text;
-    tokens[name] = nlohmann::json::parse(added.text)["token"];
-  }
-  const Output admin_token = run(tabula + " admin token --db " + db);
-  ASSERT_EQ(admin_token.exit_code, 0) << admin_token.text;
+TEST_P(ServeCommandOnBothTest, SigkillMidTournamentThenARestartFinishesItWithEveryGameOnce) {
+  const std::string db = database_.url();
+  const CommandLineAccounts accounts = accounts_by_command_line(db);
   const std::vector<std::string> flags = {"--no-train", "--disconnect-grace", "3"};
   ServeProcess first = spawn_serve(db, 0, flags);
   ASSERT_GT(first.port, 0) << "tabula serve printed no URL";
-  std::vector<std::unique_ptr<TestBot>> bots;
-  for (const auto& [name, token] : tokens) {
-    bots.push_back(std::make_unique<TestBot>(first.port, token, Behaviour::kFirstMove,
-                                             std::chrono::milliseconds(15)));
-  }
+  auto bots = connect_bots(first.port, accounts, std::chrono::milliseconds(15));
   {
     WsClient admin(first.port);
-    ASSERT_EQ(hello_with(admin, last_line(admin_token.text))["admin"], true);
-    const json created = admin.request({{"type", "create_tournament"},
-                                        {"name", "kill"},
-                                        {"game", "tictactoe"},
-                                        {"entrants", {"ann", "bob", "cid", "dot"}},
-                                        {"games_per_pair", 4},
-                                        {"move_time_ms", 2000},
-                                        {"concurrency", 2}});
-    ASSERT_EQ(created["games_total"], 24) << created;
-    ASSERT_EQ(admin.request({{"type", "start_tournament"}, {"name", "kill"}})["status"], "running");
+    ASSERT_EQ(hello_with(admin, accounts.admin_token)["admin"], true);
+    ASSERT_EQ(start_round_robin(admin, "kill", 4, 2000), 24);
     // Killed outright once a few games are in, with others running.
-    for (int i = 0; i < 500; ++i) {
-      if (admin.request({{"type", "tournament"}, {"name", "kill"}})["games_played"] >= 3) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
+    wait_played(admin, "kill", 3);
   }
   ASSERT_EQ(kill(first.pid, SIGKILL), 0);
   waitpid(first.pid, nullptr, 0);
-  const int played_before = std::stoi(
-      query_one(db, "SELECT COUNT(*) FROM tournament_games WHERE status IN ('win', 'draw')"));
+  const int played_before =
+      std::stoi(query_one("SELECT COUNT(*) FROM tournament_games WHERE status IN ('win', 'draw')"));
   EXPECT_LT(played_before, 24);
 
   ServeProcess second = spawn_serve(db, first.port, flags);
@@ -373,13 +414,8 @@ TEST(ServeCommand, SigkillMidTournamentThenARestartFinishesItWithEveryGameOnce) 
   json t;
   {
     WsClient admin(second.port);
-    hello_with(admin, last_line(admin_token.text));
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-    while (std::chrono::steady_clock::now() < deadline) {
-      t = admin.request({{"type", "tournament"}, {"name", "kill"}});
-      if (t["status"] != "running") break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
+    hello_with(admin, accounts.admin_token);
+    t = wait_over(admin, "kill", 60);
   }
   bots.clear();
   kill(second.pid, SIGTERM);
@@ -387,17 +423,89 @@ TEST(ServeCommand, SigkillMidTournamentThenARestartFinishesItWithEveryGameOnce) 
   ASSERT_EQ(t["status"], "finished") << t.dump(1);
   EXPECT_EQ(t["games_played"], 24);
   // Every slot has one game and one result; no game was played twice.
-  EXPECT_EQ(query_one(db, "SELECT COUNT(*) FROM tournament_games WHERE status IN ('win','draw')"),
+  EXPECT_EQ(query_one("SELECT COUNT(*) FROM tournament_games WHERE status IN ('win','draw')"),
             "24");
-  EXPECT_EQ(query_one(db, "SELECT COUNT(DISTINCT game) FROM tournament_games"), "24");
-  EXPECT_EQ(query_one(db, "SELECT COUNT(*) FROM games WHERE tournament != 0"), "24");
-  EXPECT_EQ(query_one(db,
-                      "SELECT COUNT(*) FROM games WHERE tournament != 0 AND status = "
+  EXPECT_EQ(query_one("SELECT COUNT(DISTINCT game) FROM tournament_games"), "24");
+  EXPECT_EQ(query_one("SELECT COUNT(*) FROM games WHERE tournament != 0"), "24");
+  EXPECT_EQ(query_one("SELECT COUNT(*) FROM games WHERE tournament != 0 AND status = "
                       "'ongoing'"),
             "0");
-  EXPECT_EQ(query_one(db, "PRAGMA integrity_check"), "ok");
+  EXPECT_EQ(database_.integrity(), "ok");
   // Nobody lost by disconnect: the bots came back within the grace period.
   EXPECT_EQ(t["reasons"].value("disconnect", 0), 0) << t["reasons"];
+}
+
+// PostgreSQL restarted in the middle of a tournament under a running `tabula
+// serve` (a server of this test's own, so the others' are not disturbed):
+// the games in progress go on, /healthz says the database is away while it
+// is, the server reconnects and writes what it queued, and the tournament
+// finishes with one game and one result per slot, every game's moves written
+// once and without a gap, the same as the server's own record of them.
+TEST(ServeCommand, APostgresRestartMidTournamentLosesNothingAndWritesNothingTwice) {
+  auto postgres = tabula::testing::PostgresServer::start_new();
+  ASSERT_TRUE(postgres.ok()) << postgres.error();
+  auto url = (*postgres)->create_database();
+  ASSERT_TRUE(url.ok()) << url.error();
+  const std::string db = *url;
+  const CommandLineAccounts accounts = accounts_by_command_line(db);
+  ServeProcess serve = spawn_serve(db, 0, {"--no-train", "--disconnect-grace", "5"});
+  ASSERT_GT(serve.port, 0) << "tabula serve printed no URL";
+  // 30 ms a move: the tournament's 48 games take several seconds, the
+  // database's absence a part of them.
+  auto bots = connect_bots(serve.port, accounts, std::chrono::milliseconds(30));
+  WsClient admin(serve.port);
+  ASSERT_EQ(hello_with(admin, accounts.admin_token)["admin"], true);
+  ASSERT_EQ(start_round_robin(admin, "restart", 8, 3000), 48);
+  wait_played(admin, "restart", 4);
+  ASSERT_TRUE((*postgres)->stop(/*immediate=*/true).ok());
+  // The server notices at its next write and says so; the games go on.
+  json health;
+  for (int i = 0; i < 300; ++i) {
+    health = json::parse(http_get(serve.port, "/healthz").body);
+    if (health["status"] == "degraded") break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_EQ(health["status"], "degraded") << health;
+  EXPECT_EQ(health["database"]["backend"], "postgresql") << health;
+  EXPECT_EQ(health["database"]["connected"], false) << health;
+  const int played_while_away =
+      admin.request({{"type", "tournament"}, {"name", "restart"}})["games_played"];
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  EXPECT_GT(admin.request({{"type", "tournament"}, {"name", "restart"}})["games_played"].get<int>(),
+            played_while_away)
+      << "no game went on while the database was away";
+  ASSERT_TRUE((*postgres)->start().ok());
+  for (int i = 0; i < 500; ++i) {  // it reconnects within its longest wait (1 s)
+    health = json::parse(http_get(serve.port, "/healthz").body);
+    if (health["status"] == "ok") break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_EQ(health["status"], "ok") << health;
+  EXPECT_GE(health["database"]["reconnects"].get<int>(), 1) << health;
+  EXPECT_EQ(admin.request({{"type", "tournament"}, {"name", "restart"}})["status"], "running")
+      << "the tournament ended while the database was away: no restart in its middle";
+  const json t = wait_over(admin, "restart", 90);
+  ASSERT_EQ(t["status"], "finished") << t.dump(1);
+  EXPECT_EQ(t["games_played"], 48);
+  const json exported = admin.request({{"type", "export_tournament"}, {"name", "restart"}});
+  admin.close();
+  bots.clear();
+  kill(serve.pid, SIGTERM);
+  EXPECT_EQ(wait_exit(serve.pid, 15), 0);
+  const TestDatabase database(db);
+  EXPECT_EQ(database.query("SELECT COUNT(*) FROM tournament_games WHERE status IN ('win','draw')"),
+            "48");
+  EXPECT_EQ(database.query("SELECT COUNT(DISTINCT game) FROM tournament_games"), "48");
+  EXPECT_EQ(database.query("SELECT COUNT(*) FROM games WHERE tournament != 0"), "48");
+  EXPECT_EQ(database.query("SELECT COUNT(*) FROM games WHERE status = 'ongoing'"), "0");
+  // Every move the server played is there once: as many rows as the server's
+  // own record has moves, without a gap (db check), none twice (the key).
+  std::size_t moves = 0;
+  for (const json& game : exported["games"]) moves += game["moves"].size();
+  EXPECT_EQ(exported["games"].size(), 48u);
+  EXPECT_EQ(database.query("SELECT COUNT(*) FROM game_moves"), std::to_string(moves));
+  const Output checked = run(std::string(TABULA_BINARY) + " db check " + db);
+  EXPECT_EQ(checked.exit_code, 0) << checked.text;
 }
 
 }  // namespace

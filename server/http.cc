@@ -1,7 +1,5 @@
 #include "server/http.h"
 
-#include <sqlite3.h>
-
 #include <fstream>
 #include <sstream>
 
@@ -49,9 +47,10 @@ http::message_generator answer_http(ServerContext& context, HttpRequest&& reques
       std::lock_guard lock(context.mutex);
       connections = context.connections;
     }
-    return respond(
-        request, http::status::ok, "application/json",
-        protocol::health(connections, context.lobby->stats().ongoing, sqlite3_memory_used()));
+    const GameStore* store = context.lobby->store();
+    return respond(request, http::status::ok, "application/json",
+                   protocol::health(connections, context.lobby->stats().ongoing,
+                                    store ? std::optional(store->health()) : std::nullopt));
   }
   if (path == "/api/games") {
     std::vector<std::pair<std::string, std::string>> games;
@@ -65,7 +64,7 @@ http::message_generator answer_http(ServerContext& context, HttpRequest&& reques
                    protocol::api_games(games, context.lobby->list_games()));
   }
   if (path == "/api/models") {  // the web client's training page and model choice
-    auto models = models_json(context.options.db_path);
+    auto models = models_json(context.models.get());
     if (!models) return http_text(request, http::status::internal_server_error, models.error());
     return respond(request, http::status::ok, "application/json", std::move(*models));
   }

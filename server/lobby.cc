@@ -9,10 +9,9 @@
 #include <cstdio>
 
 #include "engine/registry.h"
-#include "server/game_store.h"
+#include "engine/unix_time.h"
 #include "server/log.h"
 #include "server/tokens.h"
-#include "server/unix_time.h"
 
 namespace tabula::server {
 
@@ -154,16 +153,15 @@ Result<int> Lobby::restore() {
   const auto now = std::chrono::steady_clock::now();
   {
     std::lock_guard lock(mutex_);
-    for (const StoredPlayer& stored : *players) {
+    for (const Account& stored : *players) {
       auto player = std::make_shared<Player>();
       player->id = stored.id;
       player->name = stored.name;
       player->token_hash = stored.token_hash;
-      player->role = stored.role == "bot"     ? Role::kBot
-                     : stored.role == "admin" ? Role::kAdmin
-                                              : Role::kPlayer;
+      // A removed bot keeps its row (its games name it) but not its token.
+      player->role = stored.role == Role::kRemoved ? Role::kPlayer : stored.role;
       player->away_since = now;  // nobody is connected to a server that just started
-      if (stored.role != "removed") players_by_token_[stored.token_hash] = stored.id;
+      if (stored.role != Role::kRemoved) players_by_token_[stored.token_hash] = stored.id;
       if (player->role == Role::kBot) bots_by_name_[stored.name] = stored.id;
       players_[stored.id] = std::move(player);
     }
@@ -306,10 +304,17 @@ void Lobby::hello(const std::shared_ptr<Client>& client, const protocol::Hello& 
         player = players_.at(it->second);
       }
     }
+    bool unreachable = false;
     if (!player) {
-      player = account_player(hash);
+      player = account_player(hash, &unreachable);
     } else if (player->role != Role::kPlayer && !account_still_valid(*player, hash)) {
       player = nullptr;
+    }
+    if (unreachable) {
+      fail(client, ErrorCode::kUnavailable,
+           "hello: the server cannot reach its database to look this token up; try again shortly",
+           id);
+      return;
     }
     if (!player) {
       fail(client, ErrorCode::kUnauthorized, "hello: unknown resume token", id);
@@ -332,7 +337,9 @@ void Lobby::hello(const std::shared_ptr<Client>& client, const protocol::Hello& 
     players_by_token_[player->token_hash] = player->id;
     players_[player->id] = player;
   }
-  if (store_ && !hello.token) store_->save_player({player->id, player->name, player->token_hash});
+  if (store_ && !hello.token) {
+    store_->save_player({player->id, player->name, player->token_hash, Role::kPlayer, 0});
+  }
   client->player_id = player->id;
   log_line("player " + player->id + " (" + player->name + ") " +
            (hello.token ? "resumed" : "joined"));
@@ -349,12 +356,13 @@ void Lobby::hello(const std::shared_ptr<Client>& client, const protocol::Hello& 
   }
 }
 
-std::shared_ptr<Lobby::Player> Lobby::account_player(const std::string& token_hash) {
+std::shared_ptr<Lobby::Player> Lobby::account_player(const std::string& token_hash,
+                                                     bool* unreachable) {
   if (!store_) return nullptr;
-  auto account = store_->read<std::optional<Account>>(
-      [&](sql::Database& db) { return find_account(db, token_hash); });
+  auto account = store_->find_account(token_hash);
   if (!account) {
     log_line("hello: cannot read accounts: " + account.error());
+    *unreachable = store::fault_of(account) == store::Fault::kConnectionLost;
     return nullptr;
   }
   if (!*account) return nullptr;
@@ -377,8 +385,9 @@ std::shared_ptr<Lobby::Player> Lobby::account_player(const std::string& token_ha
 
 bool Lobby::account_still_valid(const Player& player, const std::string& token_hash) {
   if (!store_) return true;
-  auto account = store_->read<std::optional<Account>>(
-      [&](sql::Database& db) { return find_account(db, token_hash); });
+  auto account = store_->find_account(token_hash);
+  // While the database is away, an account the server knows stays valid.
+  if (!account && store::fault_of(account) == store::Fault::kConnectionLost) return true;
   const bool valid = account && *account && (*account)->id == player.id;
   if (!valid) {
     std::lock_guard lock(mutex_);
@@ -393,9 +402,8 @@ Result<std::string> Lobby::bot_player(const std::string& name) {
     if (const auto it = bots_by_name_.find(name); it != bots_by_name_.end()) return it->second;
   }
   if (!store_) return make_error("no bot called '" + name + "' (the server keeps no database)");
-  auto account =
-      store_->read<std::optional<Account>>([&](sql::Database& db) { return find_bot(db, name); });
-  if (!account) return make_error(account.error());
+  auto account = store_->find_bot(name);
+  if (!account) return account.failure();
   if (!*account) {
     return make_error("no bot called '" + name + "' (add it: tabula bot add " + name + ")");
   }
@@ -426,6 +434,13 @@ void Lobby::new_game(const std::shared_ptr<Client>& client, const protocol::NewG
     for (const auto& name : playable_) known += (known.empty() ? "" : ", ") + name;
     fail(client, ErrorCode::kUnknownGame,
          "new_game: unknown game \"" + request.game + "\" (the server hosts: " + known + ")", id);
+    return;
+  }
+  if (store_ && !store_->accepting_new_games()) {
+    fail(client, ErrorCode::kUnavailable,
+         "new_game: the server cannot reach its database and has as many unwritten records "
+         "queued as it keeps; games in progress go on, new ones must wait (try again shortly)",
+         id);
     return;
   }
   auto start = position_to_play(client, *game_rules, request.position, "new_game", id);
@@ -500,7 +515,8 @@ void Lobby::move(const std::shared_ptr<Client>& client, const protocol::MoveRequ
     return;
   }
   if (game->over()) {
-    fail(client, ErrorCode::kGameOver, "move: game " + game->id + " is over (" + game->status + ")",
+    fail(client, ErrorCode::kGameOver,
+         "move: game " + game->id + " is over (" + std::string(store::name_of(game->status)) + ")",
          id);
     return;
   }
@@ -519,7 +535,7 @@ void Lobby::move(const std::shared_ptr<Client>& client, const protocol::MoveRequ
     fail(client, ErrorCode::kIllegalMove, "move: " + parsed.error(), id);
     if (game->in_tournament()) {  // in a tournament an illegal move loses
       if (game->clock.running()) game->clock.finish_turn(std::chrono::steady_clock::now());
-      finish(*game, "win", 1 - seat, "illegal_move");
+      finish(*game, GameStatus::kWin, 1 - seat, "illegal_move");
       broadcast(*game);
     }
     return;
@@ -550,7 +566,7 @@ void Lobby::resign(const std::shared_ptr<Client>& client, const protocol::Resign
     return;
   }
   game->last_ai.reset();
-  finish(*game, "win", 1 - seat, "resign");
+  finish(*game, GameStatus::kWin, 1 - seat, "resign");
   broadcast(*game, client.get(), id);
 }
 
@@ -699,9 +715,9 @@ std::string Lobby::apply_move(Game& game, Move move) {
   if (store_) {
     // A timed game's clock_move has just recorded this move's times.
     const bool timed = game.move_ms.size() == game.moves.size();
-    store_->add_move(game.id, static_cast<int>(game.moves.size()) - 1, text,
-                     timed ? std::optional(game.move_ms.back()) : std::nullopt,
-                     timed ? game.bot_ms.back() : std::nullopt);
+    store_->add_move({game.id, static_cast<int>(game.moves.size()) - 1, text,
+                      timed ? std::optional(game.move_ms.back()) : std::nullopt,
+                      timed ? game.bot_ms.back() : std::nullopt});
   }
   if (game.rules->is_terminal(*game.state)) finish_by_rules(game);
   return text;
@@ -709,7 +725,7 @@ std::string Lobby::apply_move(Game& game, Move move) {
 
 void Lobby::finish_by_rules(Game& game) {
   const double first = game.rules->result(*game.state, 0);
-  finish(game, first == 0 ? "draw" : "win",
+  finish(game, first == 0 ? GameStatus::kDraw : GameStatus::kWin,
          first > 0   ? 0
          : first < 0 ? 1
                      : -1,
@@ -743,7 +759,7 @@ void Lobby::play_ai_moves(const std::shared_ptr<Game>& game) {
   }
 }
 
-void Lobby::finish(Game& game, const std::string& status, int winner, const std::string& reason) {
+void Lobby::finish(Game& game, GameStatus status, int winner, const std::string& reason) {
   game.status = status;
   game.winner = winner;
   game.reason = reason;
@@ -751,8 +767,9 @@ void Lobby::finish(Game& game, const std::string& status, int winner, const std:
   const std::int64_t finished_at = unix_seconds();
   if (store_) store_->finish_game(game.id, status, winner, reason, game.slot, finished_at);
   const std::string why = reason.empty() ? "" : " (" + reason + ")";
-  log_line("game " + game.id +
-           " over: " + (status == "win" ? game.seat_name(winner) + " wins" + why : status + why) +
+  log_line("game " + game.id + " over: " +
+           (status == GameStatus::kWin ? game.seat_name(winner) + " wins" + why
+                                       : std::string(store::name_of(status)) + why) +
            " after " + std::to_string(game.moves.size()) + " moves");
   {
     std::lock_guard lock(mutex_);

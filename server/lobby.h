@@ -36,12 +36,20 @@
 #include "engine/result.h"
 #include "server/accounts.h"
 #include "server/ai.h"
-#include "server/game_store.h"
 #include "server/move_clock.h"
 #include "server/protocol.h"
 #include "server/work_queue.h"
+#include "store/game_store.h"
+#include "store/records.h"
 
 namespace tabula::server {
+
+using store::GameStatus;
+using store::GameStore;
+using store::kAiSeat;
+using store::StoredClock;
+using store::StoredGame;
+using store::TournamentSlot;
 
 // One connection as the lobby sees it.
 class Client {
@@ -76,7 +84,7 @@ struct TournamentGameSpec {
 struct GameOver {
   std::string game_id;
   TournamentSlot slot;
-  std::string status;  // win | draw | aborted
+  GameStatus status = GameStatus::kAborted;  // win, draw or aborted
   int winner = -1;
   std::string reason;
   // The record, for exports: moves from the start position, each move's time
@@ -128,7 +136,7 @@ class Lobby {
   Result<std::string> bot_player(const std::string& name);
   // Starts a tournament game and sends it to both bots; returns its id.
   Result<std::string> start_tournament_game(const TournamentGameSpec& spec);
-  // Ends an unfinished game without a result: status "aborted", `reason`.
+  // Ends an unfinished game without a result: aborted, `reason`.
   void abort_game(const std::string& game_id, const std::string& reason);
   // Moves played so far in a game in memory, -1 if there is none.
   int moves_played(const std::string& game_id);
@@ -165,8 +173,9 @@ class Lobby {
   // Hands a tournament request to the director, saying whether the client is an admin.
   void to_tournaments(const std::shared_ptr<Client>& client, const protocol::Request& request);
   // hello with a token the lobby does not know: a bot or admin made by the
-  // command line (server/accounts.h), or null after answering unauthorized.
-  std::shared_ptr<Player> account_player(const std::string& token_hash);
+  // command line (server/accounts.h), or null; `unreachable` says the
+  // database could not be asked.
+  std::shared_ptr<Player> account_player(const std::string& token_hash, bool* unreachable);
   // A bot's or admin's account is checked against the store at every hello,
   // so a removed bot is refused at once; false if it is gone.
   bool account_still_valid(const Player& player, const std::string& token_hash);
@@ -193,7 +202,7 @@ class Lobby {
   // table, or as a job on ai_jobs_ when it must search (the move is applied when
   // the search ends, unless the game moved on meanwhile, e.g. a resignation).
   void play_ai_moves(const std::shared_ptr<Game>& game);
-  void finish(Game& game, const std::string& status, int winner, const std::string& reason);
+  void finish(Game& game, GameStatus status, int winner, const std::string& reason);
   // The rules ended the game: its result and their reason.
   void finish_by_rules(Game& game);
   // Tournament games (lobby_tournament.cc), with the game's mutex held:

@@ -40,7 +40,7 @@ struct Lobby::Game {
   std::array<std::shared_ptr<Player>, 2> players;
   std::shared_ptr<Ai> ai;
   std::string model;
-  std::string status = "ongoing";
+  GameStatus status = GameStatus::kOngoing;
   int winner = -1;
   std::string reason;
   std::vector<std::weak_ptr<Client>> watchers;
@@ -56,7 +56,7 @@ struct Lobby::Game {
   std::vector<std::int64_t> move_ms;
   std::vector<std::optional<std::int64_t>> bot_ms;
 
-  bool over() const { return status != "ongoing"; }
+  bool over() const { return status != GameStatus::kOngoing; }
   bool in_tournament() const { return slot.has_value(); }
   int seat_of(const std::string& player_id) const {
     for (int seat = 0; seat < 2; ++seat)

@@ -102,7 +102,7 @@ void Lobby::abort_game(const std::string& game_id, const std::string& reason) {
   if (!game) return;
   std::lock_guard game_lock(game->mutex);
   if (game->over()) return;
-  finish(*game, "aborted", -1, reason);
+  finish(*game, GameStatus::kAborted, -1, reason);
   broadcast(*game);
 }
 
@@ -147,7 +147,7 @@ void Lobby::arm_turn_timer(const std::shared_ptr<Game>& game, SteadyClock::time_
     }
     const int mover = game->clock.seat();
     game->clock.finish_turn(now);
-    finish(*game, "win", 1 - mover, "timeout");
+    finish(*game, GameStatus::kWin, 1 - mover, "timeout");
     broadcast(*game);
   });
 }
@@ -156,7 +156,7 @@ bool Lobby::clock_move(Game& game, int seat, std::optional<std::int64_t> bot_ms)
   if (!game.clock.timed()) return true;
   const auto time = game.clock.finish_turn(SteadyClock::now());
   if (!time.in_time) {
-    finish(game, "win", 1 - seat, "timeout");
+    finish(game, GameStatus::kWin, 1 - seat, "timeout");
     return false;
   }
   game.move_ms.push_back(time.ms);
@@ -181,7 +181,7 @@ void Lobby::arm_grace(const std::shared_ptr<Game>& game, int seat) {
   const auto forfeit = [this, seat](Game& game) {
     if (game.clock.running()) game.clock.pause(SteadyClock::now());
     log_line("game " + game.id + ": " + game.seat_name(seat) + " is gone, forfeits");
-    finish(game, "win", 1 - seat, "disconnect");
+    finish(game, GameStatus::kWin, 1 - seat, "disconnect");
     broadcast(game);
   };
   if (SteadyClock::now() >= away_since + grace) {

@@ -1,11 +1,8 @@
 #include "server/models_api.h"
 
-#include <filesystem>
-
 #include <nlohmann/json.hpp>
 
-#include "engine/store.h"
-#include "engine/value_store.h"
+#include "engine/unix_time.h"
 
 namespace tabula::server {
 
@@ -15,63 +12,47 @@ nlohmann::json parse_or_null(std::string_view text) {
   return nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
 }
 
-// A text column; SQL NULL (and "") as null.
-nlohmann::json text_or_null(std::string_view text) {
-  return text.empty() ? nlohmann::json() : nlohmann::json(std::string(text));
-}
-
 }  // namespace
 
-Result<std::string> models_json(const std::string& db_path) {
+Result<std::string> models_json(const store::ModelLibrary* library) {
   nlohmann::json models = nlohmann::json::array();
-  if (db_path.empty() || !std::filesystem::exists(db_path))
-    return nlohmann::json{{"models", models}}.dump();
-  auto store = Store::open(db_path, sql::Database::Access::kRead);
-  if (!store) return make_error(store.error());
-  auto infos = (*store)->list_models();
-  if (!infos) return make_error(infos.error());
-  auto runs = sql::Statement::prepare(
-      (*store)->database(),
-      "SELECT started_at, ended_at, episodes_start, episodes, opponent, status, metrics "
-      "FROM training_runs WHERE model_id = ? ORDER BY id");
-  if (!runs) return make_error(runs.error());
+  if (!library) return nlohmann::json{{"models", models}}.dump();
+  auto infos = library->list_models();
+  if (!infos) return infos.failure();
   for (const ModelInfo& info : *infos) {
     nlohmann::json model = {{"name", info.name},
                             {"game", info.game},
                             {"episodes", info.episodes},
                             {"states", info.states},
                             {"entries", info.entries},
-                            {"created_at", info.created_at},
-                            {"updated_at", info.updated_at},
+                            {"created_at", iso_utc(info.created_at)},
+                            {"updated_at", iso_utc(info.updated_at)},
                             {"runs", nlohmann::json::array()}};
     // A value model keeps every checkpoint, each playable as NAME@GAMES, with
     // its matches against the fixed opponents (engine/value_training.h).
     model["learner"] = is_value_model(info) ? "ntuple" : "table";
     if (is_value_model(info)) {
-      auto kept = list_value_checkpoints(**store, info.id);
-      if (!kept) return make_error(kept.error());
+      auto kept = library->list_value_checkpoints(info.id);
+      if (!kept) return kept.failure();
       model["checkpoints"] = nlohmann::json::array();
       for (const ValueCheckpoint& c : *kept) {
         model["checkpoints"].push_back({{"games", c.games},
                                         {"seconds", c.seconds},
-                                        {"created_at", c.created_at},
+                                        {"created_at", iso_utc(c.created_at)},
                                         {"evaluation", parse_or_null(c.evaluation)}});
       }
     }
-    (*runs)->reset();
-    (*runs)->bind(1, info.id);
-    for (;;) {
-      auto row = (*runs)->step();
-      if (!row) return make_error(row.error());
-      if (!*row) break;
-      const auto& r = **runs;
-      model["runs"].push_back({{"started_at", std::string(r.column_text(0))},
-                               {"ended_at", text_or_null(r.column_text(1))},
-                               {"episodes_start", r.column_int(2)},
-                               {"episodes", r.column_int(3)},
-                               {"opponent", std::string(r.column_text(4))},
-                               {"status", std::string(r.column_text(5))},
-                               {"metrics", parse_or_null(r.column_text(6))}});
+    auto runs = library->list_runs(info.id);
+    if (!runs) return runs.failure();
+    for (const store::TrainingRun& run : *runs) {
+      model["runs"].push_back(
+          {{"started_at", iso_utc(run.started_at)},
+           {"ended_at", run.ended_at ? nlohmann::json(iso_utc(*run.ended_at)) : nlohmann::json()},
+           {"episodes_start", run.episodes_start},
+           {"episodes", run.episodes},
+           {"opponent", run.opponent},
+           {"status", std::string(run_status_name(run.status))},
+           {"metrics", parse_or_null(run.metrics)}});
     }
     models.push_back(std::move(model));
   }

@@ -1,11 +1,12 @@
 // GET /api/models: the learned models in the server's database with their
 // training runs, for the web client's training page and its choice of AI model
-// (docs/protocol.md, "HTTP"). Pure: reads the SQLite file, no sockets.
+// (docs/protocol.md, "HTTP"). No sockets; the rows come from the store.
 #pragma once
 
 #include <string>
 
 #include "engine/result.h"
+#include "store/models.h"
 
 namespace tabula::server {
 
@@ -14,7 +15,7 @@ namespace tabula::server {
 // "opponent","status","metrics":[...]}],"learner":"table"|"ntuple"}]}, the models
 // by name, each one's runs oldest first; a value model ("ntuple") also lists its
 // "checkpoints":[{"games","seconds","created_at","evaluation"}], oldest first.
-// No database ("" or a file that does not exist): no models.
-Result<std::string> models_json(const std::string& db_path);
+// Times are ISO 8601 UTC. No database (null): no models.
+Result<std::string> models_json(const store::ModelLibrary* models);
 
 }  // namespace tabula::server

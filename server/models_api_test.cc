@@ -1,5 +1,5 @@
-// GET /api/models against a real database: what `tabula train` wrote (two runs
-// of one model, checkpointed) is what the endpoint lists.
+// GET /api/models against a real database (SQLite and PostgreSQL): what
+// training wrote (two runs of one model, checkpointed) is what the endpoint lists.
 #include "server/models_api.h"
 
 #include <gtest/gtest.h>
@@ -12,26 +12,43 @@
 #include "engine/training.h"
 #include "engine/value_training.h"
 #include "tests/scratch_dir.h"
+#include "tests/test_database.h"
 
 namespace tabula::server {
 namespace {
 
-TEST(ModelsApi, ListsEachModelWithItsRunsAndTheirCheckpoints) {
-  const tabula::testing::ScratchDir dir("tabula_models_api_");
-  const std::string db = dir.file("models.db");
+// On both backends: the endpoint is the store's rows as JSON.
+class ModelsApi : public ::testing::TestWithParam<store::Backend> {
+ protected:
+  std::unique_ptr<store::TrainingStore> sink() {
+    auto opened = store::TrainingStore::open(database_.url());
+    EXPECT_TRUE(opened.ok()) << opened.error();
+    return opened ? std::move(opened).value() : nullptr;
+  }
+  Result<std::string> models() {
+    auto library = store::ModelLibrary::open(database_.url());
+    if (!library) return library.failure();
+    return models_json(library->get());
+  }
+  tabula::testing::ScratchDir dir_{"tabula_models_api_"};
+  tabula::testing::TestDatabase database_{GetParam(), dir_, "models.db"};
+};
+INSTANTIATE_TEST_SUITE_P(Backends, ModelsApi, ::testing::ValuesIn(tabula::testing::both_backends()),
+                         tabula::testing::backend_test_name);
+
+TEST_P(ModelsApi, ListsEachModelWithItsRunsAndTheirCheckpoints) {
   auto game = make_game("tictactoe");
   ASSERT_TRUE(game.ok()) << game.error();
   TrainOptions options;
-  options.db_path = db;
   options.model = "ttt";
   options.checkpoint_every = 1000;
   options.checkpoint_seconds = 0;
   options.episodes = 3000;
-  ASSERT_TRUE(train_model(**game, options).ok());
+  ASSERT_TRUE(train_model(**game, options, *sink()).ok());
   options.episodes = 5000;  // a second run resumes the model
-  ASSERT_TRUE(train_model(**game, options).ok());
+  ASSERT_TRUE(train_model(**game, options, *sink()).ok());
 
-  auto text = models_json(db);
+  auto text = models();
   ASSERT_TRUE(text.ok()) << text.error();
   const auto json = nlohmann::json::parse(*text);
   ASSERT_EQ(json["models"].size(), 1u) << *text;
@@ -54,27 +71,28 @@ TEST(ModelsApi, ListsEachModelWithItsRunsAndTheirCheckpoints) {
   EXPECT_EQ(model["runs"][0]["metrics"].size(), 3u);
   EXPECT_EQ(model["learner"], "table");
   EXPECT_FALSE(model.contains("checkpoints"));
+  // Times as ISO 8601 UTC, as the training page reads them.
+  EXPECT_EQ(model["created_at"].get<std::string>().size(), 20u) << model["created_at"];
+  EXPECT_EQ(model["runs"][1]["ended_at"].get<std::string>().back(), 'Z');
+  EXPECT_EQ(models_json(nullptr).value(), R"({"models":[]})");
 }
 
 // A checkers value model keeps every checkpoint (NAME@GAMES plays it) with its
 // matches against the fixed opponents: the endpoint lists them, oldest first.
-TEST(ModelsApi, AValueModelListsEveryCheckpointWithItsMatches) {
-  const tabula::testing::ScratchDir dir("tabula_models_api_");
-  const std::string db = dir.file("models.db");
+TEST_P(ModelsApi, AValueModelListsEveryCheckpointWithItsMatches) {
   auto game = make_game("checkers");
   ASSERT_TRUE(game.ok()) << game.error();
   ValueTrainOptions options;
-  options.db_path = db;
   options.model = "net";
   options.games = 40;
   options.checkpoint_every = 20;
   options.eval_pairs = 1;
   options.eval_depth = 1;
   options.learner.max_plies = 60;
-  auto trained = train_value_model(**game, options);
+  auto trained = train_value_model(**game, options, *sink());
   ASSERT_TRUE(trained.ok()) << trained.error();
 
-  auto text = models_json(db);
+  auto text = models();
   ASSERT_TRUE(text.ok()) << text.error();
   const auto json = nlohmann::json::parse(*text);
   ASSERT_EQ(json["models"].size(), 1u) << *text;
@@ -94,13 +112,12 @@ TEST(ModelsApi, AValueModelListsEveryCheckpointWithItsMatches) {
   }
 }
 
-TEST(ModelsApi, NoDatabaseIsNoModelsAndABadFileIsAnErrorNamingIt) {
-  EXPECT_EQ(*models_json(""), R"({"models":[]})");
+TEST(ModelsApiErrors, NoDatabaseIsNoModelsAndABadFileIsAnErrorNamingIt) {
+  EXPECT_EQ(*models_json(nullptr), R"({"models":[]})");
   const tabula::testing::ScratchDir dir("tabula_models_api_");
-  EXPECT_EQ(*models_json(dir.file("missing.db")), R"({"models":[]})");
   const std::string bad = dir.file("bad.db");
   std::ofstream(bad) << "not a database";
-  auto text = models_json(bad);
+  auto text = models_json(store::ModelLibrary::at(bad).get());
   ASSERT_FALSE(text.ok());
   EXPECT_NE(text.error().find("bad.db"), std::string::npos) << text.error();
 }

@@ -16,9 +16,11 @@
 #include <optional>
 #include <vector>
 
-#include "server/game_store.h"
+#include "store/records.h"
 
 namespace tabula::server {
+
+using store::StoredClock;
 
 class MoveClock {
  public:

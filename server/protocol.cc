@@ -116,7 +116,8 @@ CreateTournament parse_create_tournament(const json& object) {
   CreateTournament request;
   request.name = tournament_name(object);
   request.game = required(object, "game");
-  request.format = one_of(object, "format", "round_robin", {"round_robin", "gauntlet", "swiss"});
+  request.format = *store::parse_tournament_format(
+      one_of(object, "format", "round_robin", {"round_robin", "gauntlet", "swiss"}));
   const auto entrants = object.find("entrants");
   if (entrants == object.end() || !entrants->is_array()) {
     throw FieldError{"field \"entrants\" must be an array of bot names"};
@@ -263,7 +264,7 @@ void write_state_fields(Writer& out, const StateView& view) {
   out.key("to_move").value_or_null(view.to_move);
   out.key("legal_moves").value(view.legal_moves);
   out.key("moves").value(view.moves);
-  out.key("status").value(view.status);
+  out.key("status").value(store::name_of(view.status));
   out.key("winner").value_or_null(view.winner);
   out.key("reason").value_or_null(view.reason);
   out.key("players").value(view.players);
@@ -342,6 +343,8 @@ std::string_view code_name(ErrorCode code) {
       return "already_exists";
     case ErrorCode::kWrongStatus:
       return "wrong_status";
+    case ErrorCode::kUnavailable:
+      return "unavailable";
   }
   return "unknown";
 }
@@ -474,13 +477,27 @@ std::string api_games(const std::vector<std::pair<std::string, std::string>>& ga
 }
 
 std::string health(std::int64_t connections, std::int64_t ongoing_games,
-                   std::int64_t sqlite_memory_bytes) {
+                   const std::optional<store::StoreHealth>& database) {
   Writer out;
   out.begin_object();
-  out.key("status").value("ok");
+  out.key("status").value(database && !database->connected ? "degraded" : "ok");
   out.key("connections").value(connections);
   out.key("ongoing_games").value(ongoing_games);
-  out.key("sqlite_memory_bytes").value(sqlite_memory_bytes);
+  const bool sqlite = database && database->backend == store::Backend::kSqlite;
+  out.key("sqlite_memory_bytes").value(sqlite ? database->memory_bytes : std::int64_t{0});
+  out.key("database");
+  if (!database) {
+    out.null();
+  } else {
+    out.begin_object();
+    out.key("backend").value(store::backend_name(database->backend));
+    out.key("connected").value(database->connected);
+    out.key("accepting_new_games").value(database->accepting_new_games);
+    out.key("queued_writes").value(database->queued_writes);
+    out.key("reconnects").value(database->reconnects);
+    out.key("write_failures").value(database->write_failures);
+    out.end_object();
+  }
   return end_message(out, {});
 }
 

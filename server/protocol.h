@@ -13,6 +13,9 @@
 #include <variant>
 #include <vector>
 
+#include "store/backend.h"
+#include "store/records.h"
+
 namespace tabula::server::protocol {
 
 inline constexpr int kVersion = 1;
@@ -34,6 +37,8 @@ enum class ErrorCode {
   kBadPosition,    // analyze/new_game: the position text does not parse
   kAlreadyExists,  // create_tournament: the name is taken
   kWrongStatus,    // start/cancel_tournament: not in a status that allows it
+  kUnavailable,    // the database is away: hello with an unknown token; new_game with the
+                   // server's queue of records full
 };
 std::string_view code_name(ErrorCode code);
 
@@ -92,7 +97,7 @@ struct ClockSpec {
 struct CreateTournament {
   std::string name;
   std::string game;
-  std::string format = "round_robin";  // round_robin | gauntlet | swiss
+  store::TournamentFormat format = store::TournamentFormat::kRoundRobin;
   std::vector<std::string> entrants;
   int rounds = 1;
   int games_per_pair = 2;
@@ -159,9 +164,9 @@ struct StateView {
   int to_move = -1;  // -1 once the game is over
   std::vector<std::string> legal_moves;
   std::vector<std::string> moves;
-  std::string status = "ongoing";  // ongoing | win | draw
-  int winner = -1;                 // -1: null
-  std::string reason;              // "": null
+  store::GameStatus status = store::GameStatus::kOngoing;
+  int winner = -1;     // -1: null
+  std::string reason;  // "": null
   std::vector<SeatView> players;
   std::optional<AiInfo> ai;  // set when the last move was the AI's
   std::string tournament;    // "" outside tournaments
@@ -213,7 +218,7 @@ struct TournamentGameView {
   std::string game_id;  // "" before it starts
   std::array<std::string, 2> players;
   std::string opening;  // the opening's moves or position, "" from the start
-  std::string status;   // pending | ongoing | win | draw | aborted
+  store::SlotStatus status = store::SlotStatus::kPending;
   int winner = -1;
   std::string reason;
   int moves = 0;
@@ -245,7 +250,9 @@ struct RunningGameView {
   int moves = 0;
 };
 struct TournamentView {
-  std::string name, game, format, status;
+  std::string name, game;
+  store::TournamentFormat format = store::TournamentFormat::kRoundRobin;
+  store::TournamentStatus status = store::TournamentStatus::kCreated;
   std::vector<std::string> entrants;
   int rounds = 1, games_per_pair = 2, concurrency = 1;
   ClockSpec clock;
@@ -260,7 +267,10 @@ struct TournamentView {
   std::vector<RunningGameView> running;
 };
 struct TournamentSummary {
-  std::string name, game, format, status, created_at;
+  std::string name, game;
+  store::TournamentFormat format = store::TournamentFormat::kRoundRobin;
+  store::TournamentStatus status = store::TournamentStatus::kCreated;
+  std::string created_at;
   int entrants = 0, games_played = 0, games_total = 0;
 };
 struct ExportedGame {
@@ -271,7 +281,7 @@ struct ExportedGame {
   std::vector<std::string> moves;
   std::vector<std::int64_t> move_ms;
   std::vector<std::optional<std::int64_t>> bot_ms;
-  std::string status;
+  store::SlotStatus status = store::SlotStatus::kAborted;
   int winner = -1;
   std::string reason;
   std::string started_at, finished_at;
@@ -282,16 +292,19 @@ std::string tournament_list(const std::vector<TournamentSummary>& list, const Re
 std::string tournament_export(const std::string& name, const std::string& game,
                               const std::vector<ExportedGame>& games, const RequestId& id);
 // The result text of a finished game: "1-0", "0-1", "1/2-1/2", or "*".
-std::string result_text(const std::string& status, int winner);
+std::string result_text(store::SlotStatus status, int winner);
 
 // HTTP: GET /api/games (registered games as (name, description) pairs, and the
 // open and running games) and GET /healthz.
 std::string api_games(const std::vector<std::pair<std::string, std::string>>& games,
                       const std::vector<GameSummary>& active);
 // `sqlite_memory_bytes`: what SQLite holds on the heap (its page caches
-// above all), so that a soak can tell the server's memory from the cache's.
+// above all), so that a soak can tell the server's memory from the cache's;
+// `database`: the store's state (null without one): "status" is "degraded"
+// while the database is unreachable (games in progress go on, their records
+// queued).
 std::string health(std::int64_t connections, std::int64_t ongoing_games,
-                   std::int64_t sqlite_memory_bytes);
+                   const std::optional<store::StoreHealth>& database);
 inline std::string error(const ErrorReply& reply) {
   return error(reply.code, reply.message, reply.id);
 }

@@ -194,10 +194,33 @@ TEST(Protocol, AnalysisListsEveryMoveWithItsValueAndVisits) {
   EXPECT_EQ(list["games"][0]["players"], json({nullptr, "bob"}));
   EXPECT_EQ(list["games"][0]["moves"], 2);
   EXPECT_FALSE(list.contains("id"));
-  EXPECT_EQ(json::parse(health(3, 1, 65536)), json({{"status", "ok"},
-                                                    {"connections", 3},
-                                                    {"ongoing_games", 1},
-                                                    {"sqlite_memory_bytes", 65536}}));
+  EXPECT_EQ(json::parse(health(3, 1, std::nullopt)), json({{"status", "ok"},
+                                                           {"connections", 3},
+                                                           {"ongoing_games", 1},
+                                                           {"sqlite_memory_bytes", 0},
+                                                           {"database", nullptr}}));
+  store::StoreHealth sqlite;
+  sqlite.memory_bytes = 65536;
+  sqlite.queued_writes = 2;
+  EXPECT_EQ(json::parse(health(3, 1, sqlite)), json({{"status", "ok"},
+                                                     {"connections", 3},
+                                                     {"ongoing_games", 1},
+                                                     {"sqlite_memory_bytes", 65536},
+                                                     {"database",
+                                                      {{"backend", "sqlite"},
+                                                       {"connected", true},
+                                                       {"accepting_new_games", true},
+                                                       {"queued_writes", 2},
+                                                       {"reconnects", 0},
+                                                       {"write_failures", 0}}}}));
+  store::StoreHealth away;
+  away.backend = store::Backend::kPostgres;
+  away.connected = false;
+  away.accepting_new_games = false;
+  const json degraded = json::parse(health(3, 1, away));
+  EXPECT_EQ(degraded["status"], "degraded");
+  EXPECT_EQ(degraded["database"]["backend"], "postgresql");
+  EXPECT_EQ(degraded["database"]["accepting_new_games"], false);
 }
 
 TEST(Protocol, ErrorCodeNamesAreTheContract) {
@@ -214,6 +237,7 @@ TEST(Protocol, ErrorCodeNamesAreTheContract) {
   EXPECT_EQ(code_name(ErrorCode::kRateLimited), "rate_limited");
   EXPECT_EQ(code_name(ErrorCode::kAlreadyExists), "already_exists");
   EXPECT_EQ(code_name(ErrorCode::kWrongStatus), "wrong_status");
+  EXPECT_EQ(code_name(ErrorCode::kUnavailable), "unavailable");
 }
 
 TEST(Protocol, TournamentRequestsParseWithTheDocumentedDefaults) {
@@ -221,7 +245,7 @@ TEST(Protocol, TournamentRequestsParseWithTheDocumentedDefaults) {
       parse_ok(R"({"type":"create_tournament","name":"spring-1","game":"checkers",
                   "entrants":["a","b","c"]})")
           .body);
-  EXPECT_EQ(create.format, "round_robin");
+  EXPECT_EQ(create.format, store::TournamentFormat::kRoundRobin);
   EXPECT_EQ(create.rounds, 1);
   EXPECT_EQ(create.games_per_pair, 2);
   EXPECT_EQ(create.clock.move_ms, 1000);  // no clock: one second a move
@@ -234,6 +258,7 @@ TEST(Protocol, TournamentRequestsParseWithTheDocumentedDefaults) {
                   "entrants":["a","b"],"rounds":5,"clock":{"base_ms":60000,"increment_ms":500},
                   "openings":["X../.../...","..../"],"seed":9223372036854775807})")
           .body);
+  EXPECT_EQ(timed.format, store::TournamentFormat::kSwiss);
   EXPECT_EQ(timed.clock.move_ms, 0);  // with a clock, no per-move limit unless asked
   EXPECT_EQ(timed.clock.base_ms, 60000);
   EXPECT_EQ(timed.clock.increment_ms, 500);
@@ -321,15 +346,17 @@ TEST(Protocol, TheTournamentObjectHasEveryDocumentedField) {
   TournamentView view;
   view.name = "spring";
   view.game = "checkers";
-  view.format = "swiss";
-  view.status = "running";
+  view.format = store::TournamentFormat::kSwiss;
+  view.status = store::TournamentStatus::kRunning;
   view.entrants = {"a", "b", "c"};
   view.clock = {100, 0, 0};
   view.standings.push_back({1, "a", 1, 1, 0, 0, 1.0, 95.0, 80.0});
   view.pairs.push_back({"a", "b", 1, 0, 0, std::nullopt, std::nullopt, 1.0});
   view.reasons = {{"null", 1}};
   view.schedule.push_back(
-      {1, {{"a", "b", {{"g1", {"a", "b"}, "9-13 21-17 5-9", "win", 0, "", 40}}}, {"c", "", {}}}});
+      {1,
+       {{"a", "b", {{"g1", {"a", "b"}, "9-13 21-17 5-9", store::SlotStatus::kWin, 0, "", 40}}},
+        {"c", "", {}}}});
   const json t = json::parse(tournament(view, "5"));
   for (const char* field :
        {"name",     "game",           "format",       "status",      "entrants",
@@ -348,9 +375,12 @@ TEST(Protocol, TheTournamentObjectHasEveryDocumentedField) {
   EXPECT_TRUE(t["schedule"][0]["pairings"][1]["b"].is_null());
   EXPECT_TRUE(t["schedule"][0]["pairings"][0]["games"][0]["reason"].is_null());
   EXPECT_EQ(t["reasons"]["null"], 1);
-  EXPECT_EQ(result_text("win", 1), "0-1");
-  EXPECT_EQ(result_text("draw", -1), "1/2-1/2");
-  EXPECT_EQ(result_text("aborted", -1), "*");
+  EXPECT_EQ(t["format"], "swiss");
+  EXPECT_EQ(t["status"], "running");
+  EXPECT_EQ(t["schedule"][0]["pairings"][0]["games"][0]["status"], "win");
+  EXPECT_EQ(result_text(store::SlotStatus::kWin, 1), "0-1");
+  EXPECT_EQ(result_text(store::SlotStatus::kDraw, -1), "1/2-1/2");
+  EXPECT_EQ(result_text(store::SlotStatus::kAborted, -1), "*");
 }
 
 }  // namespace

@@ -48,7 +48,7 @@ void write_schedule(Writer& out, const std::vector<RoundView>& schedule) {
         out.key("players");
         players(out, game.players);
         out.key("opening").value_or_null(game.opening);
-        out.key("status").value(game.status);
+        out.key("status").value(store::name_of(game.status));
         out.key("winner").value_or_null(game.winner);
         out.key("reason").value_or_null(game.reason);
         out.key("moves").value(game.moves);
@@ -65,9 +65,9 @@ void write_schedule(Writer& out, const std::vector<RoundView>& schedule) {
 
 }  // namespace
 
-std::string result_text(const std::string& status, int winner) {
-  if (status == "draw") return "1/2-1/2";
-  if (status == "win") return winner == 0 ? "1-0" : "0-1";
+std::string result_text(store::SlotStatus status, int winner) {
+  if (status == store::SlotStatus::kDraw) return "1/2-1/2";
+  if (status == store::SlotStatus::kWin) return winner == 0 ? "1-0" : "0-1";
   return "*";
 }
 
@@ -75,8 +75,8 @@ std::string tournament(const TournamentView& view, const RequestId& id) {
   Writer out = message("tournament");
   out.key("name").value(view.name);
   out.key("game").value(view.game);
-  out.key("format").value(view.format);
-  out.key("status").value(view.status);
+  out.key("format").value(store::name_of(view.format));
+  out.key("status").value(store::name_of(view.status));
   out.key("entrants").value(view.entrants);
   out.key("rounds").value(view.rounds);
   out.key("games_per_pair").value(view.games_per_pair);
@@ -147,8 +147,8 @@ std::string tournament_list(const std::vector<TournamentSummary>& list, const Re
     out.begin_object();
     out.key("name").value(entry.name);
     out.key("game").value(entry.game);
-    out.key("format").value(entry.format);
-    out.key("status").value(entry.status);
+    out.key("format").value(store::name_of(entry.format));
+    out.key("status").value(store::name_of(entry.status));
     out.key("entrants").value(entry.entrants);
     out.key("games_played").value(entry.games_played);
     out.key("games_total").value(entry.games_total);
@@ -182,7 +182,7 @@ std::string tournament_export(const std::string& name, const std::string& game,
     out.key("bot_ms").begin_array();
     for (const auto& ms : exported.bot_ms) ms ? out.value(*ms) : out.null();
     out.end_array();
-    out.key("status").value(exported.status);
+    out.key("status").value(store::name_of(exported.status));
     out.key("winner").value_or_null(exported.winner);
     out.key("reason").value_or_null(exported.reason);
     out.key("result").value(result_text(exported.status, exported.winner));

@@ -9,12 +9,13 @@
 #include <vector>
 
 #include "server/context.h"
-#include "server/game_store.h"
 #include "server/listener.h"
 #include "server/lobby.h"
 #include "server/log.h"
-#include "server/serve_lock.h"
 #include "server/tournaments.h"
+#include "store/game_store.h"
+#include "store/models.h"
+#include "store/serve_lock.h"
 
 namespace tabula::server {
 
@@ -45,8 +46,9 @@ struct Server::Impl {
   // one, handlers posted from the I/O thread skip the shared queue and waking.
   net::io_context io{options.threads};
   std::optional<net::executor_work_guard<net::io_context::executor_type>> work;
-  std::optional<ServeLock> serve_lock;  // released after the store has closed
+  std::optional<store::ServeLock> serve_lock;  // released after the store has closed
   std::unique_ptr<GameStore> store;
+  std::shared_ptr<store::ModelLibrary> models;  // the AI's models, /api/models
   std::unique_ptr<Lobby> lobby;
   std::unique_ptr<Tournaments> tournaments;  // destroyed before the lobby it calls
   std::shared_ptr<ServerContext> context;
@@ -70,16 +72,21 @@ Result<StartInfo> Server::start() {
   Impl& s = *impl_;
   set_logging(s.options.log);
   if (!s.options.db_path.empty()) {
-    auto lock = ServeLock::acquire(s.options.db_path);
-    if (!lock) return make_error(lock.error());
+    auto lock = store::ServeLock::acquire(s.options.db_path);
+    if (!lock) return lock.failure();
     s.serve_lock.emplace(std::move(lock).value());
-    auto store = GameStore::open(s.options.db_path);
-    if (!store) return make_error(store.error());
-    s.store = std::move(store).value();
+    store::GameStoreOptions store_options;
+    store_options.log = [](const std::string& line) { log_line(line); };
+    auto opened = GameStore::open(s.options.db_path, std::move(store_options));
+    if (!opened) return opened.failure();
+    s.store = std::move(opened).value();
+    auto models = store::ModelLibrary::open(s.options.db_path);
+    if (!models) return models.failure();
+    s.models = std::move(models).value();
   }
   LobbyOptions lobby_options;
   lobby_options.max_games_per_player = s.options.max_games_per_connection;
-  lobby_options.ai.db_path = s.options.db_path;
+  lobby_options.ai.models = s.models;
   lobby_options.ai.search_movetime = s.options.ai_movetime;
   lobby_options.ai.endgame_dir = s.options.endgame_dir;
   lobby_options.disconnect_grace = s.options.disconnect_grace;
@@ -97,6 +104,7 @@ Result<StartInfo> Server::start() {
   s.context = std::make_shared<ServerContext>();
   s.context->options = s.options;
   s.context->lobby = s.lobby.get();
+  s.context->models = s.models;
   boost::system::error_code ec;
   const auto address = net::ip::make_address(s.options.host, ec);
   if (ec) return make_error("bad --host '" + s.options.host + "': " + ec.message());

@@ -13,11 +13,13 @@
 #include "engine/registry.h"
 #include "engine/training.h"
 #include "games/checkers/endgame_test_file.h"
-#include "server/game_store.h"
 #include "server/server.h"
 #include "server/test_server.h"
 #include "server/ws_client.h"
+#include "store/game_store.h"
+#include "store/models.h"
 #include "tests/scratch_dir.h"
+#include "tests/test_database.h"
 
 namespace tabula::server {
 namespace {
@@ -100,17 +102,29 @@ TEST(Server, AiNeverLosesATicTacToeGame) {
   EXPECT_LT(draws, 30);  // random play loses some games to a perfect player
 }
 
-TEST(Server, TheLearnedModelAnswersAndNeverLoses) {
+// The tests of what the server keeps, on both backends.
+class ServerOnBothTest : public ::testing::TestWithParam<store::Backend> {
+ protected:
+  tabula::testing::ScratchDir scratch_{"tabula_server_test_"};
+  tabula::testing::TestDatabase database_{GetParam(), scratch_};
+};
+INSTANTIATE_TEST_SUITE_P(Backends, ServerOnBothTest,
+                         ::testing::ValuesIn(tabula::testing::both_backends()),
+                         tabula::testing::backend_test_name);
+
+TEST_P(ServerOnBothTest, TheLearnedModelAnswersAndNeverLoses) {
   // The model `tabula serve` trains on first start, with the learner's defaults.
-  const tabula::testing::ScratchDir scratch("tabula_server_test_");
-  const std::string db = scratch.file("tabula.db");
+  const std::string db = database_.url();
   auto game = make_game("tictactoe");
   ASSERT_TRUE(game.ok());
   TrainOptions train;
-  train.db_path = db;
   train.model = "tictactoe";
-  auto trained = train_model(**game, train);
-  ASSERT_TRUE(trained.ok()) << trained.error();
+  {
+    auto sink = store::TrainingStore::open(db);
+    ASSERT_TRUE(sink.ok()) << sink.error();
+    auto trained = train_model(**game, train, **sink);
+    ASSERT_TRUE(trained.ok()) << trained.error();
+  }
   auto server = start(loopback_options(db));
   WsClient client(server->port());
   hello(client, "student");
@@ -272,21 +286,20 @@ TEST(Server, ResumeWithTheTokenAfterADisconnect) {
   EXPECT_NE(final_state["status"], "ongoing");
 }
 
-TEST(Server, NewGameIdsExceedEveryIdOnFileWhateverTheClock) {
+TEST_P(ServerOnBothTest, NewGameIdsExceedEveryIdOnFileWhateverTheClock) {
   // A finished game whose id is far ahead of today's clock (a clock set back
   // since, or a random id from the first server): new ids must still be new.
-  const tabula::testing::ScratchDir scratch("tabula_server_test_");
-  const std::string db = scratch.file("tabula.db");
+  const std::string db = database_.url();
   const std::string ahead = "gfff0000000000000";
   {
-    auto store = GameStore::open(db);
+    auto store = store::GameStore::open(db);
     ASSERT_TRUE(store.ok()) << store.error();
-    StoredGame game;
+    store::StoredGame game;
     game.id = ahead;
     game.game = "tictactoe";
     game.seats = {"p1", "p2"};
     (*store)->save_game(game);
-    (*store)->finish_game(ahead, "draw", -1, "");
+    (*store)->finish_game(ahead, store::GameStatus::kDraw, -1, "");
   }
   auto server = start(loopback_options(db));
   WsClient client(server->port());
@@ -303,9 +316,8 @@ TEST(Server, NewGameIdsExceedEveryIdOnFileWhateverTheClock) {
   }
 }
 
-TEST(Server, AGameSurvivesAServerRestart) {
-  const tabula::testing::ScratchDir scratch("tabula_server_test_");
-  const std::string db = scratch.file("tabula.db");
+TEST_P(ServerOnBothTest, AGameSurvivesAServerRestart) {
+  const std::string db = database_.url();
   ServerOptions options = loopback_options(db);
   std::string token, game_id;
   json state;
@@ -642,6 +654,7 @@ TEST(Http, ServesTheWebClientHealthAndGames) {
   EXPECT_EQ(health.status, 200);
   EXPECT_EQ(json::parse(health.body)["status"], "ok");
   EXPECT_GE(json::parse(health.body)["sqlite_memory_bytes"].get<std::int64_t>(), 0);
+  EXPECT_TRUE(json::parse(health.body)["database"].is_null());  // it keeps none
   const auto games = json::parse(http_get(server->port(), "/api/games").body);
   EXPECT_EQ(games["games"][0]["name"], "tictactoe");
   EXPECT_TRUE(games["active"].is_array());

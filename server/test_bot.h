@@ -14,8 +14,8 @@
 #include <vector>
 
 #include "server/accounts.h"
-#include "server/game_store.h"
 #include "server/ws_client.h"
+#include "store/database.h"
 
 namespace tabula::server {
 
@@ -26,15 +26,16 @@ struct Accounts {
   std::string admin_token;
 };
 inline Accounts make_accounts(const std::string& db, const std::vector<std::string>& bots) {
-  auto store = open_server_database(db);
-  if (!store) throw std::runtime_error(store.error());
+  auto connection = store::open_database(db, store::Access::kWrite);
+  if (!connection) throw std::runtime_error(connection.error());
+  store::AccountRepository repository(**connection);
   Accounts accounts;
   for (const auto& name : bots) {
-    auto issued = add_bot((*store)->database(), name);
+    auto issued = add_bot(repository, name);
     if (!issued) throw std::runtime_error(issued.error());
     accounts.bot_tokens[name] = issued->token;
   }
-  auto admin = add_admin((*store)->database());
+  auto admin = add_admin(repository);
   if (!admin) throw std::runtime_error(admin.error());
   accounts.admin_token = admin->token;
   return accounts;
@@ -89,6 +90,10 @@ class TestBot {
         WsClient client(port_, 2);
         Registration registration(*this, client);
         const nlohmann::json welcome = hello_with(client, token_);
+        if (welcome.value("code", "") == "unavailable") {  // the database is away: again
+          std::this_thread::sleep_for(std::chrono::milliseconds(100));
+          continue;
+        }
         if (welcome["type"] != "welcome") return;
         if (returned) came_back_ = true;
         client.set_timeout(0);  // the destructor aborts a read that waits

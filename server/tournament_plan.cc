@@ -14,15 +14,16 @@ std::vector<PlannedPairing> planned(const Round& round) {
 
 }  // namespace
 
-int planned_rounds(const std::string& format, int entrants, int rounds) {
-  if (format == "swiss") return rounds;
+int planned_rounds(store::TournamentFormat format, int entrants, int rounds) {
+  if (format == store::TournamentFormat::kSwiss) return rounds;
   return static_cast<int>(fixed_schedule(format, entrants, rounds).size());
 }
 
-std::vector<std::vector<PlannedPairing>> fixed_schedule(const std::string& format, int entrants,
-                                                        int rounds) {
-  const auto schedule = format == "gauntlet" ? gauntlet_schedule(entrants, rounds)
-                                             : round_robin_schedule(entrants, rounds);
+std::vector<std::vector<PlannedPairing>> fixed_schedule(store::TournamentFormat format,
+                                                        int entrants, int rounds) {
+  const auto schedule = format == store::TournamentFormat::kGauntlet
+                            ? gauntlet_schedule(entrants, rounds)
+                            : round_robin_schedule(entrants, rounds);
   std::vector<std::vector<PlannedPairing>> rounds_planned;
   for (const Round& round : schedule) rounds_planned.push_back(planned(round));
   return rounds_planned;

@@ -12,6 +12,7 @@
 #include "engine/ratings.h"
 #include "server/accounts.h"
 #include "server/protocol.h"
+#include "store/records.h"
 
 namespace tabula::server {
 
@@ -23,11 +24,11 @@ struct PlannedPairing {
 
 // How many rounds a tournament has: a round robin's or gauntlet's cycle times
 // `rounds`, or Swiss `rounds`.
-int planned_rounds(const std::string& format, int entrants, int rounds);
+int planned_rounds(store::TournamentFormat format, int entrants, int rounds);
 // Every round of a round robin or gauntlet, in order (a round robin's byes of
 // an odd field are no games and are left out).
-std::vector<std::vector<PlannedPairing>> fixed_schedule(const std::string& format, int entrants,
-                                                        int rounds);
+std::vector<std::vector<PlannedPairing>> fixed_schedule(store::TournamentFormat format,
+                                                        int entrants, int rounds);
 // The next Swiss round (engine/pairing.h swiss_round), with its bye if any.
 std::vector<PlannedPairing> next_swiss_round(const std::vector<SwissEntrant>& field);
 

@@ -13,12 +13,12 @@
 #include <thread>
 
 #include "server/accounts.h"
-#include "server/game_store.h"
 #include "server/server.h"
 #include "server/test_bot.h"
 #include "server/test_server.h"
 #include "server/ws_client.h"
 #include "tests/scratch_dir.h"
+#include "tests/test_database.h"
 
 namespace tabula::server {
 namespace {
@@ -38,6 +38,15 @@ json create_request(const std::string& name, const std::string& game,
           {"format", "round_robin"},     {"entrants", entrants}, {"games_per_pair", 2},
           {"move_time_ms", 400},         {"concurrency", 8},     {"seed", 3}};
 }
+
+// The tournaments whose records matter, on both backends.
+class TournamentOnBothTest : public ::testing::TestWithParam<store::Backend> {
+ protected:
+  testing::ScratchDir dir_{"tabula-tournament-"};
+  testing::TestDatabase database_{GetParam(), dir_, "t.db"};
+};
+INSTANTIATE_TEST_SUITE_P(Backends, TournamentOnBothTest,
+                         ::testing::ValuesIn(testing::both_backends()), testing::backend_test_name);
 
 // Polls the tournament until it has finished (or the deadline passes).
 json wait_finished(WsClient& client, const std::string& name, std::chrono::seconds limit) {
@@ -181,9 +190,8 @@ TEST(Tournament, TheListSubscriptionHearsOfEachTournamentCreatedStartedAndEnded)
   EXPECT_EQ(next["tournaments"].size(), 3u) << next;
 }
 
-TEST(Tournament, ARoundRobinWithMisbehavingBotsFinishesWithEveryPairingOnce) {
-  testing::ScratchDir dir("tabula-tournament-");
-  const std::string db = dir.file("t.db");
+TEST_P(TournamentOnBothTest, ARoundRobinWithMisbehavingBotsFinishesWithEveryPairingOnce) {
+  const std::string db = database_.url();
   const std::vector<std::string> names = {"steady", "other",    "silent",
                                           "cheat",  "deserter", "returner"};
   const Accounts accounts = make_accounts(db, names);
@@ -279,22 +287,15 @@ TEST(Tournament, ARoundRobinWithMisbehavingBotsFinishesWithEveryPairingOnce) {
                            {"anchor", {{"name", "nobody"}, {"rating", 0}}}})["code"],
             "bad_message");
 
-  // The records are in SQLite: every slot with its game and result. (Results
-  // reach the file by the store's group commit, a moment after the director
-  // has them; stop() writes everything queued.)
+  // The records are in the database: every slot with its game and result.
+  // (Results reach it by the store's group commit, a moment after the
+  // director has them; stop() writes everything queued.)
   server->stop();
-  auto store = open_server_database(db);
-  ASSERT_TRUE(store.ok());
-  sqlite3* handle = (*store)->database().handle();
-  sqlite3_stmt* statement = nullptr;
-  sqlite3_prepare_v2(handle,
-                     "SELECT COUNT(*), COUNT(DISTINCT game) FROM tournament_games WHERE status IN "
-                     "('win','draw')",
-                     -1, &statement, nullptr);
-  ASSERT_EQ(sqlite3_step(statement), SQLITE_ROW);
-  EXPECT_EQ(sqlite3_column_int(statement, 0), 30);
-  EXPECT_EQ(sqlite3_column_int(statement, 1), 30);
-  sqlite3_finalize(statement);
+  EXPECT_EQ(database_.query("SELECT COUNT(*) FROM tournament_games WHERE status IN ('win','draw')"),
+            "30");
+  EXPECT_EQ(database_.query("SELECT COUNT(DISTINCT game) FROM tournament_games WHERE status IN "
+                            "('win','draw')"),
+            "30");
 }
 
 // A game over on the board when the server died, its last move written but not
@@ -303,9 +304,8 @@ TEST(Tournament, ARoundRobinWithMisbehavingBotsFinishesWithEveryPairingOnce) {
 // game once (found under load by ServeCommand.SigkillMidTournament...: the
 // director counted games fill() had just started as resumed ones, its count of
 // running games never came down again, and the tournament hung).
-TEST(Tournament, AResumedGameThatEndsAtOnceDoesNotStallTheTournament) {
-  testing::ScratchDir dir("tabula-tournament-");
-  const std::string db = dir.file("t.db");
+TEST_P(TournamentOnBothTest, AResumedGameThatEndsAtOnceDoesNotStallTheTournament) {
+  const std::string db = database_.url();
   const std::vector<std::string> names = {"p1", "p2", "p3", "p4"};
   const Accounts accounts = make_accounts(db, names);
   {
@@ -320,23 +320,15 @@ TEST(Tournament, AResumedGameThatEndsAtOnceDoesNotStallTheTournament) {
     server->stop();  // no bot connected: two games ongoing, without moves
   }
   {
-    auto store = open_server_database(db);
-    ASSERT_TRUE(store.ok()) << store.error();
-    sqlite3* handle = (*store)->database().handle();
-    sqlite3_stmt* statement = nullptr;
-    sqlite3_prepare_v2(handle,
-                       "SELECT game FROM tournament_games WHERE status = 'ongoing' "
-                       "ORDER BY round, pairing, game_index LIMIT 1",
-                       -1, &statement, nullptr);
-    ASSERT_EQ(sqlite3_step(statement), SQLITE_ROW);
-    const std::string game = reinterpret_cast<const char*>(sqlite3_column_text(statement, 0));
-    sqlite3_finalize(statement);
+    const std::string game = database_.query(
+        "SELECT game FROM tournament_games WHERE status = 'ongoing' "
+        "ORDER BY round, pairing, game_index LIMIT 1");
+    ASSERT_FALSE(game.empty());
     // The first mover wins on the top row: 0 3 1 4 2.
     const std::string moves = "INSERT INTO game_moves(game_id, ply, move) VALUES ('" + game +
                               "',0,'0'),('" + game + "',1,'3'),('" + game + "',2,'1'),('" + game +
                               "',3,'4'),('" + game + "',4,'2')";
-    ASSERT_EQ(sqlite3_exec(handle, moves.c_str(), nullptr, nullptr, nullptr), SQLITE_OK)
-        << sqlite3_errmsg(handle);
+    ASSERT_TRUE(database_.exec(moves));
   }
   auto server = start(options_for(db));
   std::vector<std::unique_ptr<TestBot>> bots;
@@ -410,9 +402,8 @@ TEST(Tournament, CheckersPairsShareABallotWithColoursSwappedAndExportHasTheTimes
   }
 }
 
-TEST(Tournament, SwissWithAnOddFieldGivesOneByeARoundAndGoesOnAfterARestart) {
-  testing::ScratchDir dir("tabula-tournament-");
-  const std::string db = dir.file("t.db");
+TEST_P(TournamentOnBothTest, SwissWithAnOddFieldGivesOneByeARoundAndGoesOnAfterARestart) {
+  const std::string db = database_.url();
   const std::vector<std::string> names = {"s1", "s2", "s3", "s4", "s5"};
   const Accounts accounts = make_accounts(db, names);
   json t;

@@ -8,30 +8,24 @@
 #include <sstream>
 
 #include "engine/rng.h"
+#include "engine/unix_time.h"
 #include "server/ballots_txt.h"
 #include "server/log.h"
 #include "server/tournament_plan.h"
-#include "server/unix_time.h"
 
 namespace tabula::server {
 
 using protocol::ErrorCode;
+using store::name_of;
+using store::SlotStatus;
+using store::TournamentFormat;
+using store::TournamentStatus;
 using SteadyClock = std::chrono::steady_clock;
 
 namespace {
 
 std::shared_ptr<const std::string> frame(std::string text) {
   return std::make_shared<const std::string>(std::move(text));
-}
-
-std::string iso_utc(std::int64_t seconds) {
-  if (seconds <= 0) return "";
-  const std::time_t time = static_cast<std::time_t>(seconds);
-  std::tm parts{};
-  gmtime_r(&time, &parts);
-  char text[32];
-  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &parts);
-  return text;
 }
 
 // One opening: the position a pair of games starts from, and what to call it.
@@ -62,23 +56,16 @@ std::vector<Opening> ballots() {
 constexpr auto kPublishInterval = std::chrono::milliseconds(100);
 
 struct Tournaments::Impl {
-  // One game of a pairing, as tournament_games has it.
-  struct Slot {
-    int first = 0, second = -1;  // entrants in seats 0 and 1; second -1 for a bye
-    int opening = -1;
-    std::string game_id;
-    std::string status = "pending";  // pending | ongoing | win | draw | aborted | bye
-    int winner = -1;
-    std::string reason;
-    // The record once finished (exports).
-    std::vector<std::string> moves;
-    std::vector<std::int64_t> move_ms;
-    std::vector<std::optional<std::int64_t>> bot_ms;
-    std::int64_t started_at = 0, finished_at = 0;  // unix seconds, 0: not yet
+  // One game of a pairing: its row of tournament_games (the seats, the
+  // opening, the game and its result; the record once finished, for exports)
+  // and what only the running director needs.
+  struct Slot : store::SlotRecord {
     // Ongoing when the server stopped, and not yet counted in `running` by
     // resume(): its game may end (and be recorded) before resume() runs.
     bool awaiting_resume = false;
-    bool finished() const { return status != "pending" && status != "ongoing"; }
+    bool finished() const {
+      return status != SlotStatus::kPending && status != SlotStatus::kOngoing;
+    }
   };
   struct Pairing {
     int a = 0, b = -1;  // b -1: a bye
@@ -92,7 +79,9 @@ struct Tournaments::Impl {
   };
   struct Tournament {
     std::int64_t id = 0;
-    std::string name, game, format, status = "created";
+    std::string name, game;
+    TournamentFormat format = TournamentFormat::kRoundRobin;
+    TournamentStatus status = TournamentStatus::kCreated;
     std::vector<Entrant> entrants;
     int rounds = 1, games_per_pair = 2, concurrency = 4;
     StoredClock clock;
@@ -107,6 +96,7 @@ struct Tournaments::Impl {
     int running = 0;
     std::vector<std::weak_ptr<Client>> subscribers;
     bool publish_queued = false;
+    bool fill_queued = false;  // a fill() is due once the store takes new games
     SteadyClock::time_point last_publish{};
   };
 
@@ -195,20 +185,22 @@ void Tournaments::Impl::serve(const std::shared_ptr<Client>& client,
     Tournament* t = require(client, body->name, id);
     if (!t) return;
     if (body->kind == Kind::kStart) {
-      if (t->status != "created") {
-        client->send(frame(protocol::error(ErrorCode::kWrongStatus,
-                                           std::string(what) + ": tournament \"" + t->name +
-                                               "\" is " + t->status + ", not created",
-                                           id)));
+      if (t->status != TournamentStatus::kCreated) {
+        client->send(
+            frame(protocol::error(ErrorCode::kWrongStatus,
+                                  std::string(what) + ": tournament \"" + t->name + "\" is " +
+                                      std::string(name_of(t->status)) + ", not created",
+                                  id)));
         return;
       }
       start(*t);
     } else if (body->kind == Kind::kCancel) {
-      if (t->status == "finished" || t->status == "cancelled") {
-        client->send(frame(protocol::error(
-            ErrorCode::kWrongStatus,
-            std::string(what) + ": tournament \"" + t->name + "\" has ended (" + t->status + ")",
-            id)));
+      if (t->status == TournamentStatus::kFinished || t->status == TournamentStatus::kCancelled) {
+        client->send(
+            frame(protocol::error(ErrorCode::kWrongStatus,
+                                  std::string(what) + ": tournament \"" + t->name +
+                                      "\" has ended (" + std::string(name_of(t->status)) + ")",
+                                  id)));
         return;
       }
       cancel(*t);
@@ -315,8 +307,8 @@ void Tournaments::Impl::create(const std::shared_ptr<Client>& client,
   t->created_at = unix_seconds();
   t->rounds_total = planned_rounds(t->format, static_cast<int>(t->entrants.size()), t->rounds);
   save_tournament(*t);
-  log_line("tournament " + t->name + " created: " + t->format + " of " + t->game + ", " +
-           std::to_string(t->entrants.size()) + " entrants");
+  log_line("tournament " + t->name + " created: " + std::string(name_of(t->format)) + " of " +
+           t->game + ", " + std::to_string(t->entrants.size()) + " entrants");
   Tournament& created = *t;
   by_id[t->id] = t.get();
   by_name[t->name] = std::move(t);
@@ -325,11 +317,11 @@ void Tournaments::Impl::create(const std::shared_ptr<Client>& client,
 }
 
 void Tournaments::Impl::start(Tournament& t) {
-  t.status = "running";
+  t.status = TournamentStatus::kRunning;
   t.started_at = unix_seconds();
   save_status(t);
   log_line("tournament " + t.name + " started");
-  if (t.format == "swiss") {
+  if (t.format == TournamentFormat::kSwiss) {
     pair_next_round(t);
   } else {
     for (const auto& round :
@@ -342,7 +334,7 @@ void Tournaments::Impl::start(Tournament& t) {
 }
 
 void Tournaments::Impl::cancel(Tournament& t) {
-  t.status = "cancelled";
+  t.status = TournamentStatus::kCancelled;
   t.finished_at = unix_seconds();
   save_status(t);
   log_line("tournament " + t.name + " cancelled");
@@ -350,7 +342,7 @@ void Tournaments::Impl::cancel(Tournament& t) {
     for (const Pairing& pairing : round.pairings) {
       for (const Slot& slot : pairing.games) {
         // Each abort comes back as a game end (record), like any other.
-        if (slot.status == "ongoing") lobby.abort_game(slot.game_id, "cancelled");
+        if (slot.status == SlotStatus::kOngoing) lobby.abort_game(slot.game_id, "cancelled");
       }
     }
   }
@@ -398,7 +390,7 @@ void Tournaments::Impl::add_round(Tournament& t, const std::vector<PlannedPairin
     if (planned.b < 0) {
       Slot bye;
       bye.first = planned.a;
-      bye.status = "bye";
+      bye.status = SlotStatus::kBye;
       pairing.games.push_back(bye);
     } else {
       // Each pair of games shares an opening, colours swapped.
@@ -434,15 +426,15 @@ void Tournaments::Impl::pair_next_round(Tournament& t) {
   for (const Round& round : t.schedule) {
     for (const Pairing& pairing : round.pairings) {
       for (const Slot& slot : pairing.games) {
-        if (slot.status == "bye") {
+        if (slot.status == SlotStatus::kBye) {
           field[slot.first].score += 1;
           field[slot.first].byes += 1;
           continue;
         }
         for (int seat = 0; seat < 2; ++seat) {
           SwissEntrant& entrant = field[seat == 0 ? slot.first : slot.second];
-          if (slot.status == "draw") entrant.score += 0.5;
-          if (slot.status == "win" && slot.winner == seat) entrant.score += 1;
+          if (slot.status == SlotStatus::kDraw) entrant.score += 0.5;
+          if (slot.status == SlotStatus::kWin && slot.winner == seat) entrant.score += 1;
         }
       }
       // Colours count per pairing: the seats of its first game (engine/pairing.h).
@@ -460,13 +452,28 @@ void Tournaments::Impl::pair_next_round(Tournament& t) {
 }
 
 void Tournaments::Impl::fill(Tournament& t) {
-  if (t.status != "running" || stopping) return;
+  if (t.status != TournamentStatus::kRunning || stopping) return;
+  if (store && !store->accepting_new_games()) {
+    // The database is away with the store's queue full: no new game until
+    // it drains; look again in a second.
+    if (!t.fill_queued) {
+      t.fill_queued = true;
+      const std::int64_t tournament = t.id;
+      jobs.post_at(SteadyClock::now() + std::chrono::seconds(1), [this, tournament] {
+        const auto it = by_id.find(tournament);
+        if (it == by_id.end()) return;
+        it->second->fill_queued = false;
+        fill(*it->second);
+      });
+    }
+    return;
+  }
   for (std::size_t r = 0; r < t.schedule.size(); ++r) {
     for (std::size_t p = 0; p < t.schedule[r].pairings.size(); ++p) {
       for (std::size_t i = 0; i < t.schedule[r].pairings[p].games.size(); ++i) {
         if (t.running >= t.concurrency) return;
         Slot& slot = t.schedule[r].pairings[p].games[i];
-        if (slot.status != "pending") continue;
+        if (slot.status != SlotStatus::kPending) continue;
         TournamentGameSpec spec;
         spec.slot = {t.id, static_cast<int>(r) + 1, static_cast<int>(p), static_cast<int>(i)};
         spec.tournament = t.name;
@@ -476,14 +483,14 @@ void Tournaments::Impl::fill(Tournament& t) {
         spec.clock = t.clock;
         // Ongoing before the lobby starts it: a forfeit at once comes back as
         // a game end that must find the slot running.
-        slot.status = "ongoing";
+        slot.status = SlotStatus::kOngoing;
         slot.started_at = unix_seconds();
         spec.started_at = slot.started_at;
         ++t.running;
         auto started = lobby.start_tournament_game(spec);
         if (!started) {
           log_line("tournament " + t.name + ": cannot start a game: " + started.error());
-          slot.status = "aborted";
+          slot.status = SlotStatus::kAborted;
           slot.reason = "error";
           --t.running;
           continue;
@@ -494,7 +501,8 @@ void Tournaments::Impl::fill(Tournament& t) {
   }
   if (t.running > 0) return;
   // Nothing runs and nothing is pending: the next Swiss round, or the end.
-  if (t.format == "swiss" && static_cast<int>(t.schedule.size()) < t.rounds_total) {
+  if (t.format == TournamentFormat::kSwiss &&
+      static_cast<int>(t.schedule.size()) < t.rounds_total) {
     pair_next_round(t);
     fill(t);
     return;
@@ -503,10 +511,9 @@ void Tournaments::Impl::fill(Tournament& t) {
 }
 
 void Tournaments::Impl::finish_tournament(Tournament& t) {
-  t.status = "finished";
+  t.status = TournamentStatus::kFinished;
   t.finished_at = unix_seconds();
-  save_status(t);
-  rate(t);
+  rate(t);  // the status and the ratings in one write
   log_line("tournament " + t.name + " finished: " + std::to_string(games_played(t)) + " games");
 }
 
@@ -521,9 +528,9 @@ void Tournaments::Impl::record(const GameOver& over) {
   auto& games = pairings[over.slot.pairing].games;
   if (over.slot.index < 0 || over.slot.index >= static_cast<int>(games.size())) return;
   Slot& slot = games[over.slot.index];
-  if (slot.status != "ongoing") return;
+  if (slot.status != SlotStatus::kOngoing) return;
   slot.game_id = over.game_id;
-  slot.status = over.status;
+  slot.status = store::slot_status_of(over.status);
   slot.winner = over.winner;
   slot.reason = over.reason;
   slot.moves = over.moves;
@@ -588,22 +595,13 @@ void Tournaments::Impl::rate(Tournament& t) {
   if (!store) return;
   std::vector<std::string> players;
   for (const Entrant& entrant : t.entrants) players.push_back(entrant.player);
-  const auto games = results(t);
-  // One rating period: every entrant against its opponents' ratings before it.
-  std::vector<BotRating> before(players.size());
-  for (std::size_t i = 0; i < players.size(); ++i) {
-    auto loaded = store->read<std::optional<BotRating>>(
-        [&](sql::Database& db) { return load_bot_rating(db, players[i]); });
-    if (loaded && *loaded) before[i] = **loaded;
-  }
-  const auto after = glicko_period(before, games);
-  for (std::size_t i = 0; i < players.size(); ++i) {
-    const std::string player = players[i];
-    const BotRating rating = after[i];
-    store->enqueue([player, rating](GameStore::Statements& db) {
-      return save_bot_rating(db.database(), player, rating);
-    });
-  }
+  // One rating period: every entrant against its opponents' ratings before
+  // it, read and written in the store's transaction that finishes the
+  // tournament, so the ratings move once whatever the writer repeats.
+  store->finish_tournament(t.id, t.finished_at, std::move(players),
+                           [games = results(t)](const std::vector<BotRating>& before) {
+                             return glicko_period(before, games);
+                           });
 }
 
 // ---------------------------------------------------------------------------
@@ -620,7 +618,7 @@ std::vector<protocol::TournamentSummary> Tournaments::Impl::summaries() const {
 
 int Tournaments::Impl::games_total(const Tournament& t) {
   const int n = static_cast<int>(t.entrants.size());
-  if (t.format == "swiss") return t.rounds_total * (n / 2) * t.games_per_pair;
+  if (t.format == TournamentFormat::kSwiss) return t.rounds_total * (n / 2) * t.games_per_pair;
   int pairings = 0;
   for (const auto& round : fixed_schedule(t.format, n, t.rounds)) {
     for (const PlannedPairing& pairing : round) pairings += pairing.b >= 0;
@@ -632,7 +630,9 @@ int Tournaments::Impl::games_played(const Tournament& t) {
   int played = 0;
   for (const Round& round : t.schedule) {
     for (const Pairing& pairing : round.pairings) {
-      for (const Slot& slot : pairing.games) played += slot.finished() && slot.status != "bye";
+      for (const Slot& slot : pairing.games) {
+        played += slot.finished() && slot.status != SlotStatus::kBye;
+      }
     }
   }
   return played;
@@ -643,10 +643,12 @@ std::vector<PlayedGame> Tournaments::Impl::results(const Tournament& t) const {
   for (const Round& round : t.schedule) {
     for (const Pairing& pairing : round.pairings) {
       for (const Slot& slot : pairing.games) {
-        if (slot.status == "bye") {
+        if (slot.status == SlotStatus::kBye) {
           games.push_back({slot.first, -1, 1.0, "bye"});
-        } else if (slot.status == "win" || slot.status == "draw") {
-          const double first = slot.status == "draw" ? 0.5 : slot.winner == 0 ? 1.0 : 0.0;
+        } else if (slot.status == SlotStatus::kWin || slot.status == SlotStatus::kDraw) {
+          const double first = slot.status == SlotStatus::kDraw ? 0.5
+                               : slot.winner == 0               ? 1.0
+                                                                : 0.0;
           games.push_back({slot.first, slot.second, first, slot.reason});
         }
       }
@@ -684,10 +686,10 @@ protocol::TournamentView Tournaments::Impl::view(const Tournament& t,
     for (const Pairing& pairing : t.schedule[r].pairings) {
       protocol::PairingView shown{name(pairing.a), name(pairing.b), {}};
       for (const Slot& slot : pairing.games) {
-        if (slot.status == "bye") continue;
+        if (slot.status == SlotStatus::kBye) continue;
         done = done && slot.finished();
         int moves = static_cast<int>(slot.moves.size());
-        if (slot.status == "ongoing") {
+        if (slot.status == SlotStatus::kOngoing) {
           moves = std::max(0, lobby.moves_played(slot.game_id));
           v.running.push_back(
               {slot.game_id, round.round, {name(slot.first), name(slot.second)}, moves});
@@ -722,7 +724,7 @@ std::vector<protocol::ExportedGame> Tournaments::Impl::exported(const Tournament
       const auto& slots = t.schedule[r].pairings[p].games;
       for (std::size_t i = 0; i < slots.size(); ++i) {
         const Slot& slot = slots[i];
-        if (!slot.finished() || slot.status == "bye") continue;
+        if (!slot.finished() || slot.status == SlotStatus::kBye) continue;
         protocol::ExportedGame game;
         game.game_id = slot.game_id;
         game.round = static_cast<int>(r) + 1;
@@ -749,7 +751,7 @@ std::vector<protocol::ExportedGame> Tournaments::Impl::exported(const Tournament
 }
 
 // ---------------------------------------------------------------------------
-// Persistence
+// Persistence: the director's state to the store's records and back.
 
 void Tournaments::Impl::save_tournament(const Tournament& t) {
   if (!store) return;
@@ -766,175 +768,85 @@ void Tournaments::Impl::save_tournament(const Tournament& t) {
     for (const Opening& opening : t.openings) positions.push_back(opening.position);
     config["positions"] = positions;
   }
-  const std::string text = config.dump();
-  std::vector<Entrant> entrants = t.entrants;
-  const std::int64_t id = t.id, created = t.created_at;
-  const std::string name = t.name, game = t.game, format = t.format, status = t.status;
-  store->enqueue([=](GameStore::Statements& db) -> Result<bool> {
-    auto inserted = db.run(
-        "INSERT INTO tournaments(id, name, game, format, config, status, created_at) "
-        "VALUES(?,?,?,?,?,?,?)",
-        [&](sql::Statement& s) {
-          s.bind(1, id);
-          s.bind_text(2, name);
-          s.bind_text(3, game);
-          s.bind_text(4, format);
-          s.bind_text(5, text);
-          s.bind_text(6, status);
-          s.bind(7, created);
-        });
-    if (!inserted) return inserted;
-    for (std::size_t i = 0; i < entrants.size(); ++i) {
-      auto added = db.run(
-          "INSERT INTO tournament_entrants(tournament, entrant, player, name) VALUES(?,?,?,?)",
-          [&](sql::Statement& s) {
-            s.bind(1, id);
-            s.bind(2, static_cast<std::int64_t>(i));
-            s.bind_text(3, entrants[i].player);
-            s.bind_text(4, entrants[i].name);
-          });
-      if (!added) return added;
-    }
-    return true;
-  });
+  store::TournamentRecord record;
+  record.id = t.id;
+  record.name = t.name;
+  record.game = t.game;
+  record.format = t.format;
+  record.config = config.dump();
+  record.status = t.status;
+  record.created_at = t.created_at;
+  for (const Entrant& entrant : t.entrants)
+    record.entrants.push_back({entrant.name, entrant.player});
+  store->save_tournament(record);
 }
 
 void Tournaments::Impl::save_status(const Tournament& t) {
-  if (!store) return;
-  const std::int64_t id = t.id, started = t.started_at, finished = t.finished_at;
-  const std::string status = t.status;
-  store->enqueue([=](GameStore::Statements& db) {
-    return db.run("UPDATE tournaments SET status = ?, started_at = ?, finished_at = ? WHERE id = ?",
-                  [&](sql::Statement& s) {
-                    s.bind_text(1, status);
-                    started ? s.bind(2, started) : s.bind_null(2);
-                    finished ? s.bind(3, finished) : s.bind_null(3);
-                    s.bind(4, id);
-                  });
-  });
+  if (store) store->save_tournament_status(t.id, t.status, t.started_at, t.finished_at);
 }
 
 void Tournaments::Impl::save_round(const Tournament& t, int round) {
   if (!store) return;
-  const std::int64_t id = t.id;
-  const Round rows = t.schedule[round - 1];
-  store->enqueue([=](GameStore::Statements& db) -> Result<bool> {
-    for (std::size_t p = 0; p < rows.pairings.size(); ++p) {
-      for (std::size_t i = 0; i < rows.pairings[p].games.size(); ++i) {
-        const Slot& slot = rows.pairings[p].games[i];
-        auto added = db.run(
-            "INSERT INTO tournament_games(tournament, round, pairing, game_index, first, second, "
-            "opening, status) VALUES(?,?,?,?,?,?,?,?)",
-            [&](sql::Statement& s) {
-              s.bind(1, id);
-              s.bind(2, static_cast<std::int64_t>(round));
-              s.bind(3, static_cast<std::int64_t>(p));
-              s.bind(4, static_cast<std::int64_t>(i));
-              s.bind(5, static_cast<std::int64_t>(slot.first));
-              s.bind(6, static_cast<std::int64_t>(slot.second));
-              s.bind(7, static_cast<std::int64_t>(slot.opening));
-              s.bind_text(8, slot.status);
-            });
-        if (!added) return added;
-      }
+  std::vector<store::SlotRecord> rows;
+  const Round& paired = t.schedule[round - 1];
+  for (std::size_t p = 0; p < paired.pairings.size(); ++p) {
+    for (std::size_t i = 0; i < paired.pairings[p].games.size(); ++i) {
+      store::SlotRecord row = paired.pairings[p].games[i];
+      row.round = round;
+      row.pairing = static_cast<int>(p);
+      row.index = static_cast<int>(i);
+      rows.push_back(std::move(row));
     }
-    return true;
-  });
+  }
+  store->save_round(t.id, std::move(rows));
 }
 
 Result<int> Tournaments::Impl::load() {
   if (!store) return 0;
-  return store->read<int>([&](sql::Database& db) -> Result<int> {
-    auto tournaments = sql::Statement::prepare(
-        db,
-        "SELECT id, name, game, format, config, status, created_at, started_at, finished_at "
-        "FROM tournaments ORDER BY id");
-    if (!tournaments) return make_error(tournaments.error());
-    int running = 0;
-    while (true) {
-      auto row = (*tournaments)->step();
-      if (!row) return make_error(row.error());
-      if (!*row) break;
-      const auto& r = **tournaments;
-      auto t = std::make_unique<Tournament>();
-      t->id = r.column_int(0);
-      t->name = r.column_text(1);
-      t->game = r.column_text(2);
-      t->format = r.column_text(3);
-      const auto config = nlohmann::json::parse(r.column_text(4), nullptr, false);
-      if (!config.is_object()) {
-        return make_error("tournament " + t->name + ": its settings are not JSON");
-      }
-      t->status = r.column_text(5);
-      t->created_at = r.column_int(6);
-      t->started_at = r.column_int(7);
-      t->finished_at = r.column_int(8);
-      t->rounds = config.value("rounds", 1);
-      t->games_per_pair = config.value("games_per_pair", 2);
-      t->concurrency = config.value("concurrency", 4);
-      t->clock = {config.value("move_time_ms", std::int64_t{0}),
-                  config.value("clock_base_ms", std::int64_t{0}),
-                  config.value("clock_increment_ms", std::int64_t{0})};
-      t->openings_kind = config.value("openings", std::string("start"));
-      t->seed = config.value("seed", std::uint64_t{1});
-      if (t->openings_kind == "ballots") {
-        t->openings = ballots();
-      } else if (t->openings_kind == "custom" && config.contains("positions")) {
-        for (const auto& position : config["positions"]) {
-          t->openings.push_back({position.get<std::string>(), position.get<std::string>()});
-        }
-      }
-      last_id = std::max(last_id, t->id);
-      running += t->status == "running";
-      by_id[t->id] = t.get();
-      by_name[t->name] = std::move(t);
+  auto stored = store->load_tournaments();
+  if (!stored) return stored.failure();
+  int running = 0;
+  for (store::StoredTournament& s : *stored) {
+    const store::TournamentRecord& r = s.record;
+    auto t = std::make_unique<Tournament>();
+    t->id = r.id;
+    t->name = r.name;
+    t->game = r.game;
+    t->format = r.format;
+    t->status = r.status;
+    t->created_at = r.created_at;
+    t->started_at = r.started_at;
+    t->finished_at = r.finished_at;
+    const auto config = nlohmann::json::parse(r.config, nullptr, false);
+    if (!config.is_object()) {
+      return make_error("tournament " + t->name + ": its settings are not JSON");
     }
-    auto entrants = sql::Statement::prepare(
-        db,
-        "SELECT tournament, entrant, player, name FROM tournament_entrants ORDER BY "
-        "tournament, entrant");
-    if (!entrants) return make_error(entrants.error());
-    while (true) {
-      auto row = (*entrants)->step();
-      if (!row) return make_error(row.error());
-      if (!*row) break;
-      const auto it = by_id.find((*entrants)->column_int(0));
-      if (it == by_id.end()) continue;
-      it->second->entrants.push_back(
-          {std::string((*entrants)->column_text(3)), std::string((*entrants)->column_text(2))});
+    t->rounds = config.value("rounds", 1);
+    t->games_per_pair = config.value("games_per_pair", 2);
+    t->concurrency = config.value("concurrency", 4);
+    t->clock = {config.value("move_time_ms", std::int64_t{0}),
+                config.value("clock_base_ms", std::int64_t{0}),
+                config.value("clock_increment_ms", std::int64_t{0})};
+    t->openings_kind = config.value("openings", std::string("start"));
+    t->seed = config.value("seed", std::uint64_t{1});
+    if (t->openings_kind == "ballots") {
+      t->openings = ballots();
+    } else if (t->openings_kind == "custom" && config.contains("positions")) {
+      for (const auto& position : config["positions"]) {
+        t->openings.push_back({position.get<std::string>(), position.get<std::string>()});
+      }
     }
-    auto slots = sql::Statement::prepare(
-        db,
-        "SELECT s.tournament, s.round, s.pairing, s.game_index, s.first, s.second, s.opening, "
-        "s.game, s.status, s.winner, s.reason, g.created_at, g.finished_at "
-        "FROM tournament_games s LEFT JOIN games g ON g.id = s.game "
-        "ORDER BY s.tournament, s.round, s.pairing, s.game_index");
-    if (!slots) return make_error(slots.error());
-    while (true) {
-      auto row = (*slots)->step();
-      if (!row) return make_error(row.error());
-      if (!*row) break;
-      const auto& r = **slots;
-      const auto it = by_id.find(r.column_int(0));
-      if (it == by_id.end()) continue;
-      Tournament& t = *it->second;
-      const auto round = static_cast<std::size_t>(r.column_int(1));
-      const auto pairing = static_cast<std::size_t>(r.column_int(2));
+    for (const auto& entrant : r.entrants) t->entrants.push_back({entrant.name, entrant.player});
+    for (store::SlotRecord& row : s.slots) {
+      const auto round = static_cast<std::size_t>(row.round);
+      const auto pairing = static_cast<std::size_t>(row.pairing);
       if (round < 1) continue;
-      if (t.schedule.size() < round) t.schedule.resize(round);
-      auto& pairings = t.schedule[round - 1].pairings;
+      if (t->schedule.size() < round) t->schedule.resize(round);
+      auto& pairings = t->schedule[round - 1].pairings;
       Slot slot;
-      slot.first = static_cast<int>(r.column_int(4));
-      slot.second = static_cast<int>(r.column_int(5));
-      slot.opening = static_cast<int>(r.column_int(6));
-      if (slot.opening >= static_cast<int>(t.openings.size())) slot.opening = -1;
-      slot.game_id = r.column_text(7);
-      slot.status = r.column_text(8);
-      slot.awaiting_resume = slot.status == "ongoing";
-      slot.winner = static_cast<int>(r.column_int(9));
-      slot.reason = r.column_text(10);
-      slot.started_at = r.column_int(11);  // NULL (not started, not finished): 0
-      slot.finished_at = r.column_int(12);
+      static_cast<store::SlotRecord&>(slot) = std::move(row);
+      if (slot.opening >= static_cast<int>(t->openings.size())) slot.opening = -1;
+      slot.awaiting_resume = slot.status == SlotStatus::kOngoing;
       if (pairings.size() < pairing + 1) {
         pairings.resize(pairing + 1);
         pairings[pairing].a = slot.first;
@@ -942,43 +854,16 @@ Result<int> Tournaments::Impl::load() {
       }
       pairings[pairing].games.push_back(std::move(slot));
     }
-    // The finished games' records, for exports.
-    auto moves = sql::Statement::prepare(
-        db,
-        "SELECT s.tournament, s.round, s.pairing, s.game_index, m.move, m.ms, m.bot_ms "
-        "FROM tournament_games s JOIN game_moves m ON m.game_id = s.game "
-        "WHERE s.status NOT IN ('pending', 'ongoing', 'bye') "
-        "ORDER BY s.tournament, s.round, s.pairing, s.game_index, m.ply");
-    if (!moves) return make_error(moves.error());
-    while (true) {
-      auto row = (*moves)->step();
-      if (!row) return make_error(row.error());
-      if (!*row) break;
-      const auto& r = **moves;
-      const auto it = by_id.find(r.column_int(0));
-      if (it == by_id.end()) continue;
-      Tournament& t = *it->second;
-      const auto round = static_cast<std::size_t>(r.column_int(1));
-      const auto pairing = static_cast<std::size_t>(r.column_int(2));
-      const auto index = static_cast<std::size_t>(r.column_int(3));
-      if (round < 1 || round > t.schedule.size() ||
-          pairing >= t.schedule[round - 1].pairings.size() ||
-          index >= t.schedule[round - 1].pairings[pairing].games.size()) {
-        continue;
-      }
-      Slot& slot = t.schedule[round - 1].pairings[pairing].games[index];
-      slot.moves.emplace_back(r.column_text(4));
-      slot.move_ms.push_back(r.column_int(5));
-      slot.bot_ms.push_back(r.column_is_null(6) ? std::nullopt : std::optional(r.column_int(6)));
-    }
-    for (auto& [id, t] : by_id) {
-      t->rounds_total = planned_rounds(t->format, static_cast<int>(t->entrants.size()), t->rounds);
-      // Later pairings (Swiss rounds) draw from a fresh shuffle: as fair, and
-      // what was drawn before the restart is in its rows already.
-      t->deals = t->schedule.size();
-    }
-    return running;
-  });
+    t->rounds_total = planned_rounds(t->format, static_cast<int>(t->entrants.size()), t->rounds);
+    // Later pairings (Swiss rounds) draw from a fresh shuffle: as fair, and
+    // what was drawn before the restart is in its rows already.
+    t->deals = t->schedule.size();
+    last_id = std::max(last_id, t->id);
+    running += t->status == TournamentStatus::kRunning;
+    by_id[t->id] = t.get();
+    by_name[t->name] = std::move(t);
+  }
+  return running;
 }
 
 // ---------------------------------------------------------------------------
@@ -997,7 +882,7 @@ Result<int> Tournaments::restore() {
 void Tournaments::resume() {
   impl_->jobs.post([impl = impl_.get()] {
     for (auto& [id, t] : impl->by_id) {
-      if (t->status != "running") continue;
+      if (t->status != TournamentStatus::kRunning) continue;
       for (Impl::Round& round : t->schedule) {
         for (Impl::Pairing& pairing : round.pairings) {
           for (Impl::Slot& slot : pairing.games) {
@@ -1005,11 +890,11 @@ void Tournaments::resume() {
             // since (a resumed game ended first) are counted already.
             if (!slot.awaiting_resume) continue;
             slot.awaiting_resume = false;
-            if (slot.status != "ongoing") continue;
+            if (slot.status != SlotStatus::kOngoing) continue;
             if (impl->lobby.moves_played(slot.game_id) >= 0) {
               ++t->running;  // the lobby resumed it from its moves
             } else {
-              slot.status = "pending";  // lost before it was written: played again
+              slot.status = SlotStatus::kPending;  // lost before it was written: played again
               slot.game_id.clear();
             }
           }

@@ -5,6 +5,22 @@ tabula_test(conformance_test SOURCES conformance_test.cc LIBS tabula_games)
 add_library(tabula_test_process STATIC process.cc)
 target_include_directories(tabula_test_process PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(tabula_test_process PRIVATE TABULA_BINARY="$<TARGET_FILE:tabula>")
+
+# Tests on both backends (tabula_test ... POSTGRES): a database of the test's own,
+# a SQLite file or a database on the PostgreSQL server one ctest run shares,
+# started and stopped by the fixture "postgres".
+set(TABULA_TEST_POSTGRES_INFO ${PROJECT_BINARY_DIR}/test-postgres.info)
+add_library(tabula_test_database STATIC test_database.cc postgres_server.cc)
+target_link_libraries(tabula_test_database PUBLIC tabula_store tabula_test_process GTest::gtest
+  PRIVATE SQLite::SQLite3)
+target_compile_definitions(tabula_test_database PRIVATE
+  TABULA_TEST_POSTGRES_INFO="${TABULA_TEST_POSTGRES_INFO}")
+add_executable(postgres_fixture postgres_fixture.cc postgres_server.cc)
+target_include_directories(postgres_fixture PRIVATE ${PROJECT_SOURCE_DIR})
+add_test(NAME PostgresServer.Start COMMAND postgres_fixture start ${TABULA_TEST_POSTGRES_INFO})
+set_tests_properties(PostgresServer.Start PROPERTIES FIXTURES_SETUP postgres TIMEOUT 120)
+add_test(NAME PostgresServer.Stop COMMAND postgres_fixture stop ${TABULA_TEST_POSTGRES_INFO})
+set_tests_properties(PostgresServer.Stop PROPERTIES FIXTURES_CLEANUP postgres TIMEOUT 120)
 tabula_test(cli_test SOURCES cli_test.cc LIBS tabula_test_process nlohmann_json::nlohmann_json)
 add_dependencies(cli_test tabula)
 tabula_test(gridworld_cli_test SOURCES gridworld_cli_test.cc LIBS tabula_test_process nlohmann_json::nlohmann_json)

@@ -6,7 +6,7 @@ target_include_directories(tabula_progress PUBLIC ${PROJECT_SOURCE_DIR})
 tabula_test(progress_test SOURCES progress_test.cc LIBS tabula_progress)
 
 add_executable(tabula main.cc common.cc remote_play.cc ws_url.cc ${command_sources})
-target_link_libraries(tabula PRIVATE tabula_games tabula_progress CLI11::CLI11)
+target_link_libraries(tabula PRIVATE tabula_games tabula_store tabula_progress CLI11::CLI11)
 if(TARGET tabula_server)
   target_link_libraries(tabula PRIVATE tabula_server tabula_ws_client)
   # Bots and tournaments over the protocol (tabula bot run, tabula tournament).

@@ -190,7 +190,7 @@ class BotPlayer {
     }
     kit.rules = std::move(rules).value();
     AgentOptions agent_options;
-    agent_options.db_path = options_.db;
+    agent_options.models = model_library(options_.db);
     agent_options.movetime = options_.movetime;
     agent_options.oracle_dir = options_.endgame;
     const std::string spec = options_.kind == "model" ? "model:" + options_.model : options_.kind;
@@ -277,8 +277,7 @@ void add_bot_run(CLI::App& bot) {
   command->add_option("--token", options->token, "The bot's token (tabula bot add)")
       ->envname("TABULA_TOKEN")
       ->required();
-  command->add_option("--db", options->db, "Database with the learned model")
-      ->capture_default_str();
+  add_db_option(*command, options->db, "Database with the learned model");
   command->add_option("--endgame", options->endgame, "Checkers endgames for alphabeta (\"\": none)")
       ->capture_default_str();
   command

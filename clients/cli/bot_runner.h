@@ -12,6 +12,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "clients/cli/common.h"
+
 namespace tabula::cli {
 
 struct BotRunOptions {
@@ -19,7 +21,7 @@ struct BotRunOptions {
   std::string model;                     // kind model: the learned model's name
   std::string url;                       // ws://HOST:PORT/ws
   std::string token;                     // the bot's token (tabula bot add)
-  std::string db = "data/tabula.db";     // where the model lives
+  std::string db = default_db_url();     // where the model lives (a --db URL)
   std::string endgame = "data/endgame";  // checkers endgames for alphabeta ("": none)
   double think_fraction = 0.5;           // alphabeta: share of the clock's move_ms it searches
   double movetime = 1.0;                 // alphabeta's seconds per move in untimed games

@@ -6,27 +6,27 @@
 
 #include "clients/cli/commands.h"
 #include "clients/cli/common.h"
-#include "engine/store.h"
 #include "server/accounts.h"
-#include "server/game_store.h"
+#include "store/database.h"
 
 namespace tabula::cli {
 namespace {
 
 void add_admin_command(CLI::App& app) {
   struct Options {
-    std::string db = "data/tabula.db";
+    std::string db = default_db_url();
   };
   auto options = std::make_shared<Options>();
   auto* admin = app.add_subcommand("admin", "Admin tokens: who may run tournaments");
   admin->require_subcommand(1);
   auto* token = admin->add_subcommand(
       "token", "Print a new admin token once (hello with it may create and start tournaments)");
-  token->add_option("--db", options->db, "SQLite database of the server")->capture_default_str();
+  add_db_option(*token, options->db, "The server's database");
   token->callback([options] {
-    auto store = server::open_server_database(options->db);
-    if (!store) throw RunError(store.error());
-    auto issued = server::add_admin((*store)->database());
+    auto db = store::open_database(options->db, store::Access::kWrite);
+    if (!db) throw RunError(db.error());
+    store::AccountRepository accounts(**db);
+    auto issued = server::add_admin(accounts);
     if (!issued) throw RunError(issued.error());
     std::cerr << "admin token for " << options->db << " (shown this once, keep it secret):\n";
     std::cout << issued->token << "\n";

@@ -11,34 +11,34 @@
 #include "clients/cli/bot_runner.h"
 #include "clients/cli/commands.h"
 #include "clients/cli/common.h"
-#include "engine/store.h"
 #include "server/accounts.h"
-#include "server/game_store.h"
+#include "store/database.h"
 
 namespace tabula::cli {
 namespace {
 
-std::unique_ptr<Store> open_accounts(const std::string& db) {
-  auto store = server::open_server_database(db);
-  if (!store) throw RunError(store.error());
-  return std::move(store).value();
+std::unique_ptr<store::Connection> open_accounts(const std::string& db) {
+  auto connection = store::open_database(db, store::Access::kWrite);
+  if (!connection) throw RunError(connection.error());
+  return std::move(connection).value();
 }
 
 void add_bot_add(CLI::App& bot) {
   struct Options {
-    std::string db = "data/tabula.db";
+    std::string db = default_db_url();
     std::string name;
     bool json = false;
   };
   auto options = std::make_shared<Options>();
   auto* command = bot.add_subcommand("add", "Create a bot account and print its token once");
   command->add_option("NAME", options->name, "The bot's name (letters, digits, - _ .)")->required();
-  command->add_option("--db", options->db, "SQLite database of the server")->capture_default_str();
+  add_db_option(*command, options->db, "The server's database");
   command->add_flag("--json", options->json, "Print {\"name\",\"id\",\"token\"}");
   command->callback([options] {
     if (auto bad = server::check_bot_name(options->name)) throw UsageError(*bad);
-    auto store = open_accounts(options->db);
-    auto issued = server::add_bot(store->database(), options->name);
+    auto db = open_accounts(options->db);
+    store::AccountRepository accounts(*db);
+    auto issued = server::add_bot(accounts, options->name);
     if (!issued) throw RunError(issued.error());
     if (options->json) {
       std::cout << nlohmann::json{{"name", issued->account.name},
@@ -57,16 +57,16 @@ void add_bot_add(CLI::App& bot) {
 
 void add_bot_list(CLI::App& bot) {
   struct Options {
-    std::string db = "data/tabula.db";
+    std::string db = default_db_url();
     bool json = false;
   };
   auto options = std::make_shared<Options>();
   auto* command = bot.add_subcommand("list", "List the bot accounts and their ratings");
-  command->add_option("--db", options->db, "SQLite database of the server")->capture_default_str();
+  add_db_option(*command, options->db, "The server's database");
   command->add_flag("--json", options->json, "Print one JSON array");
   command->callback([options] {
-    auto store = open_accounts(options->db);
-    auto bots = server::list_bots(store->database());
+    auto db = open_accounts(options->db);
+    auto bots = store::AccountRepository(*db).list_bots();
     if (!bots) throw RunError(bots.error());
     if (options->json) {
       nlohmann::json out = nlohmann::json::array();
@@ -109,17 +109,17 @@ void add_bot_list(CLI::App& bot) {
 
 void add_bot_remove(CLI::App& bot) {
   struct Options {
-    std::string db = "data/tabula.db";
+    std::string db = default_db_url();
     std::string name;
   };
   auto options = std::make_shared<Options>();
   auto* command =
       bot.add_subcommand("remove", "Take a bot's token away (its games and results stay)");
   command->add_option("NAME", options->name, "The bot's name")->required();
-  command->add_option("--db", options->db, "SQLite database of the server")->capture_default_str();
+  add_db_option(*command, options->db, "The server's database");
   command->callback([options] {
-    auto store = open_accounts(options->db);
-    auto removed = server::remove_bot(store->database(), options->name);
+    auto db = open_accounts(options->db);
+    auto removed = store::AccountRepository(*db).remove_bot(options->name);
     if (!removed) throw RunError(removed.error());
     if (!*removed) throw RunError("no bot called '" + options->name + "' in " + options->db);
     std::cout << "bot '" << options->name << "' removed from " << options->db << "\n";

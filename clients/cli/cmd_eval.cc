@@ -62,10 +62,10 @@ void add_eval_command(CLI::App& app) {
     bool json = false;
     bool optimality = false;
     AgentOptions agent;
+    std::string db = default_db_url();
     std::string endgame = "data/endgame";
   };
   auto options = std::make_shared<Options>();
-  options->agent.db_path = "data/tabula.db";
   auto* command = app.add_subcommand("eval", "Evaluate a learned model's greedy policy");
   add_game_options(*command, options->game, options->params);
   command->add_option("--model", options->model, "Model name")->required();
@@ -79,30 +79,29 @@ void add_eval_command(CLI::App& app) {
       ->capture_default_str();
   command->add_option("--seed", options->seed, "Seed of the opponent's random choices")
       ->capture_default_str();
-  command->add_option("--db", options->agent.db_path, "SQLite database file")
-      ->capture_default_str();
+  add_db_option(*command, options->db, "Database with the model");
   command->add_flag("--optimality", options->optimality,
                     "Fraction of reachable positions where the greedy move is optimal (solver)");
   command->add_flag("--json", options->json, "Print one JSON object");
   command->add_option("--endgame", options->endgame, "Endgame databases for --vs endgame-db")
       ->capture_default_str();
   command->callback([options] {
+    options->agent.models = model_library(options->db);
     auto game = require_game(options->game, options->params);
     if (options->vs == "value-iteration") {  // the optimum planned with the model (issue 6)
       if (game->name() != gridworld::GridWorld::kName)
         throw UsageError("--vs value-iteration needs a game that exposes its model (gridworld)");
-      auto report = gridworld::eval_vs_value_iteration(*game, options->agent.db_path,
+      auto report = gridworld::eval_vs_value_iteration(*game, *options->agent.models,
                                                        options->model, options->json);
       if (!report) throw RunError(report.error());
       std::cout << *report;
       return;
     }
     if (options->vs == "endgame-db") {  // exact endgame values (issue 13)
-      const auto params = options->params.empty()
-                              ? stored_params(options->agent.db_path, options->model)
-                              : options->params;
+      const auto params =
+          options->params.empty() ? stored_params(options->db, options->model) : options->params;
       auto report =
-          checkers::eval_vs_endgame_db(*require_game(options->game, params), options->agent.db_path,
+          checkers::eval_vs_endgame_db(*require_game(options->game, params), *options->agent.models,
                                        options->model, options->endgame, options->json);
       if (!report) throw RunError(report.error());
       std::cout << *report;

@@ -12,13 +12,14 @@
 #include "clients/cli/common.h"
 #include "engine/model_io.h"
 #include "engine/registry.h"
-#include "engine/store.h"
+#include "store/database.h"
+#include "store/models.h"
 
 namespace tabula::cli {
 
 void add_export_command(CLI::App& app) {
   struct Options {
-    std::string db = "data/tabula.db";
+    std::string db = default_db_url();
     std::string model;
     std::string format = "json";
     std::string output;
@@ -29,16 +30,17 @@ void add_export_command(CLI::App& app) {
   command->add_option("--format", options->format, "json or csv")
       ->check(CLI::IsMember({"json", "csv"}))
       ->capture_default_str();
-  command->add_option("--db", options->db, "SQLite database file")->capture_default_str();
+  add_db_option(*command, options->db, "Database");
   command->add_option("--output,-o", options->output, "Output file (default: standard output)");
   command->callback([options] {
-    auto store = Store::open(options->db, sql::Database::Access::kRead);
-    if (!store) throw RunError(store.error());
-    auto model = (*store)->require_model(options->model);
+    auto library = store::ModelLibrary::open(options->db);
+    if (!library) throw RunError(library.error());
+    auto model = require_model(**library, options->model);
     if (!model) throw RunError(model.error());
     QTable table;
-    if (auto loaded = (*store)->load_table(model->id, table); !loaded)
+    if (auto loaded = (*library)->load_table(model->id, table); !loaded) {
       throw RunError(loaded.error());
+    }
     const std::string text = export_model(
         *model, table, options->format == "csv" ? ModelFormat::kCsv : ModelFormat::kJson);
     if (options->output.empty()) {
@@ -52,7 +54,7 @@ void add_export_command(CLI::App& app) {
 
 void add_import_command(CLI::App& app) {
   struct Options {
-    std::string db = "data/tabula.db";
+    std::string db = default_db_url();
     std::string file;
     std::string model;
   };
@@ -60,7 +62,7 @@ void add_import_command(CLI::App& app) {
   auto* command = app.add_subcommand("import", "Add a model from a `tabula export` file");
   command->add_option("file", options->file, "The exported file (JSON or CSV)")->required();
   command->add_option("--model", options->model, "Name for the model (default: its own)");
-  command->add_option("--db", options->db, "SQLite database file")->capture_default_str();
+  add_db_option(*command, options->db, "Database");
   command->callback([options] {
     std::ifstream in(options->file, std::ios::binary);
     if (!in) throw RunError(options->file + ": cannot read the file");
@@ -77,9 +79,9 @@ void add_import_command(CLI::App& app) {
     if (auto game = make_game(imported->model.game, params); !game) {
       throw RunError(options->file + ": " + game.error());
     }
-    auto store = Store::open(options->db, sql::Database::Access::kWrite);
-    if (!store) throw RunError(store.error());
-    auto model = (*store)->import_model(imported->model, imported->table);
+    auto db = store::open_database(options->db, store::Access::kWrite);
+    if (!db) throw RunError(db.error());
+    auto model = store::ModelRepository(**db).import_model(imported->model, imported->table);
     if (!model) throw RunError(model.error());
     std::cout << "imported model '" << model->name << "' (" << model->game << "): " << model->states
               << " states, " << model->entries << " entries into " << options->db << "\n";

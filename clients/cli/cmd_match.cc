@@ -25,10 +25,10 @@ void add_match_command(CLI::App& app) {
     std::string openings;
     OpeningMatchOptions match;
     AgentOptions agent;
+    std::string db = default_db_url();
     bool json = false;
   };
   auto options = std::make_shared<Options>();
-  options->agent.db_path = "data/tabula.db";
   auto* command =
       app.add_subcommand("match", "Play two agents over opening pairs (colours swapped)");
   add_game_options(*command, options->game, options->params);
@@ -55,10 +55,10 @@ void add_match_command(CLI::App& app) {
       ->capture_default_str();
   command->add_option("--endgame", options->agent.oracle_dir, "Endgame databases for the searches")
       ->capture_default_str();
-  command->add_option("--db", options->agent.db_path, "SQLite database file")
-      ->capture_default_str();
+  add_db_option(*command, options->db, "Database with the models");
   command->add_flag("--json", options->json, "Print one JSON object");
   command->callback([options] {
+    options->agent.models = model_library(options->db);
     auto game = require_game(options->game, options->params);
     std::vector<std::unique_ptr<DynState>> openings;
     if (!options->openings.empty()) {

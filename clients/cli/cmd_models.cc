@@ -7,7 +7,7 @@
 
 #include "clients/cli/commands.h"
 #include "clients/cli/common.h"
-#include "engine/store.h"
+#include "engine/unix_time.h"
 
 namespace tabula::cli {
 
@@ -16,13 +16,13 @@ void print_checkpoints(const std::string& db, const std::string& name, bool json
 
 void add_models_command(CLI::App& app) {
   struct Options {
-    std::string db = "data/tabula.db";
+    std::string db = default_db_url();
     bool json = false;
     std::string checkpoints;
   };
   auto options = std::make_shared<Options>();
   auto* command = app.add_subcommand("models", "List the learned models in a database");
-  command->add_option("--db", options->db, "SQLite database file")->capture_default_str();
+  add_db_option(*command, options->db, "Database");
   command->add_flag("--json", options->json, "Print one JSON array");
   command->add_option("--checkpoints", options->checkpoints,
                       "List a value model's checkpoints (NAME@GAMES) with their strength");
@@ -31,9 +31,9 @@ void add_models_command(CLI::App& app) {
       print_checkpoints(options->db, options->checkpoints, options->json);
       return;
     }
-    auto store = Store::open(options->db, sql::Database::Access::kRead);
-    if (!store) throw RunError(store.error());
-    auto models = (*store)->list_models();
+    auto library = store::ModelLibrary::open(options->db);
+    if (!library) throw RunError(library.error());
+    auto models = (*library)->list_models();
     if (!models) throw RunError(models.error());
     if (options->json) {
       nlohmann::json out = nlohmann::json::array();
@@ -44,7 +44,7 @@ void add_models_command(CLI::App& app) {
                        {"episodes", m.episodes},
                        {"states", m.states},
                        {"entries", m.entries},
-                       {"updated_at", m.updated_at}});
+                       {"updated_at", iso_utc(m.updated_at)}});
       }
       std::cout << out.dump() << "\n";
       return;
@@ -60,7 +60,7 @@ void add_models_command(CLI::App& app) {
     for (const ModelInfo& m : *models) {
       std::cout << std::left << std::setw(20) << m.name << std::setw(14) << m.game << std::right
                 << std::setw(12) << m.episodes << std::setw(10) << m.states << std::setw(10)
-                << m.entries << "  " << m.updated_at << "\n";
+                << m.entries << "  " << iso_utc(m.updated_at) << "\n";
     }
   });
 }

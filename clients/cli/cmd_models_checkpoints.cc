@@ -8,21 +8,20 @@
 #include <nlohmann/json.hpp>
 
 #include "clients/cli/common.h"
-#include "engine/store.h"
-#include "engine/value_store.h"
+#include "engine/unix_time.h"
 
 namespace tabula::cli {
 
 void print_checkpoints(const std::string& db, const std::string& name, bool json) {
-  auto store = Store::open(db, sql::Database::Access::kRead);
-  if (!store) throw RunError(store.error());
-  auto model = (*store)->require_model(name);
+  auto library = store::ModelLibrary::open(db);
+  if (!library) throw RunError(library.error());
+  auto model = require_model(**library, name);
   if (!model) throw RunError(model.error());
   if (!is_value_model(*model)) {
     throw RunError(db + ": model '" + name +
                    "' is a Q-table; only value models (--learner ntuple) keep checkpoints");
   }
-  auto checkpoints = list_value_checkpoints(**store, model->id);
+  auto checkpoints = (*library)->list_value_checkpoints(model->id);
   if (!checkpoints) throw RunError(checkpoints.error());
   if (json) {
     nlohmann::ordered_json out = nlohmann::ordered_json::array();
@@ -30,7 +29,7 @@ void print_checkpoints(const std::string& db, const std::string& name, bool json
       out.push_back({{"model", name + "@" + std::to_string(c.games)},
                      {"games", c.games},
                      {"seconds", c.seconds},
-                     {"created_at", c.created_at},
+                     {"created_at", iso_utc(c.created_at)},
                      {"evaluation", nlohmann::ordered_json::parse(c.evaluation, nullptr, false)}});
     }
     std::cout << out.dump() << "\n";

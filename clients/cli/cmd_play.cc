@@ -37,10 +37,10 @@ void add_play_command(CLI::App& app) {
     std::string side = "first";
     std::uint64_t seed = 0;
     AgentOptions agent;
+    std::string db = default_db_url();
     RemotePlayOptions remote;
   };
   auto options = std::make_shared<Options>();
-  options->agent.db_path = "data/tabula.db";
   options->agent.oracle_dir = "data/endgame";
   auto* command = app.add_subcommand("play", "Play a game in the terminal against an AI");
   add_game_options(*command, options->game, options->params);
@@ -48,7 +48,7 @@ void add_play_command(CLI::App& app) {
   command->add_option("--side", options->side, "Your seat: first, second or random")
       ->check(CLI::IsMember({"first", "second", "random"}));
   command->add_option("--seed", options->seed, "Seed for the opponent's random choices");
-  command->add_option("--db", options->agent.db_path, "Database with learned models");
+  add_db_option(*command, options->db, "Database with learned models");
   command->add_option("--depth", options->agent.depth, "Search depth limit of a search opponent");
   command->add_option("--movetime", options->agent.movetime, "Search time limit (seconds)");
   command
@@ -73,6 +73,7 @@ void add_play_command(CLI::App& app) {
       return;
     }
     if (options->vs == "minimax") require_enumerable(*game);
+    options->agent.models = model_library(options->db);
     auto agent = make_agent(*game, options->vs, options->agent);
     if (!agent) throw UsageError(agent.error());
     if (options->vs == "alphabeta") note_missing_endgame(*game, options->agent.oracle_dir);

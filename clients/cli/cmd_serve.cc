@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "clients/cli/cmd_train_learned.h"
 #include "clients/cli/commands.h"
 #include "clients/cli/common.h"
 #include "engine/registry.h"
@@ -16,6 +17,7 @@
 #include "games/checkers/endgame_db.h"
 #include "server/ai.h"
 #include "server/server.h"
+#include "store/url.h"
 
 namespace tabula::cli {
 namespace {
@@ -24,17 +26,17 @@ namespace {
 // one is trained first (the learner's defaults reach perfect play in seconds).
 void train_default_model(const std::string& db_path) {
   const std::string name = server::default_model_name("tictactoe");
-  auto exists = model_exists(db_path, name);
+  auto exists = store::model_exists(db_path, name, store::Access::kWrite);
   if (!exists) throw RunError(exists.error());
   if (*exists) return;
   auto game = make_game("tictactoe");
   if (!game) throw RunError(game.error());
   TrainOptions options;
-  options.db_path = db_path;
   options.model = name;
   std::cout << "No tic-tac-toe model in " << db_path << ": training '" << name << "' ("
             << options.episodes << " self-play episodes)..." << std::endl;
-  auto report = train_model(**game, options);
+  auto sink = open_training_store(db_path);
+  auto report = train_model(**game, options, *sink);
   if (!report) throw RunError(report.error());
   std::cout << "Trained '" << name << "': " << report->states << " states in " << report->seconds
             << " s." << std::endl;
@@ -56,8 +58,9 @@ void install_default_checkers_model(const std::string& db_path) {
   auto game = make_game("checkers");
   if (!game) throw RunError(game.error());
   const std::string name = server::default_model_name("checkers");
+  auto sink = open_training_store(db_path);
   auto installed =
-      install_value_model(**game, db_path, name, weights, meta.dump(),
+      install_value_model(**game, *sink, name, weights, meta.dump(),
                           meta.value("episodes", std::int64_t{0}), meta.value("seconds", 0.0));
   if (!installed) throw RunError(installed.error());
   if (*installed) {
@@ -91,8 +94,9 @@ void add_serve_command(CLI::App& app) {
       ->capture_default_str();
   command->add_option("--port", options->port, "TCP port (0: any free port)")
       ->capture_default_str();
-  command->add_option("--db", options->db_path, "SQLite database: models, games, players")
-      ->capture_default_str();
+  options->db_path = default_db_url();
+  add_db_option(*command, options->db_path,
+                "Database of models, games, players and tournaments (\"\": keep nothing)");
   command->add_option("--threads", options->threads, "I/O threads (0: one per core)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
@@ -135,9 +139,13 @@ void add_serve_command(CLI::App& app) {
                     "model) when the database has none");
   command->callback([options, train] {
     if (!options->db_path.empty()) {
-      const auto folder = std::filesystem::path(options->db_path).parent_path();
+      auto url = store::parse_database_url(options->db_path);
+      if (!url) throw UsageError(url.error());
+      const auto folder = std::filesystem::path(url->path).parent_path();
       std::error_code ignored;
-      if (!folder.empty()) std::filesystem::create_directories(folder, ignored);
+      if (url->backend == store::Backend::kSqlite && !folder.empty()) {
+        std::filesystem::create_directories(folder, ignored);
+      }
       if (*train) {
         train_default_model(options->db_path);
         install_default_checkers_model(options->db_path);

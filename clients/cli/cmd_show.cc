@@ -11,7 +11,6 @@
 #include "clients/cli/commands.h"
 #include "clients/cli/common.h"
 #include "engine/model.h"
-#include "engine/store.h"
 #include "engine/trainer.h"
 #include "games/gridworld/report.h"
 
@@ -22,7 +21,7 @@ void add_show_command(CLI::App& app) {
     std::string game;
     std::vector<std::string> params;
     std::string model;
-    std::string db_path = "data/tabula.db";
+    std::string db_path = default_db_url();
     bool optimal = false;
     double gamma = LearnerParams{}.gamma;
   };
@@ -32,7 +31,7 @@ void add_show_command(CLI::App& app) {
                                      "action with its Q-values, greedy arrows");
   add_game_options(*command, options->game, options->params);
   command->add_option("--model", options->model, "Learned model to draw");
-  command->add_option("--db", options->db_path, "Database with learned models");
+  add_db_option(*command, options->db_path, "Database with learned models");
   command->add_flag("--optimal", options->optimal,
                     "Draw value iteration's Q* instead of a learned model");
   command->add_option("--gamma", options->gamma, "Discount for --optimal")
@@ -58,7 +57,7 @@ void add_show_command(CLI::App& app) {
       grid = gridworld::q_grid_from_solution(*grid_world, *solution);
       std::cout << "Q* by value iteration, gamma " << options->gamma << "\n\n";
     } else {
-      auto model = load_model(options->db_path, options->model, *game);
+      auto model = load_model(*model_library(options->db_path), options->model, *game);
       if (!model) throw RunError(model.error());
       grid = gridworld::q_grid_from_model(*grid_world, *game, **model);
       std::cout << "model " << options->model << "\n\n";

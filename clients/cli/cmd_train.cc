@@ -63,6 +63,7 @@ void add_train_command(CLI::App& app) {
     std::string game;
     std::vector<std::string> params;
     TrainOptions train;
+    std::string db = default_db_url();
     std::string schedule = "linear";
     bool json = false;
     std::string learner = "table";
@@ -75,7 +76,7 @@ void add_train_command(CLI::App& app) {
       ->required();
   command->add_option("--episodes", t.episodes, "The model's total episodes after this run")
       ->capture_default_str();
-  command->add_option("--db", t.db_path, "SQLite database file")->capture_default_str();
+  add_db_option(*command, options->db, "Database of the model");
   command->add_option("--opponent", t.opponent, "self, random, minimax, or a model name")
       ->capture_default_str();
   command->add_option("--alpha", t.learner.alpha, "Constant step size")->capture_default_str();
@@ -121,7 +122,7 @@ void add_train_command(CLI::App& app) {
     if (options->learner == "ntuple") {
       StopOnSignal stop_on_signal;
       run_value_training(*command, *value_flags, options->game, options->params, options->train,
-                         options->json, &g_stop);
+                         options->db, options->json, &g_stop);
       return;
     }
     TrainOptions train = options->train;
@@ -136,10 +137,11 @@ void add_train_command(CLI::App& app) {
     if (train.opponent == "minimax") require_enumerable(*game);
     StopOnSignal stop_on_signal;
     train.stop = &g_stop;
+    auto sink = open_training_store(options->db);
     // Made at the first tick, which says where a resumed model starts.
     std::optional<Progress> progress;
     TrainProgress last;
-    auto report = train_model(*game, train, [&](const TrainProgress& p) {
+    auto report = train_model(*game, train, *sink, [&](const TrainProgress& p) {
       if (!progress) {
         progress.emplace(ProgressOptions{.unit = "episodes",
                                          .total = p.target,

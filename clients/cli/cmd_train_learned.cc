@@ -55,12 +55,18 @@ std::shared_ptr<ValueTrainFlags> add_value_train_flags(CLI::App& command) {
   return flags;
 }
 
+std::unique_ptr<store::TrainingStore> open_training_store(const std::string& url) {
+  auto sink = store::TrainingStore::open(url);
+  if (!sink) throw RunError(sink.error());
+  return std::move(sink).value();
+}
+
 void run_value_training(const CLI::App& command, const ValueTrainFlags& flags,
                         const std::string& game_name, const std::vector<std::string>& params,
-                        const TrainOptions& train, bool json, const std::atomic<bool>* stop) {
+                        const TrainOptions& train, const std::string& db, bool json,
+                        const std::atomic<bool>* stop) {
   const auto given = [&](const char* flag) { return command.get_option(flag)->count() > 0; };
   ValueTrainOptions o;
-  o.db_path = train.db_path;
   o.model = train.model;
   o.games = train.episodes;
   o.seed = train.seed;
@@ -88,8 +94,9 @@ void run_value_training(const CLI::App& command, const ValueTrainFlags& flags,
   if (auto problem = check_value_train_options(o)) throw UsageError(*problem);
   auto game = require_game(game_name, params);
   o.stop = stop;
+  auto sink = open_training_store(db);
   std::optional<Progress> progress;
-  auto report = train_value_model(*game, o, [&](const ValueTrainProgress& p) {
+  auto report = train_value_model(*game, o, *sink, [&](const ValueTrainProgress& p) {
     if (!progress) {
       progress.emplace(ProgressOptions{.unit = "games",
                                        .total = p.target,

@@ -12,6 +12,7 @@
 #include <CLI/CLI.hpp>
 
 #include "engine/training.h"
+#include "store/models.h"
 
 namespace tabula::cli {
 
@@ -28,8 +29,13 @@ std::shared_ptr<ValueTrainFlags> add_value_train_flags(CLI::App& command);
 // Runs the value learner with the shared flags of `train` (those the user did
 // not give take the value learner's defaults) and prints its summary; `stop`
 // (set by SIGINT/SIGTERM) checkpoints and ends the run.
+// `db` is the --db URL.
 void run_value_training(const CLI::App& command, const ValueTrainFlags& flags,
                         const std::string& game, const std::vector<std::string>& params,
-                        const TrainOptions& train, bool json, const std::atomic<bool>* stop);
+                        const TrainOptions& train, const std::string& db, bool json,
+                        const std::atomic<bool>* stop);
+
+// The database `url` opened for training (RunError when it cannot be).
+std::unique_ptr<store::TrainingStore> open_training_store(const std::string& url);
 
 }  // namespace tabula::cli

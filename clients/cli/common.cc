@@ -4,7 +4,7 @@
 
 #include "engine/registry.h"
 #include "engine/solver.h"
-#include "engine/store.h"
+#include "store/url.h"
 
 namespace tabula::cli {
 
@@ -26,12 +26,33 @@ void require_enumerable(const DynGame& game) {
                    "or `tabula train` to learn a policy");
 }
 
-std::vector<std::string> stored_params(const std::string& db_path, const std::string& model) {
-  auto store = Store::open(db_path, sql::Database::Access::kRead);
-  if (!store) throw RunError(store.error());
-  auto info = (*store)->find_model(model);
+std::string default_db_url() {
+  return "data/tabula.db";
+}
+
+CLI::Option* add_db_option(CLI::App& command, std::string& url, const std::string& what) {
+  return command
+      .add_option("--db", url,
+                  what +
+                      ": a SQLite file (or sqlite:FILE) or postgresql://user@host:port/dbname "
+                      "(password from PGPASSWORD or ~/.pgpass)")
+      ->check(CLI::Validator(
+          [](std::string& text) {
+            auto parsed = store::parse_database_url(text);
+            return parsed ? std::string() : parsed.error();
+          },
+          "URL"))
+      ->capture_default_str();
+}
+
+std::shared_ptr<store::ModelLibrary> model_library(const std::string& url) {
+  return store::ModelLibrary::at(url);
+}
+
+std::vector<std::string> stored_params(const std::string& url, const std::string& model) {
+  auto info = model_library(url)->find_model(model);
   if (!info) throw RunError(info.error());
-  if (!*info) throw RunError(db_path + ": no model named '" + model + "'");
+  if (!*info) throw RunError(url + ": no model named '" + model + "'");
   std::vector<std::string> params;
   const auto object = nlohmann::json::parse((*info)->game_params, nullptr, false);
   if (object.is_object())

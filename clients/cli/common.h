@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include "engine/dyn_game.h"
+#include "store/models.h"
 
 namespace tabula::cli {
 
@@ -32,9 +33,19 @@ std::unique_ptr<DynGame> require_game(const std::string& name,
 // what to use instead.
 void require_enumerable(const DynGame& game);
 
-// The --param assignments model `model` in `db_path` was trained with
+// The database of every command that takes `--db` (store/url.h: a file,
+// sqlite:FILE, postgresql://user@host:port/dbname): its default, and the one
+// place the option is declared, so that every command takes the same URL.
+std::string default_db_url();
+CLI::Option* add_db_option(CLI::App& command, std::string& url, const std::string& what);
+
+// The models of database `url` for agents, listings and eval, opened on first
+// use (so that `--vs random` needs no database).
+std::shared_ptr<store::ModelLibrary> model_library(const std::string& url);
+
+// The --param assignments model `model` in `url` was trained with
 // (RunError if there is no such model).
-std::vector<std::string> stored_params(const std::string& db_path, const std::string& model);
+std::vector<std::string> stored_params(const std::string& url, const std::string& model);
 
 // Adds the `--game` option (required) and the repeatable `--param NAME=VALUE`.
 void add_game_options(CLI::App& command, std::string& game, std::vector<std::string>& params);

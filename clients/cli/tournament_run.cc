@@ -22,12 +22,12 @@
 #include "clients/cli/tournament_export.h"
 #include "clients/cli/tournament_view.h"
 #include "clients/cli/ws_url.h"
-#include "engine/store.h"
 #include "engine/training.h"
 #include "server/accounts.h"
-#include "server/game_store.h"
 #include "server/server.h"
 #include "server/ws_client.h"
+#include "store/database.h"
+#include "store/models.h"
 
 extern char** environ;
 
@@ -38,7 +38,7 @@ using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
 struct RunOptions {
-  std::string game, format = "round_robin", name, db, models = "data/tabula.db";
+  std::string game, format = "round_robin", name, db, models = default_db_url();
   std::string endgame = "data/endgame", openings, export_file, export_format = "json";
   std::string bot_logs, anchor;
   std::vector<std::string> bots, builtins;
@@ -86,7 +86,7 @@ std::vector<Entrant> entrants_of(const RunOptions& o) {
     if (spec.rfind("model:", 0) == 0 && spec.size() > 6) {
       e.kind = "model";
       e.model = spec.substr(6);
-      auto exists = model_exists(o.models, e.model);
+      auto exists = store::model_exists(o.models, e.model);
       if (!exists) throw UsageError("--builtin " + spec + ": " + exists.error());
       if (!*exists)
         throw UsageError("--builtin " + spec + ": no model '" + e.model + "' in " + o.models);
@@ -268,14 +268,15 @@ void run(RunOptions o) {
   }
   std::string admin_token;
   {
-    auto store = server::open_server_database(o.db);
-    if (!store) throw RunError(store.error());
+    auto db = store::open_database(o.db, store::Access::kWrite);
+    if (!db) throw RunError(db.error());
+    store::AccountRepository accounts(**db);
     for (Entrant& e : entrants) {
-      auto issued = server::issue_bot_token((*store)->database(), e.name);
+      auto issued = server::issue_bot_token(accounts, e.name);
       if (!issued) throw RunError(issued.error());
       e.token = issued->token;
     }
-    auto admin = server::add_admin((*store)->database());
+    auto admin = server::add_admin(accounts);
     if (!admin) throw RunError(admin.error());
     admin_token = admin->token;
   }
@@ -435,10 +436,11 @@ void add_tournament_run(CLI::App& tournament) {
   command->add_option("--openings", o->openings, "ballots, start, or a FEN or PDN file");
   command->add_option("--seed", o->seed, "Openings and Swiss seeding")->capture_default_str();
   command->add_option("--name", o->name, "Tournament name (default run-DATE-TIME)");
-  command->add_option("--db", o->db,
-                      "Keep accounts, games and results in this SQLite file "
-                      "(default: a temporary one)");
-  command->add_option("--models", o->models, "Database of the models for --builtin model:NAME")
+  add_db_option(*command, o->db,
+                "Keep accounts, games and results in this database (default: a temporary file)");
+  command
+      ->add_option("--models", o->models,
+                   "Database of the models for --builtin model:NAME (a --db URL)")
       ->capture_default_str();
   command->add_option("--endgame", o->endgame, "Checkers endgames for builtin alphabeta")
       ->capture_default_str();

@@ -19,14 +19,14 @@ add_dependencies(checkers_cli_test tabula)
 tabula_test(checkers_endgame_test SOURCES endgame_test.cc LIBS tabula_checkers)
 tabula_test(checkers_endgame_slow_test SOURCES endgame_slow_test.cc LIBS tabula_checkers LABELS slow)
 # The Q-learner from endgame starts against the database (through the registry).
-tabula_test(checkers_endgame_learning_test SOURCES endgame_learning_test.cc LIBS tabula_games)
+tabula_test(checkers_endgame_learning_test SOURCES endgame_learning_test.cc LIBS tabula_games tabula_store)
 tabula_test(checkers_endgame_learning_slow_test SOURCES endgame_learning_slow_test.cc
-  LIBS tabula_games LABELS slow)
+  LIBS tabula_games tabula_store LABELS slow)
 # The n-tuple value learner on checkers (issue 14), through the registry.
-tabula_test(checkers_value_learning_test SOURCES value_learning_test.cc LIBS tabula_games)
+tabula_test(checkers_value_learning_test SOURCES value_learning_test.cc LIBS tabula_games tabula_store)
 target_compile_definitions(checkers_value_learning_test PRIVATE
   TABULA_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 # Agents and value models say when the endgame database decided their move.
-tabula_test(checkers_agent_oracle_test SOURCES agent_oracle_test.cc LIBS tabula_games)
+tabula_test(checkers_agent_oracle_test SOURCES agent_oracle_test.cc LIBS tabula_games tabula_store)
 target_compile_definitions(checkers_agent_oracle_test PRIVATE
   TABULA_DATA_DIR="${PROJECT_SOURCE_DIR}/data")

@@ -15,6 +15,7 @@
 #include "games/checkers/checkers.h"
 #include "games/checkers/endgame_db.h"
 #include "games/checkers/endgame_test_file.h"
+#include "store/models.h"
 #include "tests/scratch_dir.h"
 
 namespace tabula {
@@ -54,12 +55,13 @@ class AgentOracleTest : public ::testing::Test {
     return *db_->probe(rules_.parse_state(fen)->board);
   }
   std::unique_ptr<LearnedModel> value_model(const AgentOptions& options) const {
-    const std::string db = dir_.file("models.db");
+    auto sink = store::TrainingStore::open(dir_.file("models.db"));
+    EXPECT_TRUE(sink.ok()) << sink.error();
     auto installed =
-        install_value_model(*game_, db, "checkers", TABULA_DATA_DIR "/checkers-ntuple.weights",
+        install_value_model(*game_, **sink, "checkers", TABULA_DATA_DIR "/checkers-ntuple.weights",
                             R"({"learner":"ntuple"})", 200000, 0);
     EXPECT_TRUE(installed.ok()) << installed.error();
-    auto model = load_model(db, "checkers", *game_, &options);
+    auto model = load_model(*(*sink)->models(), "checkers", *game_, &options);
     EXPECT_TRUE(model.ok()) << model.error();
     return std::move(model).value();
   }

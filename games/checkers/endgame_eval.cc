@@ -70,7 +70,7 @@ nlohmann::ordered_json to_json(const EndgameEvaluation& e) {
            e.won > 0 ? nlohmann::ordered_json(fraction(e.fastest_wins, e.won)) : nullptr}};
 }
 
-Result<std::string> eval_vs_endgame_db(const DynGame& game, const std::string& db_path,
+Result<std::string> eval_vs_endgame_db(const DynGame& game, const ModelSource& models,
                                        const std::string& model, const std::string& endgame_dir,
                                        bool json) {
   if (game.name() != Checkers::kName) {
@@ -86,7 +86,7 @@ Result<std::string> eval_vs_endgame_db(const DynGame& game, const std::string& d
   if (!signatures) return make_error(signatures.error());
   int pieces = 0;
   for (const Signature& s : *signatures) pieces = std::max(pieces, s.pieces());
-  auto loaded = load_model(db_path, model, game);
+  auto loaded = load_model(models, model, game);
   if (!loaded) return make_error(loaded.error());
   std::shared_ptr<const EndgameDb> db;
   if (!endgame_dir.empty()) {

@@ -42,11 +42,11 @@ EndgameEvaluation evaluate_against_endgame_db(const DynGame& game, const Learned
 // fastest_wins null without a won position).
 nlohmann::ordered_json to_json(const EndgameEvaluation& evaluation);
 
-// `tabula eval --vs endgame-db`: loads `model` from `db_path` for `game` (made
+// `tabula eval --vs endgame-db`: loads `model` from `models` for `game` (made
 // with the model's parameters), takes its signatures from its `start`
 // parameter, and the database from `endgame_dir` when it holds enough pieces,
 // else builds the few it needs in memory (seconds up to 4 pieces).
-Result<std::string> eval_vs_endgame_db(const DynGame& game, const std::string& db_path,
+Result<std::string> eval_vs_endgame_db(const DynGame& game, const ModelSource& models,
                                        const std::string& model, const std::string& endgame_dir,
                                        bool json);
 

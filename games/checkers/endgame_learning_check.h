@@ -13,6 +13,7 @@
 #include "engine/registry.h"
 #include "engine/training.h"
 #include "games/checkers/endgame_eval.h"
+#include "store/models.h"
 #include "tests/scratch_dir.h"
 
 namespace tabula::checkers::testing {
@@ -25,18 +26,20 @@ inline EndgameEvaluation train_and_evaluate(const std::string& signatures, std::
   auto game = make_game("checkers", {{"start", "endgame:" + signatures}});
   EXPECT_TRUE(game.ok()) << game.error();
   TrainOptions options;
-  options.db_path = dir.file("tabula.db");
   options.model = "endgame";
   options.episodes = episodes;
   options.checkpoint_every = episodes;
   options.checkpoint_seconds = 0;  // one checkpoint, at the end
   options.learner.lambda = 0.7;
   const auto start = std::chrono::steady_clock::now();
-  auto report = train_model(**game, options);
+  const std::string url = dir.file("tabula.db");
+  auto sink = store::TrainingStore::open(url);
+  EXPECT_TRUE(sink.ok()) << sink.error();
+  auto report = train_model(**game, options, **sink);
   EXPECT_TRUE(report.ok()) << report.error();
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  auto model = load_model(options.db_path, options.model, **game);
+  auto model = load_model(*(*sink)->models(), options.model, **game);
   EXPECT_TRUE(model.ok()) << model.error();
   auto signature_list = parse_signatures(signatures);
   int pieces = 0;

@@ -11,9 +11,8 @@
 #include "engine/ntuple.h"
 #include "engine/opening_match.h"
 #include "engine/registry.h"
-#include "engine/store.h"
-#include "engine/value_store.h"
 #include "engine/value_training.h"
+#include "store/models.h"
 #include "tests/scratch_dir.h"
 
 namespace tabula {
@@ -27,9 +26,9 @@ class ValueLearningTest : public ::testing::Test {
     game_ = std::move(made).value();
   }
   ValueTrainOptions options(const std::string& db, std::int64_t games,
-                            std::int64_t checkpoint_every = 200) const {
+                            std::int64_t checkpoint_every = 200) {
     ValueTrainOptions o;
-    o.db_path = dir_.file(db);
+    (void)db;  // the file is the caller's (train)
     o.model = "cn";
     o.games = games;
     o.seed = 5;
@@ -38,19 +37,26 @@ class ValueLearningTest : public ::testing::Test {
     o.eval_pairs = 0;
     return o;
   }
+  // train_value_model() into the SQLite file `db` of the test's folder.
+  Result<ValueTrainReport> train(const std::string& db, const ValueTrainOptions& o,
+                                 const ValueTrainProgressFn& progress = {}) {
+    auto sink = store::TrainingStore::open(dir_.file(db));
+    if (!sink) return sink.failure();
+    return train_value_model(*game_, o, **sink, progress);
+  }
   std::string weights(const std::string& db, std::optional<std::int64_t> games = {}) const {
-    auto store = Store::open(dir_.file(db), sql::Database::Access::kRead);
-    EXPECT_TRUE(store.ok());
-    auto model = (*store)->require_model("cn");
+    auto models = store::ModelLibrary::open(dir_.file(db));
+    EXPECT_TRUE(models.ok());
+    auto model = require_model(**models, "cn");
     EXPECT_TRUE(model.ok());
-    auto checkpoint = load_value_checkpoint(**store, model->id, games);
+    auto checkpoint = (*models)->load_value_checkpoint(model->id, games);
     EXPECT_TRUE(checkpoint.ok() && checkpoint->has_value());
     return (*checkpoint)->weights;
   }
   // The model (depth 1: its values alone choose) against random, from the start.
   OpeningMatchResult vs_random(const std::string& db, const std::string& spec) const {
     AgentOptions agent;
-    agent.db_path = dir_.file(db);
+    agent.models = store::ModelLibrary::at(dir_.file(db));
     agent.depth = 1;
     OpeningMatchOptions match;
     match.pairs = 20;
@@ -66,7 +72,7 @@ class ValueLearningTest : public ::testing::Test {
 };
 
 TEST_F(ValueLearningTest, ShortRunFromEmptyBeatsRandomAndWeightsSurviveTheStore) {
-  auto report = train_value_model(*game_, options("a.db", 4000, 1000));
+  auto report = train("a.db", options("a.db", 4000, 1000));
   ASSERT_TRUE(report.ok()) << report.error();
   EXPECT_EQ(report->games, 4000);
   // The stored bytes load into a network that writes the same bytes back.
@@ -90,31 +96,31 @@ TEST_F(ValueLearningTest, ShortRunFromEmptyBeatsRandomAndWeightsSurviveTheStore)
 }
 
 TEST_F(ValueLearningTest, SameSeedAndThreadsGiveTheSameWeightsAndResumingChangesNothing) {
-  ASSERT_TRUE(train_value_model(*game_, options("a.db", 400)).ok());
-  ASSERT_TRUE(train_value_model(*game_, options("b.db", 400)).ok());
+  ASSERT_TRUE(train("a.db", options("a.db", 400)).ok());
+  ASSERT_TRUE(train("b.db", options("b.db", 400)).ok());
   EXPECT_EQ(weights("a.db"), weights("b.db"));
   // The same command stopped right after the checkpoint at 200 (where a kill
   // would leave it), then run again.
   std::atomic<bool> stop{false};
   ValueTrainOptions stopped = options("c.db", 400);
   stopped.stop = &stop;
-  auto first = train_value_model(*game_, stopped, [&](const ValueTrainProgress& p) {
+  auto first = train("c.db", stopped, [&](const ValueTrainProgress& p) {
     if (p.checkpoint && p.games == 200) stop = true;
   });
   ASSERT_TRUE(first.ok()) << first.error();
   EXPECT_TRUE(first->interrupted);
   EXPECT_EQ(first->games, 200);
-  auto resumed = train_value_model(*game_, options("c.db", 400));
+  auto resumed = train("c.db", options("c.db", 400));
   ASSERT_TRUE(resumed.ok()) << resumed.error();
   EXPECT_TRUE(resumed->resumed);
   EXPECT_EQ(weights("c.db"), weights("a.db"));
 }
 
 TEST_F(ValueLearningTest, ResumingWithOtherLearnerSettingsIsRefused) {
-  ASSERT_TRUE(train_value_model(*game_, options("a.db", 8)).ok());
+  ASSERT_TRUE(train("a.db", options("a.db", 8)).ok());
   ValueTrainOptions other = options("a.db", 16);
   other.learner.alpha = 0.5;
-  auto refused = train_value_model(*game_, other);
+  auto refused = train("a.db", other);
   ASSERT_FALSE(refused.ok());
   EXPECT_NE(refused.error().find("alpha"), std::string::npos) << refused.error();
 }
@@ -124,19 +130,21 @@ TEST_F(ValueLearningTest, ResumingWithOtherLearnerSettingsIsRefused) {
 // evaluation at equal depth (measured at depth 2 over 10 ballot pairs: +13 =5 -2).
 TEST_F(ValueLearningTest, TheCommittedDefaultModelInstallsAndBeatsMaterialSearch) {
   const std::string db = dir_.file("served.db");
+  auto sink = store::TrainingStore::open(db);
+  ASSERT_TRUE(sink.ok()) << sink.error();
   auto installed =
-      install_value_model(*game_, db, "checkers", TABULA_DATA_DIR "/checkers-ntuple.weights",
+      install_value_model(*game_, **sink, "checkers", TABULA_DATA_DIR "/checkers-ntuple.weights",
                           R"({"learner":"ntuple"})", 200000, 0);
   ASSERT_TRUE(installed.ok()) << installed.error();
   EXPECT_TRUE(*installed);
-  auto again = install_value_model(*game_, db, "checkers",
+  auto again = install_value_model(*game_, **sink, "checkers",
                                    TABULA_DATA_DIR "/checkers-ntuple.weights", "{}", 0, 0);
   ASSERT_TRUE(again.ok());
   EXPECT_FALSE(*again);  // an existing model is left alone
   auto openings = load_openings(*game_, TABULA_DATA_DIR "/three-move-openings.txt");
   ASSERT_TRUE(openings.ok()) << openings.error();
   AgentOptions agent;
-  agent.db_path = db;
+  agent.models = store::ModelLibrary::at(db);
   agent.depth = 2;
   OpeningMatchOptions match;
   match.pairs = 10;

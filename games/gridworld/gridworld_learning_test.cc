@@ -8,7 +8,6 @@
 #include <deque>
 #include <set>
 
-#include <sqlite3.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -21,6 +20,7 @@
 #include "engine/value_iteration.h"
 #include "games/gridworld/gridworld.h"
 #include "games/gridworld/gridworld_test_util.h"
+#include "store/models.h"
 
 namespace tabula::gridworld {
 namespace {
@@ -183,28 +183,23 @@ TEST(GridWorldLearning, MeanEpisodeLengthFallsPerCheckpointInTrainingRuns) {
   auto game = make_game("gridworld");
   ASSERT_TRUE(game.ok()) << game.error();
   TrainOptions options;
-  options.db_path = db;
   options.model = "robot";
   // 4096: a multiple of the trainer's round (DynTrainer::kRoundEpisodes).
   options.episodes = 8 * 4096;
   options.checkpoint_every = 4096;
   options.checkpoint_seconds = 0;  // by episodes only: one metrics object per 4,096
-  auto report = train_model(**game, options);
-  ASSERT_TRUE(report.ok()) << report.error();
-
-  sqlite3* handle = nullptr;
-  ASSERT_EQ(sqlite3_open_v2(db.c_str(), &handle, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
-  sqlite3_stmt* statement = nullptr;
-  ASSERT_EQ(sqlite3_prepare_v2(handle,
-                               "SELECT r.metrics FROM training_runs r JOIN models m ON "
-                               "m.id = r.model_id WHERE m.name = 'robot'",
-                               -1, &statement, nullptr),
-            SQLITE_OK);
-  ASSERT_EQ(sqlite3_step(statement), SQLITE_ROW);
-  const auto metrics =
-      nlohmann::json::parse(reinterpret_cast<const char*>(sqlite3_column_text(statement, 0)));
-  sqlite3_finalize(statement);
-  sqlite3_close(handle);
+  nlohmann::json metrics;
+  {
+    auto sink = store::TrainingStore::open(db);
+    ASSERT_TRUE(sink.ok()) << sink.error();
+    auto report = train_model(**game, options, **sink);
+    ASSERT_TRUE(report.ok()) << report.error();
+    auto model = require_model(*(*sink)->models(), "robot");
+    ASSERT_TRUE(model.ok()) << model.error();
+    auto runs = store::ModelLibrary::at(db)->list_runs(model->id);
+    ASSERT_TRUE(runs.ok() && runs->size() == 1u);
+    metrics = nlohmann::json::parse(runs->front().metrics);
+  }
   for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
 
   ASSERT_EQ(metrics.size(), 8u);

@@ -3,8 +3,6 @@
 #include <cmath>
 #include <cstdio>
 
-#include "engine/store.h"
-
 namespace tabula::gridworld {
 namespace {
 
@@ -183,20 +181,19 @@ Result<GridWorld> gridworld_of(const DynGame& game) {
   return GridWorld::create(game.params());
 }
 
-Result<std::string> eval_vs_value_iteration(const DynGame& dyn, const std::string& db_path,
+Result<std::string> eval_vs_value_iteration(const DynGame& dyn, const ModelSource& models,
                                             const std::string& model_name, bool json) {
   auto game = gridworld_of(dyn);
   if (!game) return make_error(game.error());
-  auto store = Store::open(db_path, sql::Database::Access::kRead);
-  if (!store) return make_error(store.error());
-  auto info = (*store)->find_model(model_name);
-  if (!info) return make_error(info.error());
-  if (!*info) return make_error(db_path + ": no model named '" + model_name + "'");
+  auto info = models.find_model(model_name);
+  if (!info) return info.failure();
+  if (!*info) return make_error(models.where() + ": no model named '" + model_name + "'");
   const auto hyper = nlohmann::json::parse((*info)->hyperparams, nullptr, false);
   if (!hyper.is_object() || !hyper.contains("gamma") || !hyper["gamma"].is_number()) {
-    return make_error(db_path + ": model '" + model_name + "' has no discount (gamma) stored");
+    return make_error(models.where() + ": model '" + model_name +
+                      "' has no discount (gamma) stored");
   }
-  auto model = load_model(db_path, model_name, dyn);
+  auto model = load_model(models, model_name, dyn);
   if (!model) return make_error(model.error());
   const QGrid grid = q_grid_from_model(*game, dyn, **model);
   auto comparison = compare_with_value_iteration(*game, grid, hyper["gamma"].get<double>());

@@ -72,7 +72,7 @@ Result<GridWorld> gridworld_of(const DynGame& game);
 // `tabula eval --game gridworld --vs value-iteration`: loads `model` from the
 // database, reads the discount it was trained with from its hyper-parameters, and
 // compares. `json` selects the output format.
-Result<std::string> eval_vs_value_iteration(const DynGame& game, const std::string& db_path,
+Result<std::string> eval_vs_value_iteration(const DynGame& game, const ModelSource& models,
                                             const std::string& model, bool json);
 
 }  // namespace tabula::gridworld

@@ -8,29 +8,31 @@
 #include <filesystem>
 #include <string_view>
 
-#include "engine/store.h"
-#include "server/accounts.h"
-#include "server/game_store.h"
+#include "store/accounts.h"
+#include "store/database.h"
+#include "store/game_store.h"
+#include "store/models.h"
 #include "tests/fuzz/fuzz_check.h"
 
 namespace {
 
 void read_everything(const std::string& path) {
-  if (auto store = tabula::Store::open(path, tabula::sql::Database::Access::kRead); store.ok()) {
-    if (auto models = (*store)->list_models(); models.ok()) {
-      for (const auto& model : *models) {
+  if (auto models = tabula::store::ModelLibrary::open(path); models.ok()) {
+    if (auto listed = (*models)->list_models(); listed.ok()) {
+      for (const auto& model : *listed) {
         tabula::QTable table;
-        (void)(*store)->load_table(model.id, table);
+        (void)(*models)->load_table(model.id, table);
       }
     }
   }
-  if (auto games = tabula::server::GameStore::open(path); games.ok()) {
+  if (auto games = tabula::store::GameStore::open(path); games.ok()) {
     (void)(*games)->load_players();
     (void)(*games)->load_unfinished_games();
     (void)(*games)->max_game_id();
+    (void)(*games)->load_tournaments();
   }
-  if (auto server = tabula::server::open_server_database(path); server.ok()) {
-    (void)tabula::server::list_bots((*server)->database());
+  if (auto db = tabula::store::open_database(path, tabula::store::Access::kWrite); db.ok()) {
+    (void)tabula::store::AccountRepository(**db).list_bots();
   }
 }
 

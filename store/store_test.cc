@@ -1,9 +1,12 @@
-// The store as a user meets it, through the real `tabula` binary and real files:
-// a run killed with SIGKILL leaves a database that passes integrity_check and
-// resumes; SIGINT checkpoints; a checkpoint that meets a full disk is a clear
-// error and the previous one stays; missing, corrupt, foreign, newer-schema and
-// read-only files give a one-line error naming the file, exit code 1, and stay
-// byte for byte as they were.
+// The store as a user meets it, through the real `tabula` binary and real
+// databases (a SQLite file; a PostgreSQL database on the server the tests
+// start): a run killed with SIGKILL leaves a database that passes its
+// integrity check and resumes; SIGINT checkpoints; a checkpoint that meets a
+// full disk is a clear error and the previous one stays; missing, corrupt,
+// foreign, newer-schema and read-only files, foreign and newer PostgreSQL
+// databases, and a server that does not answer give a one-line error naming
+// the database, exit code 1, and leave it as it was.
+#include <libpq-fe.h>
 #include <signal.h>
 #include <sqlite3.h>
 #include <sys/resource.h>
@@ -21,17 +24,21 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/ntuple.h"
-#include "engine/store.h"
-#include "engine/value_store.h"
+#include "store/database.h"
+#include "store/migrations.h"
+#include "store/models.h"
 #include "tests/process.h"
 #include "tests/scratch_dir.h"
+#include "tests/test_database.h"
 
 namespace tabula {
 namespace {
 
 namespace fs = std::filesystem;
+using store::Backend;
 using testing::run_process;
 using testing::tabula_binary;
+using testing::TestDatabase;
 
 std::string read_bytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -76,10 +83,34 @@ int signal_and_wait(pid_t pid, int sig) {
 }
 
 std::int64_t checkpointed_episodes(const std::string& db, const std::string& model) {
-  auto store = Store::open(db, sql::Database::Access::kRead);
-  if (!store) return 0;
-  auto info = (*store)->find_model(model);
+  // PostgreSQL is watched on one connection (a new one per look would take
+  // longer than the intervals measured); a SQLite file is opened anew each time.
+  static std::map<std::string, std::shared_ptr<store::ModelLibrary>> watched;
+  std::shared_ptr<store::ModelLibrary> models;
+  if (db.rfind("postgresql:", 0) == 0) models = watched[db];
+  if (!models) {
+    auto opened = store::ModelLibrary::open(db);
+    if (!opened) return 0;
+    models = *opened;
+    if (db.rfind("postgresql:", 0) == 0) watched[db] = models;
+  }
+  auto info = models->find_model(model);
   return info && *info ? (*info)->episodes : 0;
+}
+
+// The newest checkpoint of value model `model` in `db`.
+std::optional<ValueCheckpoint> newest_checkpoint(const std::string& db, const std::string& model,
+                                                 ModelInfo* info = nullptr) {
+  auto models = store::ModelLibrary::open(db);
+  EXPECT_TRUE(models.ok()) << models.error();
+  if (!models) return std::nullopt;
+  auto found = require_model(**models, model);
+  EXPECT_TRUE(found.ok()) << found.error();
+  if (!found) return std::nullopt;
+  if (info) *info = *found;
+  auto checkpoint = (*models)->load_value_checkpoint(found->id, std::nullopt);
+  EXPECT_TRUE(checkpoint.ok()) << checkpoint.error();
+  return checkpoint ? *checkpoint : std::nullopt;
 }
 
 // Waits (at most 30 s) until the model has a checkpoint.
@@ -106,6 +137,12 @@ std::string integrity_check(const std::string& path) {
   return result;
 }
 
+// `tabula db check DB` said everything is in order.
+void expect_db_check_ok(const std::string& db) {
+  const auto checked = run_process(tabula_binary(), {"db", "check", db});
+  EXPECT_EQ(checked.exit_code, 0) << checked.out << checked.err;
+}
+
 void exec_sql(const std::string& path, const char* sql) {
   sqlite3* db = nullptr;
   ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
@@ -115,7 +152,21 @@ void exec_sql(const std::string& path, const char* sql) {
 
 class StoreTest : public ::testing::Test {
  protected:
+  virtual Backend backend() const { return Backend::kSqlite; }
   std::string path(const std::string& name) const { return dir_.file(name); }
+  // A new database of the test's backend; `name` is its file on SQLite.
+  std::string database(const std::string& name) {
+    databases_.push_back(std::make_unique<TestDatabase>(backend(), dir_, name));
+    return databases_.back()->url();
+  }
+  const TestDatabase& of(const std::string& url) const {
+    for (const auto& db : databases_) {
+      if (db->url() == url) return *db;
+    }
+    throw std::logic_error("no test database " + url);
+  }
+  // The backend's integrity check of a database made by database().
+  std::string integrity(const std::string& url) const { return of(url).integrity(); }
 
   std::vector<std::string> train_args(const std::string& db, std::int64_t episodes) const {
     return {"train",
@@ -159,13 +210,13 @@ class StoreTest : public ::testing::Test {
   // one transaction, and train_args() resumes from there.
   void expect_whole_checkpoint_that_resumes(const std::string& db, std::int64_t saved) {
     {
-      auto store = Store::open(db, sql::Database::Access::kRead);
-      ASSERT_TRUE(store.ok()) << store.error();
-      auto info = (*store)->require_model("m");
+      auto models = store::ModelLibrary::open(db);
+      ASSERT_TRUE(models.ok()) << models.error();
+      auto info = require_model(**models, "m");
       ASSERT_TRUE(info.ok());
       EXPECT_EQ(info->episodes, saved);
       QTable table;
-      ASSERT_TRUE((*store)->load_table(info->id, table).ok());
+      ASSERT_TRUE((*models)->load_table(info->id, table).ok());
       EXPECT_EQ(table.num_entries(), info->entries);
     }
     auto args = train_args(db, saved + 4096);
@@ -176,7 +227,29 @@ class StoreTest : public ::testing::Test {
     EXPECT_EQ(report["resumed"], true);
     EXPECT_EQ(report["episodes_before"], saved);
     EXPECT_EQ(report["episodes"], saved + 4096);
-    EXPECT_EQ(integrity_check(db), "ok");
+    EXPECT_EQ(integrity(db), "ok");
+    expect_db_check_ok(db);
+  }
+
+  // The newest checkpoint of v in `db` is a whole one: at a checkpoint's games,
+  // the model's counters from the same transaction, weights that read.
+  void expect_whole_value_checkpoint(const std::string& db) {
+    ModelInfo model;
+    const auto checkpoint = newest_checkpoint(db, "v", &model);
+    ASSERT_TRUE(checkpoint.has_value());
+    EXPECT_EQ(checkpoint->games % 100, 0);
+    EXPECT_EQ(checkpoint->games, model.episodes);
+    EXPECT_TRUE(NTupleNetwork::deserialize(checkpoint->weights).ok());
+  }
+
+  // value_train_args() resumes v from its newest checkpoint.
+  void expect_value_training_resumes(const std::string& db) {
+    const std::int64_t saved = checkpointed_episodes(db, "v");
+    auto resumed_args = value_train_args(db, saved + 100);
+    resumed_args.push_back("--json");
+    const auto resumed = run_process(tabula_binary(), resumed_args);
+    ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+    EXPECT_EQ(nlohmann::json::parse(resumed.out)["episodes_before"], saved);
   }
 
   // A small trained model in `db`, changed by `sql`, then out of WAL mode so the
@@ -207,17 +280,26 @@ class StoreTest : public ::testing::Test {
   }
 
   tabula::testing::ScratchDir dir_{"tabula_store_"};
+  std::vector<std::unique_ptr<TestDatabase>> databases_;
 };
 
-TEST_F(StoreTest, SigkillMidRunLeavesAConsistentDatabaseThatResumes) {
-  const std::string db = path("kill.db");
+// The tests a user meets the same way on both backends.
+class StoreOnBothTest : public StoreTest, public ::testing::WithParamInterface<Backend> {
+ protected:
+  Backend backend() const override { return GetParam(); }
+};
+INSTANTIATE_TEST_SUITE_P(Backends, StoreOnBothTest, ::testing::ValuesIn(testing::both_backends()),
+                         testing::backend_test_name);
+
+TEST_P(StoreOnBothTest, SigkillMidRunLeavesAConsistentDatabaseThatResumes) {
+  const std::string db = database("kill.db");
   const pid_t pid = spawn_tabula(train_args(db, 500'000'000));
   ASSERT_GT(pid, 0);
   ASSERT_TRUE(wait_for_checkpoint(db, "m"));
   std::this_thread::sleep_for(std::chrono::milliseconds(150));  // well into later rounds
   ASSERT_TRUE(WIFSIGNALED(signal_and_wait(pid, SIGKILL)));
 
-  EXPECT_EQ(integrity_check(db), "ok");
+  EXPECT_EQ(integrity(db), "ok");
   const std::int64_t saved = checkpointed_episodes(db, "m");
   EXPECT_GT(saved, 0);
   EXPECT_EQ(saved % 1024, 0);  // a checkpoint (every 1024 episodes) is all or nothing
@@ -228,9 +310,9 @@ TEST_F(StoreTest, SigkillMidRunLeavesAConsistentDatabaseThatResumes) {
 // 5 ms while the run writes it), they come one interval apart; SIGKILL then loses
 // at most the work of one interval, the file passes integrity_check, and the same
 // command resumes from the last checkpoint.
-TEST_F(StoreTest, SigkillWithTimedCheckpointsLosesAtMostOneInterval) {
+TEST_P(StoreOnBothTest, SigkillWithTimedCheckpointsLosesAtMostOneInterval) {
   using Clock = std::chrono::steady_clock;
-  const std::string db = path("timed.db");
+  const std::string db = database("timed.db");
   constexpr double kInterval = 0.25;  // --checkpoint-seconds
   constexpr double kSlack = 0.5;      // a loaded machine's scheduling delays
   const std::vector<std::string> command = {
@@ -264,7 +346,7 @@ TEST_F(StoreTest, SigkillWithTimedCheckpointsLosesAtMostOneInterval) {
   const double killed_at = since_start();
   ASSERT_TRUE(WIFSIGNALED(signal_and_wait(pid, SIGKILL)));
 
-  EXPECT_EQ(integrity_check(db), "ok");
+  EXPECT_EQ(integrity(db), "ok");
   const std::int64_t saved = checkpointed_episodes(db, "m");
   EXPECT_GE(saved, seen.back().second);
   EXPECT_EQ(saved % 4096, 0);  // a whole round: a checkpoint is all or nothing
@@ -289,27 +371,27 @@ TEST_F(StoreTest, SigkillWithTimedCheckpointsLosesAtMostOneInterval) {
   EXPECT_EQ(report["resumed"], true);
   EXPECT_EQ(report["episodes_before"], saved);
   EXPECT_GT(report["episodes"].get<std::int64_t>(), saved);
-  EXPECT_EQ(integrity_check(db), "ok");
+  EXPECT_EQ(integrity(db), "ok");
   // Both runs are recorded: the killed one as of its last checkpoint.
-  auto store = Store::open(db, sql::Database::Access::kRead);
-  ASSERT_TRUE(store.ok()) << store.error();
-  auto runs = sql::Statement::prepare(
-      (*store)->database(),
-      "SELECT status, episodes_start, episodes FROM training_runs ORDER BY id");
-  ASSERT_TRUE(runs.ok());
-  ASSERT_TRUE(*(*runs)->step());
-  EXPECT_EQ((*runs)->column_text(0), "running");  // it never got to say otherwise
-  EXPECT_EQ((*runs)->column_int(1), 0);
-  EXPECT_EQ((*runs)->column_int(2), saved);
-  ASSERT_TRUE(*(*runs)->step());
-  EXPECT_EQ((*runs)->column_text(0), "interrupted");
-  EXPECT_EQ((*runs)->column_int(1), saved);
-  EXPECT_EQ((*runs)->column_int(1) + (*runs)->column_int(2), report["episodes"]);
+  auto models = store::ModelLibrary::open(db);
+  ASSERT_TRUE(models.ok()) << models.error();
+  auto model = require_model(**models, "m");
+  ASSERT_TRUE(model.ok()) << model.error();
+  auto runs = (*models)->list_runs(model->id);
+  ASSERT_TRUE(runs.ok()) << runs.error();
+  ASSERT_EQ(runs->size(), 2u);
+  EXPECT_EQ((*runs)[0].status, RunStatus::kRunning);  // it never got to say otherwise
+  EXPECT_EQ((*runs)[0].episodes_start, 0);
+  EXPECT_EQ((*runs)[0].episodes, saved);
+  EXPECT_EQ((*runs)[1].status, RunStatus::kInterrupted);
+  EXPECT_EQ((*runs)[1].episodes_start, saved);
+  EXPECT_EQ((*runs)[1].episodes_start + (*runs)[1].episodes, report["episodes"]);
 }
 
 // The value learner (`--learner ntuple`): killed after a checkpoint, the same
-// command resumes from it and ends with the weights of a run never killed.
-TEST_F(StoreTest, SigkillDuringValueLearningResumesToTheUninterruptedWeights) {
+// command resumes from it and ends with the weights of a run never killed (on
+// SQLite, for both backends: the weights do not depend on where they are kept).
+TEST_P(StoreOnBothTest, SigkillDuringValueLearningResumesToTheUninterruptedWeights) {
   const auto args = [&](const std::string& db) {
     return std::vector<std::string>{"train",    "--game",
                                     "checkers", "--learner",
@@ -321,12 +403,12 @@ TEST_F(StoreTest, SigkillDuringValueLearningResumesToTheUninterruptedWeights) {
                                     "3",        "--db",
                                     db};
   };
-  const std::string db = path("kill.db");
+  const std::string db = database("kill.db");
   const pid_t pid = spawn_tabula(args(db));
   ASSERT_GT(pid, 0);
   ASSERT_TRUE(wait_for_checkpoint(db, "v"));
   ASSERT_TRUE(WIFSIGNALED(signal_and_wait(pid, SIGKILL)));
-  EXPECT_EQ(integrity_check(db), "ok");
+  EXPECT_EQ(integrity(db), "ok");
   const std::int64_t saved = checkpointed_episodes(db, "v");
   EXPECT_EQ(saved % 100, 0);
   EXPECT_LT(saved, 6000);
@@ -342,16 +424,12 @@ TEST_F(StoreTest, SigkillDuringValueLearningResumesToTheUninterruptedWeights) {
   EXPECT_EQ(report["episodes"], 6000);
   const std::string straight = path("straight.db");
   ASSERT_EQ(run_process(tabula_binary(), args(straight)).exit_code, 0);
-  const auto newest_weights = [](const std::string& file) {
-    auto store = Store::open(file, sql::Database::Access::kRead);
-    EXPECT_TRUE(store.ok());
-    auto model = (*store)->require_model("v");
-    EXPECT_TRUE(model.ok());
-    auto checkpoint = load_value_checkpoint(**store, model->id, std::nullopt);
-    EXPECT_TRUE(checkpoint.ok() && checkpoint->has_value());
-    return (*checkpoint)->weights;
+  const auto newest_weights = [](const std::string& url) {
+    const auto checkpoint = newest_checkpoint(url, "v");
+    return checkpoint ? checkpoint->weights : std::string();
   };
   EXPECT_EQ(newest_weights(db), newest_weights(straight));
+  EXPECT_FALSE(newest_weights(db).empty());
 }
 
 // Whether the write-ahead log `wal` ends in a transaction that was never
@@ -383,7 +461,7 @@ bool wal_ends_mid_transaction(const std::string& wal) {
 // file passes integrity_check, the newest checkpoint is a whole one, and the same
 // command resumes from it.
 TEST_F(StoreTest, SigkillInTheMiddleOfAValueCheckpointKeepsTheOneBefore) {
-  const std::string db = path("mid.db");
+  const std::string db = database("mid.db");
   const auto args = [&](std::int64_t games) { return value_train_args(db, games); };
   ASSERT_EQ(run_process(tabula_binary(), args(200)).exit_code, 0);  // checkpoints to keep
   const std::string wal = db + "-wal";
@@ -402,42 +480,62 @@ TEST_F(StoreTest, SigkillInTheMiddleOfAValueCheckpointKeepsTheOneBefore) {
     ASSERT_TRUE(WIFSIGNALED(signal_and_wait(pid, SIGKILL)));
     if (wal_ends_mid_transaction(wal)) ++torn;
 
-    EXPECT_EQ(integrity_check(db), "ok");
-    auto store = Store::open(db, sql::Database::Access::kRead);
-    ASSERT_TRUE(store.ok()) << store.error();
-    auto model = (*store)->require_model("v");
-    ASSERT_TRUE(model.ok()) << model.error();
-    auto checkpoint = load_value_checkpoint(**store, model->id, std::nullopt);
-    ASSERT_TRUE(checkpoint.ok() && checkpoint->has_value());
-    EXPECT_EQ((*checkpoint)->games % 100, 0);
-    EXPECT_EQ((*checkpoint)->games, model->episodes);
-    EXPECT_TRUE(NTupleNetwork::deserialize((*checkpoint)->weights).ok());
+    EXPECT_EQ(integrity(db), "ok");
+    expect_whole_value_checkpoint(db);
   }
   EXPECT_GE(torn, 1) << "no kill landed inside a checkpoint's transaction in 8 tries";
-  const std::int64_t saved = checkpointed_episodes(db, "v");
-  auto resumed_args = args(saved + 100);
-  resumed_args.push_back("--json");
-  const auto resumed = run_process(tabula_binary(), resumed_args);
-  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
-  EXPECT_EQ(nlohmann::json::parse(resumed.out)["episodes_before"], saved);
+  expect_value_training_resumes(db);
 }
 
-TEST_F(StoreTest, SigintCheckpointsAndTheSameCommandContinues) {
-  const std::string db = path("int.db");
+// The same on PostgreSQL: the kill comes while the server shows tabula's
+// session inside a checkpoint's transaction (pg_stat_activity: a transaction
+// open, its statement one of the checkpoint's); the server rolls it back, and
+// the newest checkpoint is the one before, whole.
+TEST_F(StoreTest, SigkillInTheMiddleOfAValueCheckpointOnPostgresKeepsTheOneBefore) {
+  const TestDatabase& postgres =
+      *databases_.emplace_back(std::make_unique<TestDatabase>(Backend::kPostgres, dir_, "mid"));
+  const std::string db = postgres.url();
+  ASSERT_EQ(run_process(tabula_binary(), value_train_args(db, 200)).exit_code, 0);
+  PGconn* watcher = PQconnectdb(db.c_str());
+  ASSERT_EQ(PQstatus(watcher), CONNECTION_OK) << PQerrorMessage(watcher);
+  const char* in_checkpoint =
+      "SELECT count(*) FROM pg_stat_activity WHERE datname = current_database() AND "
+      "application_name = 'tabula' AND xact_start IS NOT NULL AND state <> 'idle' AND "
+      "(query LIKE 'INSERT INTO value_checkpoints%' OR query LIKE 'UPDATE models%' OR "
+      "query LIKE 'UPDATE training_runs%')";
+  int torn = 0;
+  for (int attempt = 0; attempt < 8 && torn == 0; ++attempt) {
+    const pid_t pid = spawn_tabula(value_train_args(db, 1'000'000));
+    ASSERT_GT(pid, 0);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    bool seen = false;
+    while (!seen && std::chrono::steady_clock::now() < deadline) {
+      PGresult* result = PQexec(watcher, in_checkpoint);
+      seen =
+          PQresultStatus(result) == PGRES_TUPLES_OK && std::string(PQgetvalue(result, 0, 0)) != "0";
+      PQclear(result);
+    }
+    ASSERT_TRUE(WIFSIGNALED(signal_and_wait(pid, SIGKILL)));
+    torn += seen;
+    EXPECT_EQ(postgres.integrity(), "ok");
+    expect_whole_value_checkpoint(db);
+  }
+  PQfinish(watcher);
+  EXPECT_GE(torn, 1) << "no kill came inside a checkpoint's transaction in 8 tries";
+  expect_value_training_resumes(db);
+}
+
+TEST_P(StoreOnBothTest, SigintCheckpointsAndTheSameCommandContinues) {
+  const std::string db = database("int.db");
   const pid_t pid = spawn_tabula(train_args(db, 500'000'000));
   ASSERT_GT(pid, 0);
   ASSERT_TRUE(wait_for_checkpoint(db, "m"));
   const int status = signal_and_wait(pid, SIGINT);
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 1);  // interrupted: not the requested run
-  auto store = Store::open(db, sql::Database::Access::kRead);
-  ASSERT_TRUE(store.ok()) << store.error();
-  auto statement =
-      sql::Statement::prepare((*store)->database(), "SELECT status, episodes FROM training_runs");
-  ASSERT_TRUE(statement.ok());
-  ASSERT_TRUE(*(*statement)->step());
-  EXPECT_EQ((*statement)->column_text(0), "interrupted");
-  EXPECT_EQ((*statement)->column_int(1), checkpointed_episodes(db, "m"));
+  EXPECT_EQ(of(db).query("SELECT status FROM training_runs"), "interrupted");
+  EXPECT_EQ(of(db).query("SELECT episodes FROM training_runs"),
+            std::to_string(checkpointed_episodes(db, "m")));
 }
 
 // `tabula args` run to its end with its files limited to `bytes` (as
@@ -467,7 +565,7 @@ std::int64_t kept_checkpoint(const std::string& err, const std::string& unit) {
 // passes integrity_check, holds the previous checkpoint whole, and the same
 // command resumes from it once there is room.
 TEST_F(StoreTest, AFullDiskDuringACheckpointIsAClearErrorAndKeepsThePreviousOne) {
-  const std::string db = path("full.db");
+  const std::string db = database("full.db");
   ASSERT_EQ(run_process(tabula_binary(), train_args(db, 20 * 1024)).exit_code, 0);
   // 128 KiB: room to open the file and start, not for many checkpoints (the
   // write-ahead log grows with each, the file with the table).
@@ -487,17 +585,13 @@ TEST_F(StoreTest, AFullDiskDuringACheckpointIsAClearErrorAndKeepsThePreviousOne)
 }
 
 TEST_F(StoreTest, AFullDiskDuringAValueModelCheckpointKeepsThePreviousWeights) {
-  const std::string db = path("full.db");
+  const std::string db = database("full.db");
   const auto args = [&](std::int64_t games) { return value_train_args(db, games); };
   ASSERT_EQ(run_process(tabula_binary(), args(200)).exit_code, 0);
   const auto weights = [&] {
-    auto store = Store::open(db, sql::Database::Access::kRead);
-    EXPECT_TRUE(store.ok());
-    auto model = (*store)->require_model("v");
-    EXPECT_TRUE(model.ok());
-    auto checkpoint = load_value_checkpoint(**store, model->id, std::nullopt);
-    EXPECT_TRUE(checkpoint.ok() && checkpoint->has_value());
-    return std::make_pair((*checkpoint)->games, (*checkpoint)->weights);
+    const auto checkpoint = newest_checkpoint(db, "v");
+    return checkpoint ? std::make_pair(checkpoint->games, checkpoint->weights)
+                      : std::make_pair(std::int64_t{-1}, std::string());
   };
   const auto before = weights();
   ASSERT_EQ(before.first, 200);
@@ -510,8 +604,8 @@ TEST_F(StoreTest, AFullDiskDuringAValueModelCheckpointKeepsThePreviousWeights) {
   EXPECT_EQ(weights(), before);
 }
 
-TEST_F(StoreTest, EvalModelsExportAndImportSpeakTheDocumentedShapes) {
-  const std::string db = path("shapes.db");
+TEST_P(StoreOnBothTest, EvalModelsExportAndImportSpeakTheDocumentedShapes) {
+  const std::string db = database("shapes.db");
   ASSERT_EQ(run_process(tabula_binary(), train_args(db, 20'000)).exit_code, 0);
   const auto eval =
       run_process(tabula_binary(), {"eval", "--game", "tictactoe", "--model", "m", "--db", db,
@@ -574,17 +668,16 @@ TEST_F(StoreTest, MissingFileIsAnErrorAndIsNotCreated) {
 TEST_F(StoreTest, EmptyFileIsGivenTheSchemaOnlyWhenOpenedForWriting) {
   const std::string db = path("empty.db");
   std::ofstream(db).close();  // zero bytes: SQLite's empty database
-  auto read = Store::open(db, sql::Database::Access::kRead);
+  auto read = store::open_database(db, store::Access::kRead);
   ASSERT_FALSE(read.ok());
   EXPECT_NE(read.error().find("empty database"), std::string::npos) << read.error();
   EXPECT_EQ(fs::file_size(db), 0u);
-  auto store = Store::open(db, sql::Database::Access::kWrite);
-  ASSERT_TRUE(store.ok()) << store.error();
-  auto version = sql::Statement::prepare((*store)->database(), "PRAGMA user_version");
+  auto written = store::open_database(db, store::Access::kWrite);
+  ASSERT_TRUE(written.ok()) << written.error();
+  auto version = (*written)->schema_version();
   ASSERT_TRUE(version.ok());
-  ASSERT_TRUE(*(*version)->step());
-  EXPECT_EQ((*version)->column_int(0), Store::kSchemaVersion);
-  auto models = (*store)->list_models();
+  EXPECT_EQ(*version, store::kSchemaVersion);
+  auto models = store::ModelRepository(**written).list();
   ASSERT_TRUE(models.ok()) << models.error();
   EXPECT_TRUE(models->empty());
 }
@@ -649,6 +742,67 @@ TEST_F(StoreTest, ReadOnlyFileIsNotWrittenByTraining) {
                                                   "--db", db, "--games", "10", "--json"});
   EXPECT_EQ(eval.exit_code, 0) << eval.err;
   fs::permissions(db, fs::perms::owner_all);
+}
+
+// PostgreSQL databases the commands must not use: one that is not Tabula's
+// (other tables, no Tabula schema), one from a newer Tabula, one missing a
+// table. Every command fails with one line naming the database and the
+// problem, exit code 1, and the database keeps what it had.
+TEST_F(StoreTest, PostgresDatabasesThatAreNotThisTabulasAreRefusedUntouched) {
+  const auto expect_refused_postgres = [&](const TestDatabase& db, const std::string& problem) {
+    const std::string tables_query =
+        "SELECT string_agg(tablename, ',' ORDER BY tablename) FROM pg_tables WHERE "
+        "schemaname = current_schema()";
+    const std::string tables = db.query(tables_query);
+    const std::vector<std::vector<std::string>> commands = {
+        train_args(db.url(), 100),
+        {"eval", "--game", "tictactoe", "--model", "m", "--db", db.url(), "--games", "10"},
+        {"models", "--db", db.url()},
+        {"bot", "add", "x", "--db", db.url()},
+        {"export", "--model", "m", "--db", db.url()}};
+    for (const auto& args : commands) {
+      const auto r = run_process(tabula_binary(), args);
+      EXPECT_EQ(r.exit_code, 1) << args[0] << ": " << r.err;
+      EXPECT_NE(r.err.find(db.url()), std::string::npos) << args[0] << ": " << r.err;
+      EXPECT_NE(r.err.find(problem), std::string::npos) << args[0] << ": " << r.err;
+      EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args[0] << ": " << r.err;
+      EXPECT_EQ(db.query(tables_query), tables) << args[0];
+    }
+  };
+  const TestDatabase foreign(Backend::kPostgres, dir_);
+  ASSERT_TRUE(
+      foreign.exec("CREATE TABLE photos (id BIGINT PRIMARY KEY, name TEXT); "
+                   "INSERT INTO photos VALUES (1, 'holiday')"));
+  expect_refused_postgres(foreign, "not a Tabula database");
+  EXPECT_EQ(foreign.query("SELECT name FROM photos"), "holiday");
+
+  const TestDatabase newer(Backend::kPostgres, dir_);
+  ASSERT_EQ(run_process(tabula_binary(), train_args(newer.url(), 1024)).exit_code, 0);
+  ASSERT_TRUE(newer.exec("UPDATE tabula_schema SET version = 99"));
+  expect_refused_postgres(newer, "schema version 99 is newer");
+
+  const TestDatabase wrong(Backend::kPostgres, dir_);
+  ASSERT_EQ(run_process(tabula_binary(), train_args(wrong.url(), 1024)).exit_code, 0);
+  ASSERT_TRUE(wrong.exec("DROP TABLE training_runs"));
+  expect_refused_postgres(wrong, "wrong schema: table 'training_runs' is missing");
+}
+
+// A server that does not answer is one line naming the URL; a password in
+// the URL, which `ps` would show, is refused before any connection.
+TEST_F(StoreTest, AnUnreachablePostgresAndAPasswordInTheUrlAreClearErrors) {
+  // Port 1: nothing listens there, the connection is refused at once.
+  const std::string url = "postgresql://tabula@127.0.0.1:1/tabula";
+  const auto refused = run_process(tabula_binary(), {"models", "--db", url});
+  EXPECT_EQ(refused.exit_code, 1) << refused.err;
+  EXPECT_NE(refused.err.find(url + ": cannot connect"), std::string::npos) << refused.err;
+  EXPECT_EQ(std::count(refused.err.begin(), refused.err.end(), '\n'), 1) << refused.err;
+  for (const std::string& secret : {std::string("postgresql://tabula:hunter2@127.0.0.1:5432/t"),
+                                    std::string("host=127.0.0.1 password=hunter2 dbname=t")}) {
+    const auto r = run_process(tabula_binary(), {"models", "--db", secret});
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_NE(r.err.find("PGPASSWORD or ~/.pgpass"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("hunter2"), std::string::npos) << r.err;
+  }
 }
 
 }  // namespace
