@@ -32,19 +32,23 @@ class MinimaxAgent final : public Agent {
 };
 
 // The greedy policy of a learned model (deterministic: ties go to the lowest
-// canonical move).
+// canonical move). Under a clock (set_movetime) a model that searches stops at
+// each move's limit; before one is set it keeps the limits it was loaded with.
 class ModelAgent final : public Agent {
  public:
   explicit ModelAgent(std::unique_ptr<LearnedModel> model) : model_(std::move(model)) {}
   std::string name() const override { return model_->name(); }
   Move choose_move(const DynState& state, Rng&) override {
     from_oracle_ = model_->oracle_knows(state);
-    return model_->greedy_move(state);
+    return movetime_ > 0 ? model_->greedy_move_within(state, movetime_)
+                         : model_->greedy_move(state);
   }
+  void set_movetime(double seconds) override { movetime_ = seconds; }
   bool last_move_from_oracle() const override { return from_oracle_; }
 
  private:
   std::unique_ptr<LearnedModel> model_;
+  double movetime_ = 0;  // 0: the model's own limits
   bool from_oracle_ = false;
 };
 

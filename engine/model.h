@@ -36,6 +36,14 @@ class LearnedModel {
   virtual std::vector<MoveValue> move_values(const DynState& state) const = 0;
   virtual bool knows(const DynState& state) const = 0;
   virtual Move greedy_move(const DynState& state) const = 0;
+  // greedy_move() within `seconds` (> 0) of thinking, for a model that searches
+  // (a value model: its iterative deepening stops at that deadline and plays the
+  // last finished depth, as a tournament clock needs); a lookup ignores it.
+  // Thread-safe like greedy_move: the limit is the call's, not the model's.
+  virtual Move greedy_move_within(const DynState& state, double seconds) const {
+    (void)seconds;
+    return greedy_move(state);
+  }
   // True when greedy_move() runs a search (a value model) rather than a lookup.
   virtual bool searches() const { return false; }
   // Where its values come from, as the protocol names it (AiInfo::source).

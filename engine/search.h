@@ -144,7 +144,7 @@ class AlphaBeta {
   }
 
   double negamax(const State& s, int depth, double alpha, double beta, int ply, Move* best_out) {
-    if ((++nodes_ & 1023) == 0 && has_deadline_ && may_stop_ && Clock::now() >= deadline_) {
+    if ((++nodes_ & 255) == 0 && has_deadline_ && may_stop_ && Clock::now() >= deadline_) {
       stopped_ = true;
     }
     if (stopped_) return 0.0;

@@ -50,6 +50,7 @@ class ValueModelOf final : public LearnedModel {
         unbox_(unbox),
         net_(std::move(net)),
         oracle_(std::move(oracle)) {
+    fixed_depth_ = options.depth;
     limits_.depth = options.depth > 0      ? options.depth
                     : options.movetime > 0 ? 0
                                            : kValueModelDefaultDepth;
@@ -64,11 +65,12 @@ class ValueModelOf final : public LearnedModel {
     return oracle_ && oracle_->probe(unbox_(state)).has_value();
   }
 
-  Move greedy_move(const DynState& state) const override {
-    auto search = borrow();
-    const Move move = search->search(unbox_(state), limits_).best;
-    give_back(std::move(search));
-    return move;
+  Move greedy_move(const DynState& state) const override { return search_move(state, limits_); }
+
+  // The time limit replaces the loaded one; a depth limit given at load
+  // (AgentOptions::depth) still caps the search.
+  Move greedy_move_within(const DynState& state, double seconds) const override {
+    return search_move(state, {fixed_depth_, seconds});
   }
 
   // Each legal move's value for the mover in [-1, 1] (a forced win 1): the
@@ -110,6 +112,13 @@ class ValueModelOf final : public LearnedModel {
     return score;
   }
 
+  Move search_move(const DynState& state, SearchLimits limits) const {
+    auto search = borrow();
+    const Move move = search->search(unbox_(state), limits).best;
+    give_back(std::move(search));
+    return move;
+  }
+
   std::unique_ptr<Search> borrow() const {
     {
       std::lock_guard lock(mutex_);
@@ -135,6 +144,7 @@ class ValueModelOf final : public LearnedModel {
   std::shared_ptr<const NTupleNetwork> net_;
   std::shared_ptr<const Oracle<State>> oracle_;
   SearchLimits limits_;
+  int fixed_depth_ = 0;  // AgentOptions::depth (0: none)
   mutable std::mutex mutex_;
   mutable std::vector<std::unique_ptr<Search>> idle_;
 };
