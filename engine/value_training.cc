@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <memory>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 
@@ -298,36 +300,102 @@ Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrain
 
 namespace tabula {
 
+namespace {
+
+// What an install of `shipped` still has to write in `store`: nullopt when the
+// model there was made otherwise (nothing to write), else the checkpoints it
+// lacks, oldest first (all of them when the model is not there).
+Result<std::optional<std::vector<ShippedCheckpoint>>> missing_checkpoints(
+    Store& store, const ShippedValueModel& shipped, ModelInfo* model) {
+  auto found = store.find_model(shipped.name);
+  if (!found) return make_error(found.error());
+  if (!*found) return std::optional(shipped.checkpoints);
+  if ((*found)->hyperparams != shipped.hyperparams)
+    return std::optional<std::vector<ShippedCheckpoint>>();
+  if (model) *model = **found;
+  auto kept = list_value_checkpoints(store, (*found)->id);
+  if (!kept) return make_error(kept.error());
+  std::vector<ShippedCheckpoint> missing;
+  for (const ShippedCheckpoint& checkpoint : shipped.checkpoints) {
+    if (std::none_of(kept->begin(), kept->end(),
+                     [&](const ValueCheckpoint& k) { return k.games == checkpoint.games; })) {
+      missing.push_back(checkpoint);
+    }
+  }
+  return std::optional(std::move(missing));
+}
+
+}  // namespace
+
+Result<bool> install_value_model(const DynGame& game, const std::string& db_path,
+                                 const ShippedValueModel& shipped) {
+  if (shipped.checkpoints.empty()) return make_error(shipped.name + ": no checkpoint to install");
+  // Most calls find the model whole: that is read without write access (a bot
+  // may be given a read-only database).
+  if (std::error_code error; std::filesystem::exists(db_path, error)) {
+    auto reader = Store::open(db_path, Access::kRead);
+    if (!reader) return make_error(reader.error());
+    auto missing = missing_checkpoints(**reader, shipped, nullptr);
+    if (!missing) return make_error(missing.error());
+    if (!*missing || (*missing)->empty()) return false;
+  }
+  auto store = Store::open(db_path, Access::kWrite);
+  if (!store) return make_error(store.error());
+  ModelInfo model;
+  auto missing = missing_checkpoints(**store, shipped, &model);
+  if (!missing) return make_error(missing.error());
+  if (!*missing || (*missing)->empty()) return false;
+  if (model.id == 0) {
+    auto created = (*store)->create_model(shipped.name, std::string(game.name()),
+                                          game_params_json(game.params()), shipped.hyperparams);
+    if (!created) return make_error(created.error());
+    model = *created;
+  }
+  Checkpoint progress;
+  progress.model_id = model.id;
+  progress.hyperparams = shipped.hyperparams;
+  const auto save = [&](const ShippedCheckpoint& shipped_checkpoint) -> Result<sql::Unit> {
+    const std::string& path = shipped_checkpoint.weights_path;
+    std::ifstream in(path, std::ios::binary);
+    if (!in) return make_error(path + ": cannot read the model's weights");
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    auto net = NTupleNetwork::deserialize(bytes);
+    if (!net) return make_error(path + ": " + net.error());
+    ValueCheckpoint checkpoint;
+    checkpoint.games = shipped_checkpoint.games;
+    checkpoint.seconds = shipped_checkpoint.seconds;
+    checkpoint.evaluation = shipped_checkpoint.evaluation;
+    checkpoint.weights = std::move(bytes);
+    return save_value_checkpoint(**store, progress, checkpoint,
+                                 static_cast<std::int64_t>(net->num_weights()));
+  };
+  for (const ShippedCheckpoint& checkpoint : **missing) {
+    if (auto saved = save(checkpoint); !saved) return make_error(saved.error());
+  }
+  if (!shipped.run_metrics.empty()) {
+    // The run that made the checkpoints, so the model's history (its runs'
+    // metrics: the training page's game lengths) comes with it: the newest
+    // checkpoint saved again, now with the run.
+    auto run = (*store)->begin_run(model.id, 0, shipped.seed, shipped.threads, "self");
+    if (!run) return make_error(run.error());
+    progress.run_id = *run;
+    progress.run_episodes = shipped.checkpoints.back().games;
+    progress.metrics = shipped.run_metrics;
+    progress.status = "finished";
+    if (auto saved = save(shipped.checkpoints.back()); !saved) return make_error(saved.error());
+  }
+  return true;
+}
+
 Result<bool> install_value_model(const DynGame& game, const std::string& db_path,
                                  const std::string& name, const std::string& weights_path,
                                  const std::string& hyperparams, std::int64_t games,
                                  double seconds) {
-  std::ifstream in(weights_path, std::ios::binary);
-  if (!in) return make_error(weights_path + ": cannot read the model's weights");
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  auto net = NTupleNetwork::deserialize(bytes);
-  if (!net) return make_error(weights_path + ": " + net.error());
-  auto store = Store::open(db_path, Access::kWrite);
-  if (!store) return make_error(store.error());
-  auto found = (*store)->find_model(name);
-  if (!found) return make_error(found.error());
-  if (*found) return false;
-  auto model = (*store)->create_model(name, std::string(game.name()),
-                                      game_params_json(game.params()), hyperparams);
-  if (!model) return make_error(model.error());
-  Checkpoint progress;
-  progress.model_id = model->id;
-  progress.hyperparams = hyperparams;
-  ValueCheckpoint checkpoint;
-  checkpoint.games = games;
-  checkpoint.seconds = seconds;
-  checkpoint.weights = std::move(bytes);
-  if (auto saved = save_value_checkpoint(**store, progress, checkpoint,
-                                         static_cast<std::int64_t>(net->num_weights()));
-      !saved) {
-    return make_error(saved.error());
-  }
-  return true;
+  ShippedValueModel model;
+  model.name = name;
+  model.hyperparams = hyperparams;
+  model.checkpoints.push_back({games, seconds, weights_path, "{}"});
+  return install_value_model(game, db_path, model);
 }
 
 }  // namespace tabula

@@ -79,11 +79,33 @@ Result<std::string> evaluate_checkpoint(const DynGame& game, const std::string& 
 
 namespace tabula {
 
-// Installs a value model from a weights file (NTupleNetwork::serialize(), as
-// data/checkers-ntuple.weights) under `name` in `db_path`, unless the database
-// has a model of that name already: the server's default checkers model.
-// `hyperparams` (JSON) records how the weights were made; `games` and
-// `seconds` their training. True when it installed the model.
+// A value model as shipped with Tabula (data/checkers-ntuple.json): a few of
+// its checkpoints, oldest first (the last is the model), each with the
+// matches that measured it, and the training run that made them.
+struct ShippedCheckpoint {
+  std::int64_t games = 0;
+  double seconds = 0;
+  std::string weights_path;       // NTupleNetwork::serialize()
+  std::string evaluation = "{}";  // JSON object, as evaluate_checkpoint() gives
+};
+struct ShippedValueModel {
+  std::string name;
+  std::string hyperparams;  // JSON object: how the weights were made
+  std::vector<ShippedCheckpoint> checkpoints;
+  std::string run_metrics;  // JSON array of the run's checkpoints; "": no run recorded
+  std::uint64_t seed = 0;
+  int threads = 1;
+};
+
+// Installs `model` under its name in `db_path`: the whole model when the
+// database has none of that name, or the checkpoints still missing from one
+// installed from the same hyperparams (an install cut short: the checkpoints go
+// in oldest first, the run last). A model of that name made otherwise (trained
+// here, or shipped by another version) is left alone. True when it wrote.
+Result<bool> install_value_model(const DynGame& game, const std::string& db_path,
+                                 const ShippedValueModel& model);
+
+// The same for one weights file (the model's only checkpoint, at `games`).
 Result<bool> install_value_model(const DynGame& game, const std::string& db_path,
                                  const std::string& name, const std::string& weights_path,
                                  const std::string& hyperparams, std::int64_t games,

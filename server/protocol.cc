@@ -1,5 +1,6 @@
 #include "server/protocol.h"
 
+#include "engine/version.h"
 #include "server/json_writer.h"
 
 #include <algorithm>
@@ -478,6 +479,7 @@ std::string health(std::int64_t connections, std::int64_t ongoing_games,
   Writer out;
   out.begin_object();
   out.key("status").value("ok");
+  out.key("version").value(kTabulaVersion);
   out.key("connections").value(connections);
   out.key("ongoing_games").value(ongoing_games);
   out.key("sqlite_memory_bytes").value(sqlite_memory_bytes);

@@ -7,6 +7,8 @@
 #include <nlohmann/json.hpp>
 #include <random>
 
+#include "engine/version.h"
+
 namespace tabula::server::protocol {
 namespace {
 
@@ -195,6 +197,7 @@ TEST(Protocol, AnalysisListsEveryMoveWithItsValueAndVisits) {
   EXPECT_EQ(list["games"][0]["moves"], 2);
   EXPECT_FALSE(list.contains("id"));
   EXPECT_EQ(json::parse(health(3, 1, 65536)), json({{"status", "ok"},
+                                                    {"version", kTabulaVersion},
                                                     {"connections", 3},
                                                     {"ongoing_games", 1},
                                                     {"sqlite_memory_bytes", 65536}}));

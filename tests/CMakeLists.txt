@@ -8,6 +8,11 @@ target_compile_definitions(tabula_test_process PRIVATE TABULA_BINARY="$<TARGET_F
 tabula_test(cli_test SOURCES cli_test.cc LIBS tabula_test_process nlohmann_json::nlohmann_json)
 add_dependencies(cli_test tabula)
 tabula_test(gridworld_cli_test SOURCES gridworld_cli_test.cc LIBS tabula_test_process nlohmann_json::nlohmann_json)
+# The shipped default model, found by every command in a fresh data folder.
+tabula_test(shipped_model_test SOURCES shipped_model_test.cc
+  LIBS tabula_test_process nlohmann_json::nlohmann_json)
+target_compile_definitions(shipped_model_test PRIVATE TABULA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(shipped_model_test tabula)
 add_dependencies(gridworld_cli_test tabula)
 # The progress display through the real binary, on a pseudo-terminal (forkpty: -lutil).
 tabula_test(progress_cli_test SOURCES progress_cli_test.cc
@@ -20,6 +25,21 @@ if(TARGET tabula_server)
   target_compile_definitions(tournament_bots_test PRIVATE TABULA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     EXAMPLE_BOT="$<TARGET_FILE:example_bot>")
   add_dependencies(tournament_bots_test tabula example_bot)
+  # Every built-in bot kind within 50 and 100 ms a move: alone on the cores.
+  tabula_test(tournament_time_test SERIAL SOURCES tournament_time_test.cc
+    LIBS tabula_test_process nlohmann_json::nlohmann_json)
+  add_dependencies(tournament_time_test tabula)
+  # cmake --install into a prefix, moved, and its tabula serve run from elsewhere.
+  tabula_test(install_test SOURCES install_test.cc
+    LIBS tabula_ws_client tabula_test_process nlohmann_json::nlohmann_json)
+  target_compile_definitions(install_test PRIVATE CMAKE_COMMAND="${CMAKE_COMMAND}"
+    TABULA_BUILD_DIR="${PROJECT_BINARY_DIR}")
+  add_dependencies(install_test tabula)
+  # The Debian package cpack makes from this build (scripts/package).
+  tabula_test(package_test SOURCES package_test.cc LIBS tabula_test_process)
+  target_compile_definitions(package_test PRIVATE CPACK_COMMAND="${CMAKE_CPACK_COMMAND}"
+    TABULA_BUILD_DIR="${PROJECT_BINARY_DIR}")
+  add_dependencies(package_test tabula)
   # tabula tournament create|start|status|standings|export against a running server.
   tabula_test(tournament_cli_test SOURCES tournament_cli_test.cc
     LIBS tabula_ws_client tabula_checkers tabula_test_process nlohmann_json::nlohmann_json)

@@ -8,7 +8,9 @@
 
 #include <array>
 #include <cerrno>
+#include <chrono>
 #include <stdexcept>
+#include <thread>
 
 namespace tabula::testing {
 namespace {
@@ -75,6 +77,55 @@ ProcessResult run_process(const std::string& program, const std::vector<std::str
   waitpid(pid, &status, 0);
   if (WIFEXITED(status)) result.exit_code = WEXITSTATUS(status);
   return result;
+}
+
+ServeProcess spawn_server(const std::string& program, const std::vector<std::string>& args,
+                          const std::string& cwd, const std::vector<std::string>& env,
+                          const std::string& log) {
+  int out[2];
+  make_pipe(out);
+  ServeProcess process;
+  process.pid = fork();
+  if (process.pid < 0) throw std::runtime_error("fork failed");
+  if (process.pid == 0) {
+    dup2(out[1], STDOUT_FILENO);
+    const int err =
+        open(log.empty() ? "/dev/null" : log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(err, STDERR_FILENO);
+    if (!cwd.empty() && chdir(cwd.c_str()) != 0) _exit(126);
+    for (const std::string& assignment : env) putenv(const_cast<char*>(assignment.c_str()));
+    std::vector<char*> argv;
+    argv.push_back(const_cast<char*>(program.c_str()));
+    for (const auto& arg : args) argv.push_back(const_cast<char*>(arg.c_str()));
+    argv.push_back(nullptr);
+    execv(program.c_str(), argv.data());
+    _exit(127);
+  }
+  close(out[1]);
+  char c;
+  while (read(out[0], &c, 1) == 1) {
+    process.output += c;
+    const auto at = process.output.find("open http://127.0.0.1:");
+    if (c == '\n' && at != std::string::npos) {
+      process.port = static_cast<unsigned short>(std::stoi(process.output.substr(at + 22)));
+      break;
+    }
+  }
+  // Nothing more is read: a server prints its URL last on stdout.
+  close(out[0]);
+  return process;
+}
+
+int wait_exit(pid_t pid, double seconds) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (std::chrono::steady_clock::now() < deadline) {
+    int status = 0;
+    if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  kill(pid, SIGKILL);
+  waitpid(pid, nullptr, 0);
+  return -1;
 }
 
 std::string tabula_binary() {

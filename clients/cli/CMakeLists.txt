@@ -5,8 +5,11 @@ add_library(tabula_progress STATIC progress.cc)
 target_include_directories(tabula_progress PUBLIC ${PROJECT_SOURCE_DIR})
 tabula_test(progress_test SOURCES progress_test.cc LIBS tabula_progress)
 
-add_executable(tabula main.cc common.cc remote_play.cc ws_url.cc ${command_sources})
+add_executable(tabula main.cc common.cc data_paths.cc remote_play.cc shipped_models.cc ws_url.cc
+  ${command_sources})
 target_link_libraries(tabula PRIVATE tabula_games tabula_progress CLI11::CLI11)
+# The shipped files when the program runs from its build tree (data_paths.h).
+target_compile_definitions(tabula PRIVATE TABULA_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 if(TARGET tabula_server)
   target_link_libraries(tabula PRIVATE tabula_server tabula_ws_client)
   # Bots and tournaments over the protocol (tabula bot run, tabula tournament).

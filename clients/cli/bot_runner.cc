@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "clients/cli/common.h"
+#include "clients/cli/shipped_models.h"
 #include "clients/cli/ws_url.h"
 #include "engine/agent.h"
 #include "engine/registry.h"
@@ -118,8 +119,9 @@ class BotPlayer {
       // The server counts move_ms from when it sent the state.
       const double move_seconds = state["clock"].value("move_ms", 1000) / 1000.0;
       const double spent = std::chrono::duration<double>(Clock::now() - arrived).count();
-      board.kit->agent->set_movetime(
-          std::max(0.001, move_seconds * options_.think_fraction - spent));
+      const double budget = std::min(move_seconds * options_.think_fraction,
+                                     move_seconds - options_.margin_ms / 1000.0);
+      board.kit->agent->set_movetime(std::max(0.001, budget - spent));
     } else {
       board.kit->agent->set_movetime(options_.movetime);
     }
@@ -194,6 +196,7 @@ class BotPlayer {
     agent_options.movetime = options_.movetime;
     agent_options.oracle_dir = options_.endgame;
     const std::string spec = options_.kind == "model" ? "model:" + options_.model : options_.kind;
+    ensure_shipped_model(options_.db, game, spec);
     auto agent = make_agent(*kit.rules, spec, agent_options);
     if (!agent && options_.kind == "alphabeta" && !options_.endgame.empty()) {
       agent_options.oracle_dir.clear();  // an unreadable endgame file: search without it
@@ -277,16 +280,19 @@ void add_bot_run(CLI::App& bot) {
   command->add_option("--token", options->token, "The bot's token (tabula bot add)")
       ->envname("TABULA_TOKEN")
       ->required();
-  command->add_option("--db", options->db, "Database with the learned model")
-      ->capture_default_str();
-  command->add_option("--endgame", options->endgame, "Checkers endgames for alphabeta (\"\": none)")
-      ->capture_default_str();
+  add_db_option(*command, options->db, "Database with the learned model");
+  add_endgame_option(*command, options->endgame, "Checkers endgames for the searches");
   command
       ->add_option("--think-fraction", options->think_fraction,
-                   "alphabeta: share of the clock's move_ms spent searching")
+                   "alphabeta, model: share of the clock's move_ms spent searching")
       ->check(CLI::Range(0.01, 0.95))
       ->capture_default_str();
-  command->add_option("--movetime", options->movetime, "alphabeta: seconds per untimed move")
+  command
+      ->add_option("--margin-ms", options->margin_ms,
+                   "alphabeta, model: least of move_ms left for the round trip")
+      ->check(CLI::Range(0.0, 60'000.0))
+      ->capture_default_str();
+  command->add_option("--movetime", options->movetime, "alphabeta, model: seconds per untimed move")
       ->check(CLI::Range(0.001, 600.0))
       ->capture_default_str();
   command

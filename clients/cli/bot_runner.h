@@ -15,15 +15,19 @@
 namespace tabula::cli {
 
 struct BotRunOptions {
-  std::string kind = "random";           // random | minimax | alphabeta | model
-  std::string model;                     // kind model: the learned model's name
-  std::string url;                       // ws://HOST:PORT/ws
-  std::string token;                     // the bot's token (tabula bot add)
-  std::string db = "data/tabula.db";     // where the model lives
-  std::string endgame = "data/endgame";  // checkers endgames for alphabeta ("": none)
-  double think_fraction = 0.5;           // alphabeta: share of the clock's move_ms it searches
-  double movetime = 1.0;                 // alphabeta's seconds per move in untimed games
-  double retry_seconds = 10;             // how long to try to reach the server before giving up
+  std::string kind = "random";  // random | minimax | alphabeta | model
+  std::string model;            // kind model: the learned model's name
+  std::string url;              // ws://HOST:PORT/ws
+  std::string token;            // the bot's token (tabula bot add)
+  std::string db;               // where the model lives (the CLI: default_db_path())
+  std::string endgame;          // checkers endgames for the searches ("": none)
+  double think_fraction = 0.5;  // searching kinds: share of the clock's move_ms they search
+  // Searching kinds: the least time left for the round trip (the move's
+  // frame, the server, scheduling) whatever the fraction: a search ends at
+  // move_ms - margin_ms at the latest (docs/benchmarks.md, "Time per move").
+  double margin_ms = 10;
+  double movetime = 1.0;      // searching kinds' seconds per move in untimed games
+  double retry_seconds = 10;  // how long to try to reach the server before giving up
   std::uint64_t seed = 1;
   bool quiet = false;  // no line per game on stderr
 };

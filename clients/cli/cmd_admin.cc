@@ -15,14 +15,14 @@ namespace {
 
 void add_admin_command(CLI::App& app) {
   struct Options {
-    std::string db = "data/tabula.db";
+    std::string db;
   };
   auto options = std::make_shared<Options>();
   auto* admin = app.add_subcommand("admin", "Admin tokens: who may run tournaments");
   admin->require_subcommand(1);
   auto* token = admin->add_subcommand(
       "token", "Print a new admin token once (hello with it may create and start tournaments)");
-  token->add_option("--db", options->db, "SQLite database of the server")->capture_default_str();
+  add_db_option(*token, options->db, "SQLite database of the server");
   token->callback([options] {
     auto store = server::open_server_database(options->db);
     if (!store) throw RunError(store.error());

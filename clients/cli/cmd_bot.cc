@@ -26,14 +26,14 @@ std::unique_ptr<Store> open_accounts(const std::string& db) {
 
 void add_bot_add(CLI::App& bot) {
   struct Options {
-    std::string db = "data/tabula.db";
+    std::string db;
     std::string name;
     bool json = false;
   };
   auto options = std::make_shared<Options>();
   auto* command = bot.add_subcommand("add", "Create a bot account and print its token once");
   command->add_option("NAME", options->name, "The bot's name (letters, digits, - _ .)")->required();
-  command->add_option("--db", options->db, "SQLite database of the server")->capture_default_str();
+  add_db_option(*command, options->db, "SQLite database of the server");
   command->add_flag("--json", options->json, "Print {\"name\",\"id\",\"token\"}");
   command->callback([options] {
     if (auto bad = server::check_bot_name(options->name)) throw UsageError(*bad);
@@ -57,12 +57,12 @@ void add_bot_add(CLI::App& bot) {
 
 void add_bot_list(CLI::App& bot) {
   struct Options {
-    std::string db = "data/tabula.db";
+    std::string db;
     bool json = false;
   };
   auto options = std::make_shared<Options>();
   auto* command = bot.add_subcommand("list", "List the bot accounts and their ratings");
-  command->add_option("--db", options->db, "SQLite database of the server")->capture_default_str();
+  add_db_option(*command, options->db, "SQLite database of the server");
   command->add_flag("--json", options->json, "Print one JSON array");
   command->callback([options] {
     auto store = open_accounts(options->db);
@@ -109,14 +109,14 @@ void add_bot_list(CLI::App& bot) {
 
 void add_bot_remove(CLI::App& bot) {
   struct Options {
-    std::string db = "data/tabula.db";
+    std::string db;
     std::string name;
   };
   auto options = std::make_shared<Options>();
   auto* command =
       bot.add_subcommand("remove", "Take a bot's token away (its games and results stay)");
   command->add_option("NAME", options->name, "The bot's name")->required();
-  command->add_option("--db", options->db, "SQLite database of the server")->capture_default_str();
+  add_db_option(*command, options->db, "SQLite database of the server");
   command->callback([options] {
     auto store = open_accounts(options->db);
     auto removed = server::remove_bot(store->database(), options->name);

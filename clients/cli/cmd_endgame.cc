@@ -17,6 +17,7 @@
 
 #include "clients/cli/commands.h"
 #include "clients/cli/common.h"
+#include "clients/cli/data_paths.h"
 #include "clients/cli/progress.h"
 #include "games/checkers/endgame_db.h"
 #include "games/checkers/notation.h"
@@ -25,8 +26,6 @@ namespace tabula::cli {
 namespace {
 
 using checkers::EndgameDb;
-
-constexpr const char* kDefaultDir = "data/endgame";
 
 std::atomic<bool> g_stop{false};
 extern "C" void stop_build(int) {
@@ -46,12 +45,12 @@ void add_build(CLI::App& endgame) {
       ->check(CLI::Range(1, 6))
       ->capture_default_str();
   command->add_option("--out", options->out,
-                      "Database file (default: data/endgame/checkers-N.edb)");
+                      "Database file (default: " + default_endgame_dir() + "/checkers-N.edb)");
   command->add_option("--threads", options->threads, "Worker threads (0: one per core)")
       ->check(CLI::Range(0, 256))
       ->capture_default_str();
   command->callback([options] {
-    const std::string path = options->out.empty() ? std::string(kDefaultDir) + "/" +
+    const std::string path = options->out.empty() ? default_endgame_dir() + "/" +
                                                         checkers::endgame_file_name(options->pieces)
                                                   : options->out;
     checkers::EndgameBuildOptions build;
@@ -118,7 +117,7 @@ Result<std::string> probe_line(const EndgameDb& db, const std::string& fen,
 void add_probe(CLI::App& endgame) {
   struct Options {
     std::string fen;
-    std::string db = kDefaultDir;
+    std::string db = find_endgame_dir();
   };
   auto options = std::make_shared<Options>();
   auto* command = endgame.add_subcommand(
@@ -132,7 +131,8 @@ void add_probe(CLI::App& endgame) {
                                                                   : EndgameDb::open(options->db);
     if (!db) throw RunError(db.error());
     if (!*db) {
-      throw RunError("no endgame database in " + options->db +
+      throw RunError("no endgame database in " +
+                     (options->db.empty() ? endgame_search_dirs_text() : options->db) +
                      " (build one: tabula endgame build --pieces 4)");
     }
     checkers::Board board;

@@ -11,6 +11,7 @@
 #include "clients/cli/commands.h"
 #include "clients/cli/common.h"
 #include "clients/cli/progress.h"
+#include "clients/cli/shipped_models.h"
 #include "engine/agent.h"
 #include "engine/evaluate.h"
 #include "games/checkers/endgame_eval.h"
@@ -62,10 +63,9 @@ void add_eval_command(CLI::App& app) {
     bool json = false;
     bool optimality = false;
     AgentOptions agent;
-    std::string endgame = "data/endgame";
+    std::string endgame;
   };
   auto options = std::make_shared<Options>();
-  options->agent.db_path = "data/tabula.db";
   auto* command = app.add_subcommand("eval", "Evaluate a learned model's greedy policy");
   add_game_options(*command, options->game, options->params);
   command->add_option("--model", options->model, "Model name")->required();
@@ -79,13 +79,11 @@ void add_eval_command(CLI::App& app) {
       ->capture_default_str();
   command->add_option("--seed", options->seed, "Seed of the opponent's random choices")
       ->capture_default_str();
-  command->add_option("--db", options->agent.db_path, "SQLite database file")
-      ->capture_default_str();
+  add_db_option(*command, options->agent.db_path, "SQLite database file");
   command->add_flag("--optimality", options->optimality,
                     "Fraction of reachable positions where the greedy move is optimal (solver)");
   command->add_flag("--json", options->json, "Print one JSON object");
-  command->add_option("--endgame", options->endgame, "Endgame databases for --vs endgame-db")
-      ->capture_default_str();
+  add_endgame_option(*command, options->endgame, "Endgame databases for --vs endgame-db");
   command->callback([options] {
     auto game = require_game(options->game, options->params);
     if (options->vs == "value-iteration") {  // the optimum planned with the model (issue 6)
@@ -96,6 +94,9 @@ void add_eval_command(CLI::App& app) {
       if (!report) throw RunError(report.error());
       std::cout << *report;
       return;
+    }
+    for (const std::string& spec : {options->model, options->vs}) {
+      ensure_shipped_model(options->agent.db_path, game->name(), spec);
     }
     if (options->vs == "endgame-db") {  // exact endgame values (issue 13)
       const auto params = options->params.empty()

@@ -18,7 +18,7 @@ namespace tabula::cli {
 
 void add_export_command(CLI::App& app) {
   struct Options {
-    std::string db = "data/tabula.db";
+    std::string db;
     std::string model;
     std::string format = "json";
     std::string output;
@@ -29,7 +29,7 @@ void add_export_command(CLI::App& app) {
   command->add_option("--format", options->format, "json or csv")
       ->check(CLI::IsMember({"json", "csv"}))
       ->capture_default_str();
-  command->add_option("--db", options->db, "SQLite database file")->capture_default_str();
+  add_db_option(*command, options->db, "SQLite database file");
   command->add_option("--output,-o", options->output, "Output file (default: standard output)");
   command->callback([options] {
     auto store = Store::open(options->db, sql::Database::Access::kRead);
@@ -52,7 +52,7 @@ void add_export_command(CLI::App& app) {
 
 void add_import_command(CLI::App& app) {
   struct Options {
-    std::string db = "data/tabula.db";
+    std::string db;
     std::string file;
     std::string model;
   };
@@ -60,7 +60,7 @@ void add_import_command(CLI::App& app) {
   auto* command = app.add_subcommand("import", "Add a model from a `tabula export` file");
   command->add_option("file", options->file, "The exported file (JSON or CSV)")->required();
   command->add_option("--model", options->model, "Name for the model (default: its own)");
-  command->add_option("--db", options->db, "SQLite database file")->capture_default_str();
+  add_db_option(*command, options->db, "SQLite database file");
   command->callback([options] {
     std::ifstream in(options->file, std::ios::binary);
     if (!in) throw RunError(options->file + ": cannot read the file");

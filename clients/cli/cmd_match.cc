@@ -11,7 +11,9 @@
 
 #include "clients/cli/commands.h"
 #include "clients/cli/common.h"
+#include "clients/cli/data_paths.h"
 #include "clients/cli/progress.h"
+#include "clients/cli/shipped_models.h"
 #include "engine/agent.h"
 #include "engine/opening_match.h"
 
@@ -28,7 +30,6 @@ void add_match_command(CLI::App& app) {
     bool json = false;
   };
   auto options = std::make_shared<Options>();
-  options->agent.db_path = "data/tabula.db";
   auto* command =
       app.add_subcommand("match", "Play two agents over opening pairs (colours swapped)");
   add_game_options(*command, options->game, options->params);
@@ -41,7 +42,8 @@ void add_match_command(CLI::App& app) {
       ->capture_default_str();
   command
       ->add_option("--openings", options->openings,
-                   "Openings file (data/three-move-openings.txt); none: the start position")
+                   "Openings file (" + shipped_file("three-move-openings.txt") +
+                       "); none: the start position")
       ->capture_default_str();
   command->add_option("--pairs", options->match.pairs, "Opening pairs (2 games each)")
       ->check(CLI::Range(1, 1'000'000))
@@ -53,10 +55,11 @@ void add_match_command(CLI::App& app) {
       ->capture_default_str();
   command->add_option("--seed", options->match.seed, "Seed of random agents")
       ->capture_default_str();
-  command->add_option("--endgame", options->agent.oracle_dir, "Endgame databases for the searches")
+  command
+      ->add_option("--endgame-dir,--endgame", options->agent.oracle_dir,
+                   "Endgame databases for the searches")
       ->capture_default_str();
-  command->add_option("--db", options->agent.db_path, "SQLite database file")
-      ->capture_default_str();
+  add_db_option(*command, options->agent.db_path, "SQLite database file");
   command->add_flag("--json", options->json, "Print one JSON object");
   command->callback([options] {
     auto game = require_game(options->game, options->params);
@@ -71,6 +74,7 @@ void add_match_command(CLI::App& app) {
       return [&game, spec, agent] { return make_agent(*game, spec, agent); };
     };
     for (const std::string& spec : {options->a, options->b}) {
+      ensure_shipped_model(agent.db_path, game->name(), spec);
       if (auto check = make_agent(*game, spec, agent); !check) throw UsageError(check.error());
     }
     std::optional<Progress> progress;

@@ -16,13 +16,13 @@ void print_checkpoints(const std::string& db, const std::string& name, bool json
 
 void add_models_command(CLI::App& app) {
   struct Options {
-    std::string db = "data/tabula.db";
+    std::string db;
     bool json = false;
     std::string checkpoints;
   };
   auto options = std::make_shared<Options>();
   auto* command = app.add_subcommand("models", "List the learned models in a database");
-  command->add_option("--db", options->db, "SQLite database file")->capture_default_str();
+  add_db_option(*command, options->db, "SQLite database file");
   command->add_flag("--json", options->json, "Print one JSON array");
   command->add_option("--checkpoints", options->checkpoints,
                       "List a value model's checkpoints (NAME@GAMES) with their strength");

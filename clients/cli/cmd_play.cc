@@ -7,7 +7,9 @@
 
 #include "clients/cli/commands.h"
 #include "clients/cli/common.h"
+#include "clients/cli/data_paths.h"
 #include "clients/cli/remote_play.h"
+#include "clients/cli/shipped_models.h"
 #include "engine/agent.h"
 #include "games/checkers/checkers.h"
 #include "games/checkers/endgame_db.h"
@@ -17,11 +19,16 @@ namespace {
 
 // Checkers' alphabeta plays endgames perfectly with the database; say how to
 // get it when there is none.
-void note_missing_endgame(const DynGame& game, const std::string& dir) {
-  if (game.name() != checkers::Checkers::kName || dir.empty()) return;
-  auto db = checkers::EndgameDb::open_in(dir);
-  if (db && !*db) {
-    std::cerr << "note: no endgame database in " << dir
+// `dir` "": none found in the default folders (or none asked for, `chosen`).
+void note_missing_endgame(const DynGame& game, const std::string& dir, bool chosen) {
+  if (game.name() != checkers::Checkers::kName || (dir.empty() && chosen)) return;
+  bool missing = dir.empty();
+  if (!missing) {
+    auto db = checkers::EndgameDb::open_in(dir);
+    missing = db && !*db;
+  }
+  if (missing) {
+    std::cerr << "note: no endgame database in " << (dir.empty() ? endgame_search_dirs_text() : dir)
               << "; `tabula endgame build --pieces 4` (seconds) lets alphabeta play endgames "
                  "of up to 4 pieces perfectly\n";
   }
@@ -40,21 +47,17 @@ void add_play_command(CLI::App& app) {
     RemotePlayOptions remote;
   };
   auto options = std::make_shared<Options>();
-  options->agent.db_path = "data/tabula.db";
-  options->agent.oracle_dir = "data/endgame";
   auto* command = app.add_subcommand("play", "Play a game in the terminal against an AI");
   add_game_options(*command, options->game, options->params);
   command->add_option("--vs", options->vs, "Opponent: random, minimax, or a game's own (see docs)");
   command->add_option("--side", options->side, "Your seat: first, second or random")
       ->check(CLI::IsMember({"first", "second", "random"}));
   command->add_option("--seed", options->seed, "Seed for the opponent's random choices");
-  command->add_option("--db", options->agent.db_path, "Database with learned models");
+  add_db_option(*command, options->agent.db_path, "Database with learned models");
   command->add_option("--depth", options->agent.depth, "Search depth limit of a search opponent");
   command->add_option("--movetime", options->agent.movetime, "Search time limit (seconds)");
-  command
-      ->add_option("--endgame", options->agent.oracle_dir,
-                   "Endgame databases for the alphabeta opponent (checkers; \"\": none)")
-      ->capture_default_str();
+  auto* endgame = add_endgame_option(*command, options->agent.oracle_dir,
+                                     "Endgame databases for the alphabeta opponent (checkers)");
   command->add_option("--server", options->remote.server,
                       "Play on a running server instead: ws://HOST:PORT/ws");
   command
@@ -65,7 +68,7 @@ void add_play_command(CLI::App& app) {
                       "With --server: take the open seat of this game id");
   command->add_option("--model", options->remote.model, "With --server: the AI's model");
   command->add_option("--name", options->remote.name, "With --server: your name there");
-  command->callback([options] {
+  command->callback([options, endgame] {
     auto game = require_game(options->game, options->params);
     if (!options->remote.server.empty()) {
       options->remote.side = options->side;
@@ -73,9 +76,11 @@ void add_play_command(CLI::App& app) {
       return;
     }
     if (options->vs == "minimax") require_enumerable(*game);
+    ensure_shipped_model(options->agent.db_path, game->name(), options->vs);
     auto agent = make_agent(*game, options->vs, options->agent);
     if (!agent) throw UsageError(agent.error());
-    if (options->vs == "alphabeta") note_missing_endgame(*game, options->agent.oracle_dir);
+    if (options->vs == "alphabeta")
+      note_missing_endgame(*game, options->agent.oracle_dir, endgame->count() > 0);
     Rng rng(options->seed);
     const int human = options->side == "first"    ? 0
                       : options->side == "second" ? 1

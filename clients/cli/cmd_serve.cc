@@ -2,17 +2,15 @@
 // WebSocket protocol v1. Runs until SIGINT/SIGTERM, then shuts down gracefully
 // and exits 0.
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <memory>
 
-#include <nlohmann/json.hpp>
-
 #include "clients/cli/commands.h"
 #include "clients/cli/common.h"
+#include "clients/cli/data_paths.h"
+#include "clients/cli/shipped_models.h"
 #include "engine/registry.h"
 #include "engine/training.h"
-#include "engine/value_training.h"
 #include "games/checkers/endgame_db.h"
 #include "server/ai.h"
 #include "server/server.h"
@@ -40,37 +38,29 @@ void train_default_model(const std::string& db_path) {
             << " s." << std::endl;
 }
 
-// The default checkers model is committed weights (data/checkers-ntuple.weights,
-// 1.2 MB; how they were made, command and seed: data/checkers-ntuple.json and
-// docs/benchmarks.md): installed into the database on first start, at once,
-// where training it (minutes) would hold up the first start.
-void install_default_checkers_model(const std::string& db_path) {
-  const std::string weights = "data/checkers-ntuple.weights";
-  const std::string meta_path = "data/checkers-ntuple.json";
-  std::error_code ec;
-  if (!std::filesystem::exists(weights, ec)) return;
-  std::ifstream meta_file(meta_path);
-  const auto meta = nlohmann::json::parse(meta_file, nullptr, false);
-  if (!meta.is_object())
-    throw RunError(meta_path + ": not a JSON object (how the weights were made)");
-  auto game = make_game("checkers");
-  if (!game) throw RunError(game.error());
-  const std::string name = server::default_model_name("checkers");
-  auto installed =
-      install_value_model(**game, db_path, name, weights, meta.dump(),
-                          meta.value("episodes", std::int64_t{0}), meta.value("seconds", 0.0));
-  if (!installed) throw RunError(installed.error());
-  if (*installed) {
-    std::cout << "Installed the default checkers model '" << name << "' from " << weights
-              << " (a learned evaluation, " << meta.value("episodes", std::int64_t{0})
-              << " self-play games)." << std::endl;
+// Before issue 23 the default database was data/tabula.db in the folder the
+// server ran in: say how to go on with one found there.
+void note_old_default_database(const std::string& db_path) {
+  std::error_code ignored;
+  if (std::filesystem::exists(db_path, ignored) ||
+      !std::filesystem::exists("data/tabula.db", ignored)) {
+    return;
   }
+  std::cout << "Serving from " << db_path << "; data/tabula.db here is the database of an "
+            << "older Tabula (to go on with its games: tabula serve --db data/tabula.db)."
+            << std::endl;
 }
 
 // The search AI's endgame database: checked once here, so a bad file stops the
 // start with its reason instead of surfacing in a game.
-void check_endgame(const std::string& dir) {
-  if (dir.empty()) return;
+void check_endgame(const std::string& dir, bool chosen) {
+  if (dir.empty()) {
+    if (!chosen) {
+      std::cout << "No checkers endgame database in " << endgame_search_dirs_text()
+                << " (tabula endgame build --pieces 4 makes one in seconds)." << std::endl;
+    }
+    return;
+  }
   auto db = checkers::EndgameDb::open_in(dir);
   if (!db) throw RunError(db.error() + " (rebuild it: tabula endgame build)");
   if (*db) {
@@ -91,13 +81,14 @@ void add_serve_command(CLI::App& app) {
       ->capture_default_str();
   command->add_option("--port", options->port, "TCP port (0: any free port)")
       ->capture_default_str();
-  command->add_option("--db", options->db_path, "SQLite database: models, games, players")
-      ->capture_default_str();
+  auto* db = add_db_option(*command, options->db_path, "SQLite database: models, games, players");
   command->add_option("--threads", options->threads, "I/O threads (0: one per core)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  options->web_root = shipped_web_root();
   command->add_option("--web-root", options->web_root, "Folder of the web client")
-      ->check(CLI::ExistingDirectory);
+      ->check(CLI::ExistingDirectory)
+      ->capture_default_str();
   command->add_option("--max-frame-bytes", options->max_frame_bytes, "Largest WebSocket message")
       ->check(CLI::Range(std::size_t{256}, std::size_t{64} << 20))
       ->capture_default_str();
@@ -124,26 +115,24 @@ void add_serve_command(CLI::App& app) {
                    "Seconds a tournament bot may be disconnected before it forfeits its games")
       ->check(CLI::Range(0.0, 3600.0))
       ->capture_default_str();
-  options->endgame_dir = "data/endgame";
-  command
-      ->add_option("--endgame", options->endgame_dir,
-                   "Checkers endgame databases for the search AI (\"\": none)")
-      ->capture_default_str();
+  auto* endgame =
+      add_endgame_option(*command, options->endgame_dir, "Checkers endgame databases for the AI");
   auto train = std::make_shared<bool>(true);
   command->add_flag("!--no-train", *train,
                     "Do not train a tic-tac-toe model (nor install the default checkers "
                     "model) when the database has none");
-  command->callback([options, train] {
+  command->callback([options, train, endgame, db] {
+    if (db->count() == 0) note_old_default_database(options->db_path);
     if (!options->db_path.empty()) {
       const auto folder = std::filesystem::path(options->db_path).parent_path();
       std::error_code ignored;
       if (!folder.empty()) std::filesystem::create_directories(folder, ignored);
       if (*train) {
         train_default_model(options->db_path);
-        install_default_checkers_model(options->db_path);
+        install_shipped_models(options->db_path);
       }
     }
-    check_endgame(options->endgame_dir);
+    check_endgame(options->endgame_dir, endgame->count() > 0);
     server::Server server(*options);
     auto started = server.start();
     if (!started) throw RunError(started.error());

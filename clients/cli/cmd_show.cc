@@ -22,7 +22,7 @@ void add_show_command(CLI::App& app) {
     std::string game;
     std::vector<std::string> params;
     std::string model;
-    std::string db_path = "data/tabula.db";
+    std::string db_path;
     bool optimal = false;
     double gamma = LearnerParams{}.gamma;
   };
@@ -32,7 +32,7 @@ void add_show_command(CLI::App& app) {
                                      "action with its Q-values, greedy arrows");
   add_game_options(*command, options->game, options->params);
   command->add_option("--model", options->model, "Learned model to draw");
-  command->add_option("--db", options->db_path, "Database with learned models");
+  add_db_option(*command, options->db_path, "Database with learned models");
   command->add_flag("--optimal", options->optimal,
                     "Draw value iteration's Q* instead of a learned model");
   command->add_option("--gamma", options->gamma, "Discount for --optimal")

@@ -75,7 +75,7 @@ void add_train_command(CLI::App& app) {
       ->required();
   command->add_option("--episodes", t.episodes, "The model's total episodes after this run")
       ->capture_default_str();
-  command->add_option("--db", t.db_path, "SQLite database file")->capture_default_str();
+  add_db_option(*command, t.db_path, "SQLite database file");
   command->add_option("--opponent", t.opponent, "self, random, minimax, or a model name")
       ->capture_default_str();
   command->add_option("--alpha", t.learner.alpha, "Constant step size")->capture_default_str();

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "clients/cli/common.h"
+#include "clients/cli/data_paths.h"
 #include "clients/cli/progress.h"
 #include "engine/value_training.h"
 
@@ -38,6 +39,7 @@ std::string evaluation_in_words(std::int64_t games, const std::string& evaluatio
 
 std::shared_ptr<ValueTrainFlags> add_value_train_flags(CLI::App& command) {
   auto flags = std::make_shared<ValueTrainFlags>();
+  flags->openings = shipped_file("three-move-openings.txt");
   command
       .add_option("--eval-pairs", flags->eval_pairs,
                   "ntuple: opening pairs per fixed opponent at each checkpoint (0: no matches)")
@@ -50,7 +52,7 @@ std::shared_ptr<ValueTrainFlags> add_value_train_flags(CLI::App& command) {
       .add_option("--openings", flags->openings,
                   "ntuple: openings of the checkpoint matches (\"\": the start position)")
       ->capture_default_str();
-  command.add_option("--endgame", flags->endgame,
+  command.add_option("--endgame-dir,--endgame", flags->endgame,
                      "ntuple: endgame databases for the checkpoint matches' searches (\"\": none)");
   return flags;
 }

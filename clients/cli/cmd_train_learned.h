@@ -18,7 +18,7 @@ namespace tabula::cli {
 struct ValueTrainFlags {
   int eval_pairs = 10;
   int eval_depth = 4;
-  std::string openings = "data/three-move-openings.txt";
+  std::string openings;  // the CLI: the shipped three-move ballots
   std::string endgame;
 };
 

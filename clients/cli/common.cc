@@ -1,7 +1,10 @@
 #include "clients/cli/common.h"
 
+#include <filesystem>
+
 #include <nlohmann/json.hpp>
 
+#include "clients/cli/data_paths.h"
 #include "engine/registry.h"
 #include "engine/solver.h"
 #include "engine/store.h"
@@ -38,6 +41,30 @@ std::vector<std::string> stored_params(const std::string& db_path, const std::st
     for (const auto& [key, value] : object.items())
       params.push_back(key + "=" + (value.is_string() ? value.get<std::string>() : value.dump()));
   return params;
+}
+
+CLI::Option* add_db_option(CLI::App& command, std::string& db, const std::string& what) {
+  db = default_db_path();
+  return command.add_option("--db", db, what)->capture_default_str();
+}
+
+void make_default_folders(const CLI::App& app) {
+  for (const CLI::App* command : app.get_subcommands()) {
+    for (const char* name : {"--db", "--models"}) {
+      const CLI::Option* option = command->get_option_no_throw(name);
+      if (option && option->count() == 0 && option->as<std::string>() == default_db_path()) {
+        std::error_code ignored;  // a folder that cannot be made: the store says where
+        std::filesystem::create_directories(user_data_dir(), ignored);
+      }
+    }
+    make_default_folders(*command);
+  }
+}
+
+CLI::Option* add_endgame_option(CLI::App& command, std::string& dir, const std::string& what) {
+  dir = find_endgame_dir();
+  return command.add_option("--endgame-dir,--endgame", dir, what + " (\"\": none)")
+      ->capture_default_str();
 }
 
 void add_game_options(CLI::App& command, std::string& game, std::vector<std::string>& params) {

@@ -36,6 +36,22 @@ void require_enumerable(const DynGame& game);
 // (RunError if there is no such model).
 std::vector<std::string> stored_params(const std::string& db_path, const std::string& model);
 
+// Adds `--db` (the database: `what` says what for), its default the user's
+// database (data_paths.h, default_db_path()), written into `db` now.
+CLI::Option* add_db_option(CLI::App& command, std::string& db, const std::string& what);
+
+// Makes the user's data folder (data_paths.h) when the subcommand `app` runs
+// (or a subcommand of it) takes its database from there (--db or --models not
+// given): a first `tabula train` or `tabula tournament run` has a place to
+// write. Not at every start: `tabula games` writes nothing.
+void make_default_folders(const CLI::App& app);
+
+// Adds `--endgame-dir` (also spelled `--endgame`): the folder of checkers
+// endgame databases, "" for none. Its default, written into `dir` now, is
+// find_endgame_dir() (data_paths.h): the user's or the shipped folder, "" when
+// neither has a database.
+CLI::Option* add_endgame_option(CLI::App& command, std::string& dir, const std::string& what);
+
 // Adds the `--game` option (required) and the repeatable `--param NAME=VALUE`.
 void add_game_options(CLI::App& command, std::string& game, std::vector<std::string>& params);
 

@@ -14,16 +14,21 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <thread>
 
 #include "clients/cli/common.h"
+#include "clients/cli/data_paths.h"
 #include "clients/cli/progress.h"
+#include "clients/cli/shipped_models.h"
 #include "clients/cli/tournament_export.h"
 #include "clients/cli/tournament_view.h"
 #include "clients/cli/ws_url.h"
+#include "engine/model.h"
+#include "engine/registry.h"
+#include "engine/rng.h"
 #include "engine/store.h"
-#include "engine/training.h"
 #include "server/accounts.h"
 #include "server/game_store.h"
 #include "server/server.h"
@@ -38,8 +43,8 @@ using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
 struct RunOptions {
-  std::string game, format = "round_robin", name, db, models = "data/tabula.db";
-  std::string endgame = "data/endgame", openings, export_file, export_format = "json";
+  std::string game, format = "round_robin", name, db, models;
+  std::string endgame, openings, export_file, export_format = "json";
   std::string bot_logs, anchor;
   std::vector<std::string> bots, builtins;
   int games_per_pair = 2, rounds = 1, move_time_ms = 1000, concurrency = 4, threads = 1;
@@ -86,16 +91,23 @@ std::vector<Entrant> entrants_of(const RunOptions& o) {
     if (spec.rfind("model:", 0) == 0 && spec.size() > 6) {
       e.kind = "model";
       e.model = spec.substr(6);
-      auto exists = model_exists(o.models, e.model);
-      if (!exists) throw UsageError("--builtin " + spec + ": " + exists.error());
-      if (!*exists)
+      ensure_shipped_model(o.models, o.game, e.model);
+      // Loaded once here so a bad name, checkpoint or game fails before any
+      // bot starts, with the store's words.
+      std::error_code missing;
+      if (!std::filesystem::exists(o.models, missing))
         throw UsageError("--builtin " + spec + ": no model '" + e.model + "' in " + o.models);
+      if (auto loaded = load_model(o.models, e.model, *require_game(o.game)); !loaded)
+        throw UsageError("--builtin " + spec + ": " + loaded.error());
     } else if (spec == "random" || spec == "minimax" || spec == "alphabeta") {
       e.kind = spec;
     } else {
       throw UsageError("--builtin: '" + spec + "' is not random, minimax, alphabeta or model:NAME");
     }
-    e.name = unique(e.kind == "model" ? e.model : e.kind);
+    // A checkpoint NAME@GAMES plays as NAME-GAMES ('@' is not in bot names).
+    std::string name = e.kind == "model" ? e.model : e.kind;
+    std::replace(name.begin(), name.end(), '@', '-');
+    e.name = unique(name);
     if (auto bad = server::check_bot_name(e.name)) throw UsageError("--builtin: " + *bad);
     entrants.push_back(std::move(e));
   }
@@ -220,6 +232,11 @@ double cpu_seconds(int who) {
          (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec) / 1e6;
 }
 
+// `sorted` is not empty.
+double percentile(const std::vector<double>& sorted, int percent) {
+  return sorted[std::min(sorted.size() - 1, sorted.size() * percent / 100)];
+}
+
 // Server time minus the bot's own per move, where the bot said it (ms).
 struct Overhead {
   std::size_t moves = 0;
@@ -240,10 +257,51 @@ Overhead clock_overhead(const json& exported) {
   if (diffs.empty()) return overhead;
   std::sort(diffs.begin(), diffs.end());
   for (double d : diffs) overhead.mean += d / static_cast<double>(diffs.size());
-  overhead.p50 = diffs[diffs.size() / 2];
-  overhead.p99 = diffs[std::min(diffs.size() - 1, diffs.size() * 99 / 100)];
+  overhead.p50 = percentile(diffs, 50);
+  overhead.p99 = percentile(diffs, 99);
   overhead.max = diffs.back();
   return overhead;
+}
+
+// Each entrant's time per move by the server's clock (from sending the state to
+// reading the move), against the limit: what decides a timeout. The mover of
+// each move comes from replaying the game (a checkers ballot may start with
+// either side to move). A move that timed out was never read, so it is not
+// here: the timeouts are counted apart.
+struct MoveTimes {
+  std::string name;
+  std::vector<double> ms;
+};
+std::vector<MoveTimes> move_times(const json& exported, const std::string& game_name) {
+  std::map<std::string, std::vector<double>> by_entrant;
+  const auto rules = require_game(game_name);
+  Rng unused(0);
+  for (const json& game : exported.at("games")) {
+    const json& start = game.at("start");
+    auto state = rules->initial_state();
+    if (start.is_string()) {
+      auto parsed = rules->parse_state(start.get<std::string>());
+      if (!parsed) continue;
+      state = std::move(parsed).value();
+    }
+    const json& moves = game.at("moves");
+    const json& server_ms = game.at("move_ms");
+    for (std::size_t i = 0; i < moves.size() && i < server_ms.size(); ++i) {
+      if (rules->is_terminal(*state)) break;
+      const int mover = rules->current_player(*state);
+      by_entrant[game.at("players").at(mover).get<std::string>()].push_back(
+          server_ms[i].get<double>());
+      auto move = rules->parse_move(*state, moves[i].get<std::string>());
+      if (!move) break;
+      rules->apply(*state, *move, unused);
+    }
+  }
+  std::vector<MoveTimes> times;
+  for (auto& [name, ms] : by_entrant) {  // a name is there with at least one move
+    std::sort(ms.begin(), ms.end());
+    times.push_back({name, std::move(ms)});
+  }
+  return times;
 }
 
 std::string default_name() {
@@ -372,6 +430,13 @@ void run(RunOptions o) {
                 t["reasons"].value("timeout", 0), server_cpu, cpu_seconds(RUSAGE_CHILDREN),
                 overhead.mean, overhead.p50, overhead.p99, overhead.max, overhead.moves);
   std::cerr << summary;
+  for (const MoveTimes& t : move_times(exported, o.game)) {
+    std::snprintf(summary, sizeof summary,
+                  "  %s: %zu moves, time per move p50 %.0f ms, p99 %.0f, max %.0f (limit %d ms)\n",
+                  t.name.c_str(), t.ms.size(), percentile(t.ms, 50), percentile(t.ms, 99),
+                  t.ms.back(), o.move_time_ms);
+    std::cerr << summary;
+  }
   if (o.json) {
     std::cout << standings.dump() << "\n";
   } else {
@@ -438,10 +503,10 @@ void add_tournament_run(CLI::App& tournament) {
   command->add_option("--db", o->db,
                       "Keep accounts, games and results in this SQLite file "
                       "(default: a temporary one)");
+  o->models = default_db_path();
   command->add_option("--models", o->models, "Database of the models for --builtin model:NAME")
       ->capture_default_str();
-  command->add_option("--endgame", o->endgame, "Checkers endgames for builtin alphabeta")
-      ->capture_default_str();
+  add_endgame_option(*command, o->endgame, "Checkers endgames for the built-in bots");
   command
       ->add_option("--disconnect-grace", o->disconnect_grace,
                    "Seconds a bot may be away before it forfeits")
