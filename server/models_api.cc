@@ -57,6 +57,10 @@ Result<std::string> models_json(const std::string& db_path) {
                                         {"created_at", c.created_at},
                                         {"evaluation", parse_or_null(c.evaluation)}});
       }
+      // A ladder measured when the model was shipped (its checkpoints rated in
+      // one tournament: scripts/ship_model), kept with how it was made.
+      const auto made = nlohmann::json::parse(info.hyperparams, nullptr, false);
+      if (made.is_object() && made.contains("ladder")) model["ladder"] = made["ladder"];
     }
     (*runs)->reset();
     (*runs)->bind(1, info.id);

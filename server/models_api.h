@@ -13,7 +13,9 @@ namespace tabula::server {
 // "updated_at","runs":[{"started_at","ended_at","episodes_start","episodes",
 // "opponent","status","metrics":[...]}],"learner":"table"|"ntuple"}]}, the models
 // by name, each one's runs oldest first; a value model ("ntuple") also lists its
-// "checkpoints":[{"games","seconds","created_at","evaluation"}], oldest first.
+// "checkpoints":[{"games","seconds","created_at","evaluation"}], oldest first,
+// and the shipped default model its "ladder":{"command","machine","games",
+// "reasons","standings":[{"name","rating","rating_error",...}]}.
 // No database ("" or a file that does not exist): no models.
 Result<std::string> models_json(const std::string& db_path);
 

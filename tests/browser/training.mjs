@@ -101,11 +101,45 @@ main("training page", async (browser) => {
     check(error.startsWith("not_found:") && error.includes("no-such-model"), `error: ${error}`);
     check(page.errors.length === 0, page.errors.join("; "));
     const values = await checkersValues(browser, server);
-    return `${checkpoints} checkpoints drawn; checkers values: ${values}`;
+    const ladder = await shippedLadder(browser);
+    return `${checkpoints} checkpoints drawn; checkers values: ${values}; ${ladder}`;
   } finally {
     await server.stop();
   }
 });
+
+// A server on a database of its own, where the first start installs the shipped
+// default checkers model: its card shows the training run that made it, a
+// point per shipped checkpoint on the match curves, and the learning ladder
+// (its checkpoints rated in one tournament) as a table and a curve, each
+// exactly as GET /api/models lists them.
+async function shippedLadder(browser) {
+  const server = await startServer(binary, { db: `${db}-shipped`, extra: ["--ai-movetime", "0.01"] });
+  try {
+    const listed = await (await fetch(`${server.url}api/models`)).json();
+    const model = listed.models.find((m) => m.name === "checkers");
+    check(model?.learner === "ntuple" && model.runs.length === 1 && model.ladder?.standings?.length >= 2,
+      `the shipped model: ${JSON.stringify(model).slice(0, 300)}`);
+    const page = await newPage(browser, "shipped ladder");
+    await page.goto(`${server.url}training.html`);
+    const card = 'article.model[data-model="checkers"][data-learner="ntuple"]';
+    await page.waitForSelector(`${card} table.ladder`);
+    const facts = await page.textContent(`${card} .note`);
+    check(facts.includes("in 1 run") && facts.includes(`${model.checkpoints.length} checkpoints kept`), `facts: ${facts}`);
+    const rows = await page.$$eval(`${card} table.ladder tbody tr`, (trs) => trs.map((tr) => tr.cells[0].textContent));
+    check(rows.join() === model.ladder.standings.map((r) => r.name).join(), `ladder rows ${rows}`);
+    const rated = model.ladder.standings.filter((r) => r.name.startsWith("checkers-")).length;
+    const drawn = await page.$eval(`${card} figure[data-curve=ladder] polyline.series`, (line) => Number(line.dataset.points)); // the first series
+    check(drawn === rated, `the ladder curve has ${drawn} points for ${rated} rated checkpoints`);
+    const scores = await page.$$eval(`${card} figure[data-curve=matches] polyline.series`, (lines) => lines.map((l) => Number(l.dataset.points)));
+    check(scores.length >= 2 && scores.every((n) => n === model.checkpoints.length), `match curves ${scores}`);
+    await shot(page, "training-ladder");
+    check(page.errors.length === 0, page.errors.join("; "));
+    return `the shipped ladder: ${rows.length} entrants`;
+  } finally {
+    await server.stop();
+  }
+}
 
 // The test's own protocol client, in a page of its own: `requests` in turn, their replies.
 async function ask(page, requests) {

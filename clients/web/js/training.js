@@ -43,6 +43,55 @@ function valueFigures(model) {
   return [results, length];
 }
 
+// The rated ladder a shipped model comes with: its checkpoints and alpha-beta
+// in one tournament (scripts/ship_model): ratings with their 95% errors, and
+// the rating drawn against the games each checkpoint had trained.
+function ladderFigures(model) {
+  const ladder = model.ladder;
+  if (!ladder?.standings?.length) return [];
+  const trained = (name) => {
+    const games = name.startsWith(`${model.name}-`) ? Number(name.slice(model.name.length + 1)) : NaN;
+    return Number.isFinite(games) ? games : null;
+  };
+  const rated = document.createElement("figure");
+  rated.className = "curve";
+  rated.dataset.curve = "ladder";
+  const points = ladder.standings.filter((row) => trained(row.name) !== null)
+    .map((row) => [trained(row.name), row.rating]).sort((a, b) => a[0] - b[0]);
+  // The other entrants (alpha-beta with the material evaluation) as level lines.
+  const last = points.length ? points[points.length - 1][0] : 1;
+  const others = ladder.standings.filter((row) => trained(row.name) === null)
+    .map((row) => ({ label: row.name, points: [[0, row.rating], [last, row.rating]] }));
+  linePlot(rated, { label: `${model.name}: rating by games trained`, xLabel: "games trained",
+    series: [{ label: "Elo in the ladder tournament", points }, ...others] });
+  const table = document.createElement("table");
+  table.className = "table ladder";
+  table.innerHTML = "<caption></caption><thead><tr><th>entrant</th><th>games trained</th><th>rating (95%)</th>" +
+    "<th>W</th><th>D</th><th>L</th></tr></thead><tbody></tbody>";
+  table.querySelector("caption").textContent = `The learning ladder: ${ladder.games} games in one tournament`;
+  for (const row of ladder.standings) {
+    const tr = document.createElement("tr");
+    const games = trained(row.name);
+    const sign = row.rating >= 0 ? "+" : "−";
+    for (const text of [row.name, games === null ? "—" : games.toLocaleString("en"),
+      `${sign}${Math.abs(Math.round(row.rating))} ± ${Math.round(row.rating_error)}`, row.wins, row.draws, row.losses]) {
+      const td = document.createElement("td");
+      td.textContent = String(text);
+      tr.append(td);
+    }
+    table.tBodies[0].append(tr);
+  }
+  const how = document.createElement("p");
+  how.className = "note ladder-how";
+  const command = document.createElement("code");
+  command.textContent = ladder.command ?? "";
+  how.append("Measured with ", command, ladder.machine ? ` (${ladder.machine}).` : ".");
+  const box = document.createElement("div");
+  box.className = "ladder-box";
+  box.append(table, how);
+  return [rated, box];
+}
+
 function modelCard(model) {
   const card = document.createElement("article");
   card.className = "model";
@@ -61,7 +110,7 @@ function modelCard(model) {
   if (value) {
     const figures = document.createElement("div");
     figures.className = "curves";
-    figures.append(...valueFigures(model));
+    figures.append(...valueFigures(model), ...ladderFigures(model));
     card.append(title, facts, figures);
     return card;
   }
