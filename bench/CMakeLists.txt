@@ -12,7 +12,7 @@ target_link_libraries(protocol_bench PRIVATE tabula_server_core benchmark::bench
 if(TARGET tabula_server)
   add_executable(server_load server_load.cc load_client.cc soak.cc)
   target_include_directories(server_load PRIVATE ${PROJECT_SOURCE_DIR})
-  target_link_libraries(server_load PRIVATE tabula_server)
+  target_link_libraries(server_load PRIVATE tabula_server tabula_ws_client)
   add_dependencies(server_load tabula)
   # A short soak, so that `ctest -L slow` runs its code path (the real one is
   # `scripts/test --soak`: 1,000 connections for 10 minutes).

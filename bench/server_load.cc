@@ -44,6 +44,7 @@
 
 #include "bench/load_client.h"
 #include "bench/soak.h"
+#include "server/ws_client.h"
 
 namespace beast = boost::beast;
 namespace websocket = beast::websocket;
@@ -59,7 +60,8 @@ struct Options {
   double seconds = 10;
   int server_threads = 1;
   double rate = 0;      // moves per second per connection; 0: as fast as answered
-  bool persist = true;  // --no-db: the server keeps nothing (to see what SQLite costs)
+  bool persist = true;  // --no-db: the server keeps nothing (to see what the records cost)
+  std::string db;       // --db URL: this (empty) database instead of a new SQLite file
   std::string trace;    // --trace FILE: each measured move's send time and round trip
 };
 
@@ -262,17 +264,21 @@ int main(int argc, char** argv) {
       options.trace = argv[i + 1];
     else if (flag == "--server-threads")
       options.server_threads = std::atoi(argv[i + 1]);
+    else if (flag == "--db")
+      options.db = argv[i + 1];
     else {
       std::cerr
           << "usage: server_load [--tabula PATH] [--connections N] [--seconds S] "
-             "[--server-threads N] [--rate MOVES_PER_S_PER_CONNECTION] [--no-db] [--trace FILE]\n"
+             "[--server-threads N] [--rate MOVES_PER_S_PER_CONNECTION] [--no-db | --db URL] "
+             "[--trace FILE]\n"
              "       server_load --soak ... (server_load --soak --help)\n";
       return 2;
     }
   }
-  const std::string db =
+  const std::string file =
       (std::filesystem::temp_directory_path() / ("tabula_load_" + std::to_string(getpid()) + ".db"))
           .string();
+  const std::string db = options.db.empty() ? file : options.db;
   const auto [pid, port] = spawn_server({options.tabula,
                                          options.persist ? db : "",
                                          options.server_threads,
@@ -333,10 +339,19 @@ int main(int argc, char** argv) {
       "times/s\n",
       server_cpu / elapsed, client_cpu / elapsed, sysconf(_SC_NPROCESSORS_ONLN),
       server_sleeps / elapsed);
+  // Whether the store kept up: what it still had queued when the load stopped.
+  const auto health =
+      nlohmann::json::parse(tabula::server::http_get(port, "/healthz").body, nullptr, false);
+  if (health.is_object() && health["database"].is_object()) {
+    std::printf("store: %s, %lld writes queued at the end, %lld failed batches\n",
+                health["database"].value("backend", "?").c_str(),
+                static_cast<long long>(health["database"].value("queued_writes", 0)),
+                static_cast<long long>(health["database"].value("write_failures", 0)));
+  }
   kill(pid, SIGTERM);
   int status = 0;
   waitpid(pid, &status, 0);
-  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(file + suffix);
   std::printf("server exit status after SIGTERM: %d\n",
               WIFEXITED(status) ? WEXITSTATUS(status) : -1);
   return 0;

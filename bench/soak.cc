@@ -37,7 +37,7 @@ using tcp = net::ip::tcp;
 
 // How far the server's RSS may grow from the end of the warm-up to the end
 // of the run: what SQLite's page cache took meanwhile (it grows with the
-// database up to its cap, 64 MiB: engine/store.cc), times kCacheOverhead for
+// database up to its cap, 64 MiB: store/sqlite.cc), times kCacheOverhead for
 // the allocator's share (measured 1.35: docs/reliability.md, "Soak"), plus
 // kRssMarginKib. Everything else the server keeps reaches its bound within
 // the warm-up: a player per connection (made at the first hello), the last

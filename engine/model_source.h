@@ -78,6 +78,9 @@ class ModelSource {
   // The value checkpoint at `games`, or the newest when `games` is empty.
   virtual Result<std::optional<ValueCheckpoint>> load_value_checkpoint(
       std::int64_t model_id, std::optional<std::int64_t> games) const = 0;
+  // Every checkpoint of a value model, oldest first, without the weights.
+  virtual Result<std::vector<ValueCheckpoint>> list_value_checkpoints(
+      std::int64_t model_id) const = 0;
 };
 
 // What training writes, each call one transaction: a run killed at any point

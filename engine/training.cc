@@ -261,7 +261,8 @@ Result<TrainReport> train_model(const DynGame& game, const TrainOptions& options
 
 std::string checkpoint_not_saved(std::int64_t at, std::int64_t kept, const char* unit,
                                  const std::string& why) {
-  const std::string count = " " + std::string(unit);
+  std::string count(" ");
+  count += unit;
   return "checkpoint at " + std::to_string(at) + count + " not saved: " + why +
          (kept > 0 ? "; the database keeps the checkpoint at " + std::to_string(kept) + count +
                          " (run the same command again to resume from it)"

@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <memory>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 
@@ -295,33 +297,97 @@ Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrain
 
 namespace tabula {
 
+namespace {
+
+// What an install of `shipped` still has to write in `models`: nullopt when
+// the model there was made otherwise (nothing to write), else the checkpoints
+// it lacks, oldest first (all of them when the model is not there).
+Result<std::optional<std::vector<ShippedCheckpoint>>> missing_checkpoints(
+    const ModelSource& models, const ShippedValueModel& shipped, ModelInfo* model) {
+  auto found = models.find_model(shipped.name);
+  if (!found) return found.failure();
+  if (!*found) return std::optional(shipped.checkpoints);
+  if ((*found)->hyperparams != shipped.hyperparams) {
+    return std::optional<std::vector<ShippedCheckpoint>>();
+  }
+  if (model) *model = **found;
+  auto kept = models.list_value_checkpoints((*found)->id);
+  if (!kept) return kept.failure();
+  std::vector<ShippedCheckpoint> missing;
+  for (const ShippedCheckpoint& checkpoint : shipped.checkpoints) {
+    if (std::none_of(kept->begin(), kept->end(),
+                     [&](const ValueCheckpoint& k) { return k.games == checkpoint.games; })) {
+      missing.push_back(checkpoint);
+    }
+  }
+  return std::optional(std::move(missing));
+}
+
+}  // namespace
+
+Result<bool> value_model_to_install(const ModelSource& models, const ShippedValueModel& shipped) {
+  auto missing = missing_checkpoints(models, shipped, nullptr);
+  if (!missing) return missing.failure();
+  return *missing && !(*missing)->empty();
+}
+
+Result<bool> install_value_model(const DynGame& game, CheckpointSink& sink,
+                                 const ShippedValueModel& shipped) {
+  if (shipped.checkpoints.empty()) return make_error(shipped.name + ": no checkpoint to install");
+  ModelInfo model;
+  auto missing = missing_checkpoints(*sink.models(), shipped, &model);
+  if (!missing) return missing.failure();
+  if (!*missing || (*missing)->empty()) return false;
+  if (model.id == 0) {
+    auto created = sink.create_model(shipped.name, std::string(game.name()),
+                                     game_params_json(game.params()), shipped.hyperparams);
+    if (!created) return created.failure();
+    model = *created;
+  }
+  Checkpoint progress;
+  progress.model_id = model.id;
+  progress.hyperparams = shipped.hyperparams;
+  const auto save = [&](const ShippedCheckpoint& shipped_checkpoint) -> Result<Unit> {
+    const std::string& path = shipped_checkpoint.weights_path;
+    std::ifstream in(path, std::ios::binary);
+    if (!in) return make_error(path + ": cannot read the model's weights");
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    auto net = NTupleNetwork::deserialize(bytes);
+    if (!net) return make_error(path + ": " + net.error());
+    ValueCheckpoint checkpoint;
+    checkpoint.games = shipped_checkpoint.games;
+    checkpoint.seconds = shipped_checkpoint.seconds;
+    checkpoint.evaluation = shipped_checkpoint.evaluation;
+    checkpoint.weights = std::move(bytes);
+    return sink.save_value_checkpoint(progress, checkpoint,
+                                      static_cast<std::int64_t>(net->num_weights()));
+  };
+  for (const ShippedCheckpoint& checkpoint : **missing) {
+    if (auto saved = save(checkpoint); !saved) return saved.failure();
+  }
+  if (!shipped.run_metrics.empty()) {
+    // The run that made the checkpoints, so the model's history (its runs'
+    // metrics: the training page's game lengths) comes with it: the newest
+    // checkpoint saved again, now with the run.
+    auto run = sink.begin_run({model.id, 0, shipped.seed, shipped.threads, "self"});
+    if (!run) return run.failure();
+    progress.run_id = *run;
+    progress.run_episodes = shipped.checkpoints.back().games;
+    progress.metrics = shipped.run_metrics;
+    progress.status = RunStatus::kFinished;
+    if (auto saved = save(shipped.checkpoints.back()); !saved) return saved.failure();
+  }
+  return true;
+}
+
 Result<bool> install_value_model(const DynGame& game, CheckpointSink& sink, const std::string& name,
                                  const std::string& weights_path, const std::string& hyperparams,
                                  std::int64_t games, double seconds) {
-  std::ifstream in(weights_path, std::ios::binary);
-  if (!in) return make_error(weights_path + ": cannot read the model's weights");
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  auto net = NTupleNetwork::deserialize(bytes);
-  if (!net) return make_error(weights_path + ": " + net.error());
-  auto found = sink.models()->find_model(name);
-  if (!found) return found.failure();
-  if (*found) return false;
-  auto model = sink.create_model(name, std::string(game.name()), game_params_json(game.params()),
-                                 hyperparams);
-  if (!model) return model.failure();
-  Checkpoint progress;
-  progress.model_id = model->id;
-  progress.hyperparams = hyperparams;
-  ValueCheckpoint checkpoint;
-  checkpoint.games = games;
-  checkpoint.seconds = seconds;
-  checkpoint.weights = std::move(bytes);
-  if (auto saved = sink.save_value_checkpoint(progress, checkpoint,
-                                              static_cast<std::int64_t>(net->num_weights()));
-      !saved) {
-    return saved.failure();
-  }
-  return true;
+  ShippedValueModel model;
+  model.name = name;
+  model.hyperparams = hyperparams;
+  model.checkpoints.push_back({games, seconds, weights_path, "{}"});
+  return install_value_model(game, sink, model);
 }
 
 }  // namespace tabula

@@ -81,11 +81,38 @@ Result<std::string> evaluate_checkpoint(const DynGame& game,
 
 namespace tabula {
 
-// Installs a value model from a weights file (NTupleNetwork::serialize(), as
-// data/checkers-ntuple.weights) under `name` through `sink`, unless the
-// database has a model of that name already: the server's default checkers
-// model. `hyperparams` (JSON) records how the weights were made; `games` and
-// `seconds` their training. True when it installed the model.
+// A value model as shipped with Tabula (data/checkers-ntuple.json): a few of
+// its checkpoints, oldest first (the last is the model), each with the
+// matches that measured it, and the training run that made them.
+struct ShippedCheckpoint {
+  std::int64_t games = 0;
+  double seconds = 0;
+  std::string weights_path;       // NTupleNetwork::serialize()
+  std::string evaluation = "{}";  // JSON object, as evaluate_checkpoint() gives
+};
+struct ShippedValueModel {
+  std::string name;
+  std::string hyperparams;  // JSON object: how the weights were made
+  std::vector<ShippedCheckpoint> checkpoints;
+  std::string run_metrics;  // JSON array of the run's checkpoints; "": no run recorded
+  std::uint64_t seed = 0;
+  int threads = 1;
+};
+
+// Installs `model` under its name through `sink`: the whole model when the
+// database has none of that name, or the checkpoints still missing from one
+// installed from the same hyperparams (an install cut short: the checkpoints go
+// in oldest first, the run last). A model of that name made otherwise (trained
+// here, or shipped by another version) is left alone. True when it wrote.
+Result<bool> install_value_model(const DynGame& game, CheckpointSink& sink,
+                                 const ShippedValueModel& model);
+
+// Whether install_value_model would write anything: asked of a database opened
+// for reading, so that one that has the model whole is never opened for
+// writing (a bot may be given a read-only database).
+Result<bool> value_model_to_install(const ModelSource& models, const ShippedValueModel& model);
+
+// The same for one weights file (the model's only checkpoint, at `games`).
 Result<bool> install_value_model(const DynGame& game, CheckpointSink& sink, const std::string& name,
                                  const std::string& weights_path, const std::string& hyperparams,
                                  std::int64_t games, double seconds);

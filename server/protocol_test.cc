@@ -7,6 +7,8 @@
 #include <nlohmann/json.hpp>
 #include <random>
 
+#include "engine/version.h"
+
 namespace tabula::server::protocol {
 namespace {
 
@@ -195,6 +197,7 @@ TEST(Protocol, AnalysisListsEveryMoveWithItsValueAndVisits) {
   EXPECT_EQ(list["games"][0]["moves"], 2);
   EXPECT_FALSE(list.contains("id"));
   EXPECT_EQ(json::parse(health(3, 1, std::nullopt)), json({{"status", "ok"},
+                                                           {"version", kTabulaVersion},
                                                            {"connections", 3},
                                                            {"ongoing_games", 1},
                                                            {"sqlite_memory_bytes", 0},
@@ -203,6 +206,7 @@ TEST(Protocol, AnalysisListsEveryMoveWithItsValueAndVisits) {
   sqlite.memory_bytes = 65536;
   sqlite.queued_writes = 2;
   EXPECT_EQ(json::parse(health(3, 1, sqlite)), json({{"status", "ok"},
+                                                     {"version", kTabulaVersion},
                                                      {"connections", 3},
                                                      {"ongoing_games", 1},
                                                      {"sqlite_memory_bytes", 65536},

@@ -28,6 +28,16 @@ Result<Unit> Transaction::commit() {
   return committed;
 }
 
+std::string statement_excerpt(std::string_view sql) {
+  std::string text;
+  const std::string_view start = sql.substr(0, 60);
+  text.reserve(start.size() + 2);
+  text += '\'';
+  text.append(start);
+  text += '\'';
+  return text;
+}
+
 Result<Statement*> Connection::cached(const char* sql) {
   for (auto& [key, statement] : cache_) {
     if (key == sql) {

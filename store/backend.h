@@ -198,6 +198,9 @@ class Transaction {
   bool done_ = false;
 };
 
+// A statement as errors name it: its first 60 characters, in quotes.
+std::string statement_excerpt(std::string_view sql);
+
 // Runs `sql` with no parameters and returns the first column of its first row
 // (0 when there is none): counts, versions.
 Result<std::int64_t> query_int(Connection& connection, std::string_view sql);

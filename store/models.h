@@ -81,7 +81,7 @@ class ModelLibrary final : public ModelSource {
 
   Result<std::vector<ModelInfo>> list_models() const;
   Result<std::vector<TrainingRun>> list_runs(std::int64_t model_id) const;
-  Result<std::vector<ValueCheckpoint>> list_value_checkpoints(std::int64_t model_id) const;
+  Result<std::vector<ValueCheckpoint>> list_value_checkpoints(std::int64_t model_id) const override;
 
  private:
   ModelLibrary(std::unique_ptr<Connection> connection, std::string url, std::string where)

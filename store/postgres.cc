@@ -276,7 +276,7 @@ class PgConnection final : public Connection {
     PGresult* result = PQexec(conn_, text.c_str());
     const ExecStatusType status = PQresultStatus(result);
     if (status != PGRES_COMMAND_OK && status != PGRES_TUPLES_OK) {
-      auto failed = error("'" + text.substr(0, 60) + "'", result);
+      auto failed = error(statement_excerpt(text), result);
       PQclear(result);
       return failed;
     }
@@ -416,7 +416,7 @@ class PgConnection final : public Connection {
       in_pipeline_ = true;
     }
     if (auto sent = statement.send(false); !sent) return sent;
-    queued("'" + statement.sql_.substr(0, 60) + "'");
+    queued(statement_excerpt(statement.sql_));
     if (++pipelined_ >= kMaxPipelined) return flush_pipeline();
     return Unit{};
   }
@@ -464,14 +464,14 @@ Result<Unit> PgStatement::send(bool single_row) {
     const std::string name = connection_.next_statement_name();
     if (PQpipelineStatus(conn) != PQ_PIPELINE_OFF) {
       if (PQsendPrepare(conn, name.c_str(), sql_.c_str(), n, nullptr) != 1) {
-        return connection_.lost("preparing '" + sql_.substr(0, 60) + "'");
+        return connection_.lost("preparing " + statement_excerpt(sql_));
       }
-      connection_.queued("preparing '" + sql_.substr(0, 60) + "'");
+      connection_.queued("preparing " + statement_excerpt(sql_));
     } else {
       PGresult* prepared = PQprepare(conn, name.c_str(), sql_.c_str(), n, nullptr);
       const bool ok = PQresultStatus(prepared) == PGRES_COMMAND_OK;
       if (!ok) {
-        auto failed = connection_.error("preparing '" + sql_.substr(0, 60) + "'", prepared);
+        auto failed = connection_.error("preparing " + statement_excerpt(sql_), prepared);
         PQclear(prepared);
         return failed;
       }
@@ -484,7 +484,7 @@ Result<Unit> PgStatement::send(bool single_row) {
                                                      lengths.data(), formats.data(), 0)
                                  : PQsendQueryPrepared(conn, name_.c_str(), n, values.data(),
                                                        lengths.data(), formats.data(), 0);
-  if (sent != 1) return connection_.lost("'" + sql_.substr(0, 60) + "'");
+  if (sent != 1) return connection_.lost(statement_excerpt(sql_));
   if (single_row) PQsetSingleRowMode(conn);
   return Unit{};
 }
@@ -500,7 +500,7 @@ Result<bool> PgStatement::step() {
   PGresult* result = PQgetResult(conn);
   if (!result) {
     active_ = false;
-    if (PQstatus(conn) == CONNECTION_BAD) return connection_.lost("'" + sql_.substr(0, 60) + "'");
+    if (PQstatus(conn) == CONNECTION_BAD) return connection_.lost(statement_excerpt(sql_));
     return false;
   }
   switch (PQresultStatus(result)) {
@@ -514,7 +514,7 @@ Result<bool> PgStatement::step() {
       active_ = false;
       return false;
     default: {
-      auto failed = connection_.error("'" + sql_.substr(0, 60) + "'", result);
+      auto failed = connection_.error(statement_excerpt(sql_), result);
       PQclear(result);
       while (PGresult* rest = PQgetResult(conn)) PQclear(rest);
       active_ = false;
@@ -533,12 +533,12 @@ Result<Unit> PgStatement::run() {
   while (PGresult* result = PQgetResult(conn)) {
     const ExecStatusType status = PQresultStatus(result);
     if (done && status != PGRES_COMMAND_OK && status != PGRES_TUPLES_OK) {
-      done = connection_.error("'" + sql_.substr(0, 60) + "'", result);
+      done = connection_.error(statement_excerpt(sql_), result);
     }
     PQclear(result);
   }
   if (done && PQstatus(conn) == CONNECTION_BAD)
-    done = connection_.lost("'" + sql_.substr(0, 60) + "'");
+    done = connection_.lost(statement_excerpt(sql_));
   return done;
 }
 

@@ -149,7 +149,7 @@ class SqliteConnection final : public Connection {
     sqlite3_stmt* stmt = nullptr;
     if (sqlite3_prepare_v3(db_, sql.data(), static_cast<int>(sql.size()), SQLITE_PREPARE_PERSISTENT,
                            &stmt, nullptr) != SQLITE_OK) {
-      return error("preparing '" + std::string(sql.substr(0, 60)) + "'");
+      return error("preparing " + statement_excerpt(sql));
     }
     return std::unique_ptr<Statement>(std::make_unique<SqliteStatement>(*this, stmt));
   }
@@ -157,7 +157,7 @@ class SqliteConnection final : public Connection {
   Result<Unit> exec(std::string_view sql) override {
     const std::string text(sql);
     if (sqlite3_exec(db_, text.c_str(), nullptr, nullptr, nullptr) != SQLITE_OK) {
-      return error("'" + text.substr(0, 60) + "'");
+      return error(statement_excerpt(text));
     }
     return Unit{};
   }
@@ -207,8 +207,7 @@ Result<bool> SqliteStatement::step() {
   const int rc = sqlite3_step(stmt_);
   if (rc == SQLITE_ROW) return true;
   if (rc == SQLITE_DONE) return false;
-  const std::string sql = sqlite3_sql(stmt_);
-  auto failed = connection_.error("'" + sql.substr(0, 60) + "'");
+  auto failed = connection_.error(statement_excerpt(sqlite3_sql(stmt_)));
   sqlite3_reset(stmt_);
   return failed;
 }

@@ -14,7 +14,7 @@ namespace {
 
 void add_admin_command(CLI::App& app) {
   struct Options {
-    std::string db = default_db_url();
+    std::string db;
   };
   auto options = std::make_shared<Options>();
   auto* admin = app.add_subcommand("admin", "Admin tokens: who may run tournaments");

@@ -25,7 +25,7 @@ std::unique_ptr<store::Connection> open_accounts(const std::string& db) {
 
 void add_bot_add(CLI::App& bot) {
   struct Options {
-    std::string db = default_db_url();
+    std::string db;
     std::string name;
     bool json = false;
   };
@@ -57,7 +57,7 @@ void add_bot_add(CLI::App& bot) {
 
 void add_bot_list(CLI::App& bot) {
   struct Options {
-    std::string db = default_db_url();
+    std::string db;
     bool json = false;
   };
   auto options = std::make_shared<Options>();
@@ -109,7 +109,7 @@ void add_bot_list(CLI::App& bot) {
 
 void add_bot_remove(CLI::App& bot) {
   struct Options {
-    std::string db = default_db_url();
+    std::string db;
     std::string name;
   };
   auto options = std::make_shared<Options>();

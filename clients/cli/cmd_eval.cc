@@ -11,6 +11,7 @@
 #include "clients/cli/commands.h"
 #include "clients/cli/common.h"
 #include "clients/cli/progress.h"
+#include "clients/cli/shipped_models.h"
 #include "engine/agent.h"
 #include "engine/evaluate.h"
 #include "games/checkers/endgame_eval.h"
@@ -62,8 +63,8 @@ void add_eval_command(CLI::App& app) {
     bool json = false;
     bool optimality = false;
     AgentOptions agent;
-    std::string db = default_db_url();
-    std::string endgame = "data/endgame";
+    std::string db;
+    std::string endgame;
   };
   auto options = std::make_shared<Options>();
   auto* command = app.add_subcommand("eval", "Evaluate a learned model's greedy policy");
@@ -83,8 +84,7 @@ void add_eval_command(CLI::App& app) {
   command->add_flag("--optimality", options->optimality,
                     "Fraction of reachable positions where the greedy move is optimal (solver)");
   command->add_flag("--json", options->json, "Print one JSON object");
-  command->add_option("--endgame", options->endgame, "Endgame databases for --vs endgame-db")
-      ->capture_default_str();
+  add_endgame_option(*command, options->endgame, "Endgame databases for --vs endgame-db");
   command->callback([options] {
     options->agent.models = model_library(options->db);
     auto game = require_game(options->game, options->params);
@@ -96,6 +96,9 @@ void add_eval_command(CLI::App& app) {
       if (!report) throw RunError(report.error());
       std::cout << *report;
       return;
+    }
+    for (const std::string& spec : {options->model, options->vs}) {
+      ensure_shipped_model(options->db, game->name(), spec);
     }
     if (options->vs == "endgame-db") {  // exact endgame values (issue 13)
       const auto params =

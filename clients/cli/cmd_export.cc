@@ -19,7 +19,7 @@ namespace tabula::cli {
 
 void add_export_command(CLI::App& app) {
   struct Options {
-    std::string db = default_db_url();
+    std::string db;
     std::string model;
     std::string format = "json";
     std::string output;
@@ -54,7 +54,7 @@ void add_export_command(CLI::App& app) {
 
 void add_import_command(CLI::App& app) {
   struct Options {
-    std::string db = default_db_url();
+    std::string db;
     std::string file;
     std::string model;
   };

@@ -16,7 +16,7 @@ void print_checkpoints(const std::string& db, const std::string& name, bool json
 
 void add_models_command(CLI::App& app) {
   struct Options {
-    std::string db = default_db_url();
+    std::string db;
     bool json = false;
     std::string checkpoints;
   };

@@ -21,7 +21,7 @@ void add_show_command(CLI::App& app) {
     std::string game;
     std::vector<std::string> params;
     std::string model;
-    std::string db_path = default_db_url();
+    std::string db_path;
     bool optimal = false;
     double gamma = LearnerParams{}.gamma;
   };

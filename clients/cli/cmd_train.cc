@@ -63,7 +63,7 @@ void add_train_command(CLI::App& app) {
     std::string game;
     std::vector<std::string> params;
     TrainOptions train;
-    std::string db = default_db_url();
+    std::string db;
     std::string schedule = "linear";
     bool json = false;
     std::string learner = "table";

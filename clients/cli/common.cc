@@ -1,7 +1,10 @@
 #include "clients/cli/common.h"
 
+#include <filesystem>
+
 #include <nlohmann/json.hpp>
 
+#include "clients/cli/data_paths.h"
 #include "engine/registry.h"
 #include "engine/solver.h"
 #include "store/url.h"
@@ -26,22 +29,24 @@ void require_enumerable(const DynGame& game) {
                    "or `tabula train` to learn a policy");
 }
 
-std::string default_db_url() {
-  return "data/tabula.db";
+const CLI::Validator& database_url() {
+  static const CLI::Validator validator(
+      [](std::string& text) {
+        auto parsed = store::parse_database_url(text);
+        return parsed ? std::string() : parsed.error();
+      },
+      "URL");
+  return validator;
 }
 
 CLI::Option* add_db_option(CLI::App& command, std::string& url, const std::string& what) {
+  url = default_db_path();
   return command
       .add_option("--db", url,
                   what +
                       ": a SQLite file (or sqlite:FILE) or postgresql://user@host:port/dbname "
                       "(password from PGPASSWORD or ~/.pgpass)")
-      ->check(CLI::Validator(
-          [](std::string& text) {
-            auto parsed = store::parse_database_url(text);
-            return parsed ? std::string() : parsed.error();
-          },
-          "URL"))
+      ->check(database_url())
       ->capture_default_str();
 }
 
@@ -59,6 +64,25 @@ std::vector<std::string> stored_params(const std::string& url, const std::string
     for (const auto& [key, value] : object.items())
       params.push_back(key + "=" + (value.is_string() ? value.get<std::string>() : value.dump()));
   return params;
+}
+
+void make_default_folders(const CLI::App& app) {
+  for (const CLI::App* command : app.get_subcommands()) {
+    for (const char* name : {"--db", "--models"}) {
+      const CLI::Option* option = command->get_option_no_throw(name);
+      if (option && option->count() == 0 && option->as<std::string>() == default_db_path()) {
+        std::error_code ignored;  // a folder that cannot be made: the store says where
+        std::filesystem::create_directories(user_data_dir(), ignored);
+      }
+    }
+    make_default_folders(*command);
+  }
+}
+
+CLI::Option* add_endgame_option(CLI::App& command, std::string& dir, const std::string& what) {
+  dir = find_endgame_dir();
+  return command.add_option("--endgame-dir,--endgame", dir, what + " (\"\": none)")
+      ->capture_default_str();
 }
 
 void add_game_options(CLI::App& command, std::string& game, std::vector<std::string>& params) {

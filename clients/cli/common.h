@@ -33,11 +33,14 @@ std::unique_ptr<DynGame> require_game(const std::string& name,
 // what to use instead.
 void require_enumerable(const DynGame& game);
 
-// The database of every command that takes `--db` (store/url.h: a file,
-// sqlite:FILE, postgresql://user@host:port/dbname): its default, and the one
-// place the option is declared, so that every command takes the same URL.
-std::string default_db_url();
+// Adds `--db URL` (the database: `what` says what for), the one place the
+// option is declared, so that every command takes the same URL (store/url.h:
+// a file, sqlite:FILE, postgresql://user@host:port/dbname; a password in it is
+// a usage error). Its default, the user's database (data_paths.h,
+// default_db_path()), is written into `url` now.
 CLI::Option* add_db_option(CLI::App& command, std::string& url, const std::string& what);
+// The check add_db_option applies, for options that name a database otherwise.
+const CLI::Validator& database_url();
 
 // The models of database `url` for agents, listings and eval, opened on first
 // use (so that `--vs random` needs no database).
@@ -46,6 +49,18 @@ std::shared_ptr<store::ModelLibrary> model_library(const std::string& url);
 // The --param assignments model `model` in `url` was trained with
 // (RunError if there is no such model).
 std::vector<std::string> stored_params(const std::string& url, const std::string& model);
+
+// Makes the user's data folder (data_paths.h) when the subcommand `app` runs
+// (or a subcommand of it) takes its database from there (--db or --models not
+// given): a first `tabula train` or `tabula tournament run` has a place to
+// write. Not at every start: `tabula games` writes nothing.
+void make_default_folders(const CLI::App& app);
+
+// Adds `--endgame-dir` (also spelled `--endgame`): the folder of checkers
+// endgame databases, "" for none. Its default, written into `dir` now, is
+// find_endgame_dir() (data_paths.h): the user's or the shipped folder, "" when
+// neither has a database.
+CLI::Option* add_endgame_option(CLI::App& command, std::string& dir, const std::string& what);
 
 // Adds the `--game` option (required) and the repeatable `--param NAME=VALUE`.
 void add_game_options(CLI::App& command, std::string& game, std::vector<std::string>& params);
