@@ -267,11 +267,10 @@ int main(int argc, char** argv) {
     else if (flag == "--db")
       options.db = argv[i + 1];
     else {
-      std::cerr
-          << "usage: server_load [--tabula PATH] [--connections N] [--seconds S] "
-             "[--server-threads N] [--rate MOVES_PER_S_PER_CONNECTION] [--no-db | --db URL] "
-             "[--trace FILE]\n"
-             "       server_load --soak ... (server_load --soak --help)\n";
+      std::cerr << "usage: server_load [--tabula PATH] [--connections N] [--seconds S] "
+                   "[--server-threads N] [--rate MOVES_PER_S_PER_CONNECTION] [--no-db | --db URL] "
+                   "[--trace FILE]\n"
+                   "       server_load --soak ... (server_load --soak --help)\n";
       return 2;
     }
   }

@@ -217,35 +217,47 @@ Result<Unit> ModelRepository::save_checkpoint(const Checkpoint& checkpoint, QTab
 }
 
 Result<Unit> ModelRepository::write_checkpoint(const Checkpoint& checkpoint, const QTable& table) {
-  static const BulkSpec kQValues{"q_values",
-                                 {{"model_id", ColumnKind::kInt},
-                                  {"state", ColumnKind::kBlob},
-                                  {"move", ColumnKind::kInt},
-                                  {"q", ColumnKind::kReal},
-                                  {"visits", ColumnKind::kInt},
-                                  {"state_hash", ColumnKind::kInt}},
-                                 3,
-                                 BulkSpec::OnConflict::kUpdate};
-  auto bulk = db_.bulk(kQValues);
-  if (!bulk) return bulk.failure();
-  BulkWriter& rows = **bulk;
-  // In key order, so the B-tree fills page after page.
-  std::vector<int> dirty = table.dirty_rows();
-  std::sort(dirty.begin(), dirty.end(),
-            [&](int a, int b) { return table.key_of(a) < table.key_of(b); });
-  for (int r : dirty) {
-    const std::string_view key = table.key_of(r);
-    for (const QEntry& e : table.row(r)) {
-      rows.add(checkpoint.model_id);
-      rows.add_blob(key);
-      rows.add(static_cast<std::int64_t>(e.move));
-      rows.add(e.q);
-      rows.add(e.visits);
-      rows.add(static_cast<std::int64_t>(table.hash_of(r)));
-      if (auto ended = rows.end_row(); !ended) return ended;
+  static const std::vector<BulkColumn> kColumns = {
+      {"model_id", ColumnKind::kInt}, {"state", ColumnKind::kBlob},
+      {"move", ColumnKind::kInt},     {"q", ColumnKind::kReal},
+      {"visits", ColumnKind::kInt},   {"state_hash", ColumnKind::kInt}};
+  // Rows are appended to a table and the model's `states` is the table's
+  // size at the last checkpoint, so the dirty rows past it were made since:
+  // never written, they are plain inserts (PostgreSQL copies them straight
+  // into the table), and only the rows before it may be there to update.
+  auto stored = db_.prepare("SELECT states FROM models WHERE id = ?");
+  if (!stored) return stored.failure();
+  (*stored)->bind(1, checkpoint.model_id);
+  auto found = (*stored)->step();
+  if (!found) return found.failure();
+  const std::int64_t stored_states = *found ? (*stored)->column_int(0) : 0;
+  (*stored)->reset();
+  std::vector<int> changed, added;
+  for (int r : table.dirty_rows()) (r < stored_states ? changed : added).push_back(r);
+  for (const bool upsert : {true, false}) {
+    std::vector<int>& dirty = upsert ? changed : added;
+    if (dirty.empty()) continue;
+    auto bulk = db_.bulk({"q_values", kColumns, 3,
+                          upsert ? BulkSpec::OnConflict::kUpdate : BulkSpec::OnConflict::kFail});
+    if (!bulk) return bulk.failure();
+    BulkWriter& rows = **bulk;
+    // In key order, so the B-tree fills page after page.
+    std::sort(dirty.begin(), dirty.end(),
+              [&](int a, int b) { return table.key_of(a) < table.key_of(b); });
+    for (int r : dirty) {
+      const std::string_view key = table.key_of(r);
+      for (const QEntry& e : table.row(r)) {
+        rows.add(checkpoint.model_id);
+        rows.add_blob(key);
+        rows.add(static_cast<std::int64_t>(e.move));
+        rows.add(e.q);
+        rows.add(e.visits);
+        rows.add(static_cast<std::int64_t>(table.hash_of(r)));
+        if (auto ended = rows.end_row(); !ended) return ended;
+      }
     }
+    if (auto finished = rows.finish(); !finished) return finished;
   }
-  if (auto finished = rows.finish(); !finished) return finished;
   return update_progress(checkpoint, checkpoint.episodes, table.num_rows(), table.num_entries());
 }
 
