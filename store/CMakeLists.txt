@@ -33,3 +33,8 @@ add_dependencies(store_test tabula)
 
 # The server's store and the repositories on both backends (real databases).
 tabula_test(game_store_test SOURCES game_store_test.cc LIBS tabula_store POSTGRES)
+tabula_test(models_test SOURCES models_test.cc LIBS tabula_store POSTGRES)
+# db copy and db check through the real binary.
+tabula_test(copy_test SOURCES copy_test.cc LIBS tabula_store tabula_test_process
+  nlohmann_json::nlohmann_json POSTGRES)
+add_dependencies(copy_test tabula)

@@ -2,6 +2,8 @@
 
 #include <sqlite3.h>
 
+#include <cstdio>
+
 #include "tests/postgres_server.h"
 #include "tests/process.h"
 
@@ -77,6 +79,72 @@ bool TestDatabase::exec(const std::string& sql) const {
     psql(url_, sql, &ok);
   }
   return ok;
+}
+
+std::vector<std::string> TestDatabase::rows(const std::string& sql) const {
+  std::vector<std::string> out;
+  if (!sqlite()) {
+    const auto result =
+        run_process(postgres_bindir() + "/psql",
+                    {"-X", "-A", "-t", "-q", "-v", "ON_ERROR_STOP=1", url_, "-c", sql});
+    if (result.exit_code != 0) ADD_FAILURE() << url_ << ": " << sql << ": " << result.err;
+    std::size_t at = 0;
+    while (at < result.out.size()) {
+      const std::size_t end = result.out.find('\n', at);
+      out.push_back(result.out.substr(at, end - at));
+      if (end == std::string::npos) break;
+      at = end + 1;
+    }
+    return out;
+  }
+  sqlite3* db = nullptr;
+  if (sqlite3_open_v2(file_.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
+    ADD_FAILURE() << file_ << ": cannot open";
+    sqlite3_close(db);
+    return out;
+  }
+  sqlite3_stmt* statement = nullptr;
+  if (sqlite3_prepare_v2(db, sql.c_str(), -1, &statement, nullptr) != SQLITE_OK) {
+    ADD_FAILURE() << file_ << ": " << sql << ": " << sqlite3_errmsg(db);
+  }
+  while (statement && sqlite3_step(statement) == SQLITE_ROW) {
+    std::string row;
+    for (int c = 0; c < sqlite3_column_count(statement); ++c) {
+      if (c) row += '|';
+      switch (sqlite3_column_type(statement, c)) {
+        case SQLITE_NULL:
+          row += "null";
+          break;
+        case SQLITE_INTEGER:
+          row += 'i';
+          row += std::to_string(sqlite3_column_int64(statement, c));
+          break;
+        case SQLITE_FLOAT: {
+          char text[40];
+          std::snprintf(text, sizeof text, "r%.17g", sqlite3_column_double(statement, c));
+          row += text;
+          break;
+        }
+        case SQLITE_BLOB: {
+          const auto* bytes = static_cast<const unsigned char*>(sqlite3_column_blob(statement, c));
+          row += "x";
+          for (int i = 0; i < sqlite3_column_bytes(statement, c); ++i) {
+            static const char* digits = "0123456789abcdef";
+            row += digits[bytes[i] >> 4];
+            row += digits[bytes[i] & 15];
+          }
+          break;
+        }
+        default:
+          row += "t";
+          row += reinterpret_cast<const char*>(sqlite3_column_text(statement, c));
+      }
+    }
+    out.push_back(std::move(row));
+  }
+  sqlite3_finalize(statement);
+  sqlite3_close(db);
+  return out;
 }
 
 std::string TestDatabase::integrity() const {

@@ -33,6 +33,10 @@ class TestDatabase {
 
   // The first column of the first row of `sql` as text ("" when none).
   std::string query(const std::string& sql) const;
+  // Every row of `sql`, its columns as text separated by '|' (SQLite: each
+  // value tagged with its type, blobs in hex, reals with 17 digits; psql's
+  // text otherwise), in the order the query gives.
+  std::vector<std::string> rows(const std::string& sql) const;
   // Runs `sql`; false (and a test failure) when it fails.
   bool exec(const std::string& sql) const;
   // The backend's integrity check: "ok" when it finds nothing wrong.
