@@ -537,8 +537,7 @@ Result<Unit> PgStatement::run() {
     }
     PQclear(result);
   }
-  if (done && PQstatus(conn) == CONNECTION_BAD)
-    done = connection_.lost(statement_excerpt(sql_));
+  if (done && PQstatus(conn) == CONNECTION_BAD) done = connection_.lost(statement_excerpt(sql_));
   return done;
 }
 
@@ -697,8 +696,18 @@ Result<std::unique_ptr<Connection>> open_postgres(const std::string& conninfo,
                                                   const std::string& where, Access access) {
   // The URL or keyword string as libpq's dbname (expanded), and "tabula" as
   // the session's name in pg_stat_activity unless the URL names another.
-  const char* keywords[] = {"dbname", "fallback_application_name", nullptr};
-  const char* values[] = {conninfo.c_str(), "tabula", nullptr};
+  // Before it (so the URL may say otherwise): a bounded connect, and TCP
+  // keepalives that find a server gone without a word (a machine lost, a
+  // network cut) in about 25 s rather than the system's two hours, so the
+  // server's writer reconnects instead of waiting on a dead socket.
+  const char* keywords[] = {"connect_timeout",
+                            "keepalives_idle",
+                            "keepalives_interval",
+                            "keepalives_count",
+                            "dbname",
+                            "fallback_application_name",
+                            nullptr};
+  const char* values[] = {"10", "10", "5", "3", conninfo.c_str(), "tabula", nullptr};
   PGconn* conn = PQconnectdbParams(keywords, values, /*expand_dbname=*/1);
   if (!conn) return fault_error(Fault::kConnectionLost, where + ": cannot connect (out of memory)");
   if (PQstatus(conn) != CONNECTION_OK) {
