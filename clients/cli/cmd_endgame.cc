@@ -62,6 +62,7 @@ void add_build(CLI::App& endgame) {
     for (int pieces = 1; pieces <= options->pieces; ++pieces)
       total += static_cast<std::int64_t>(checkers::positions_with_pieces(pieces));
     Progress progress({.unit = "positions", .total = total, .label = "endgame"});
+    if (options->out.empty()) progress.note("endgame: building " + path);
     bool first = true;
     build.progress = [&](const checkers::EndgameBuildProgress& p) {
       if (first && p.resumed > 0) {

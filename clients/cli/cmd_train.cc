@@ -146,6 +146,10 @@ void add_train_command(CLI::App& app) {
                                          .initial = p.episodes - p.run_episodes,
                                          .label = "train",
                                          .quiet = options->json});
+        // Where the model is kept, when the user did not say (the data folder).
+        if (command->count("--db") == 0) {
+          progress->note("train: model '" + train.model + "' in " + train.db_path);
+        }
       }
       progress->update(p.episodes, [&] { return progress_detail(p); });
       last = p;

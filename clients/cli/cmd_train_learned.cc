@@ -98,6 +98,8 @@ void run_value_training(const CLI::App& command, const ValueTrainFlags& flags,
                                        .initial = p.games - p.run_games,
                                        .label = "train",
                                        .quiet = json});
+      // Where the model is kept, when the user did not say (the data folder).
+      if (!given("--db")) progress->note("train: model '" + o.model + "' in " + o.db_path);
     }
     const auto detail = [&] {
       std::ostringstream out;
