@@ -150,7 +150,7 @@ void add_train_command(CLI::App& app) {
                                          .quiet = options->json});
         // Where the model is kept, when the user did not say (the data folder).
         if (command->count("--db") == 0) {
-          progress->note("train: model '" + train.model + "' in " + train.db_path);
+          progress->note("train: model '" + train.model + "' in " + options->db);
         }
       }
       progress->update(p.episodes, [&] { return progress_detail(p); });

@@ -106,7 +106,7 @@ void run_value_training(const CLI::App& command, const ValueTrainFlags& flags,
                                        .label = "train",
                                        .quiet = json});
       // Where the model is kept, when the user did not say (the data folder).
-      if (!given("--db")) progress->note("train: model '" + o.model + "' in " + o.db_path);
+      if (!given("--db")) progress->note("train: model '" + o.model + "' in " + db);
     }
     const auto detail = [&] {
       std::ostringstream out;
