@@ -2,8 +2,16 @@
 // command: docs/benchmarks.md, section "Checkers".
 #include <benchmark/benchmark.h>
 
+#include <cstdlib>
+#include <fstream>
+#include <iterator>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
+#include "engine/pvs.h"
+#include "engine/search.h"
+#include "engine/value_search.h"
 #include "games/checkers/checkers.h"
 #include "games/checkers/movegen.h"
 
@@ -77,6 +85,96 @@ void BM_LegalMovesCodes(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_LegalMovesCodes);
+
+// --- the learned model's search over the 174 three-move ballots ---
+//
+// Each ballot position (data/three-move-openings.txt, White to move) searched
+// once with the committed default weights (data/checkers-ntuple.weights, or
+// TABULA_WEIGHTS), a fresh search per position: "nps" is nodes per second of
+// the whole run (wall time: the search runs on one thread, and the deadline is
+// wall time too), "depth" the mean depth of the last finished iteration.
+// Arguments: the search (0 the baseline alpha-beta of engine/search.h, 1 the
+// principal-variation search of engine/pvs.h, 2 the same on two threads, Lazy
+// SMP), then the limit: a depth, or 0 for 100 ms per position.
+
+std::string data_file(const char* name) {
+  return std::string(TABULA_DATA_DIR) + "/" + name;
+}
+
+const std::vector<State>& ballots() {
+  static const std::vector<State> states = [] {
+    const Checkers game;
+    std::ifstream in(data_file("three-move-openings.txt"));
+    std::vector<State> out;
+    for (std::string line; std::getline(in, line);) {
+      if (line.empty() || line[0] == '#') continue;
+      auto state = game.parse_state(line.substr(line.rfind(' ') + 1));
+      if (!state) throw std::runtime_error(state.error());
+      out.push_back(*state);
+    }
+    return out;
+  }();
+  return states;
+}
+
+const tabula::NTupleNetwork& default_network() {
+  static const tabula::NTupleNetwork net = [] {
+    const char* path = std::getenv("TABULA_WEIGHTS");
+    std::ifstream in(path ? std::string(path) : data_file("checkers-ntuple.weights"),
+                     std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    auto loaded = tabula::NTupleNetwork::deserialize(bytes);
+    if (!loaded) throw std::runtime_error(loaded.error());
+    return *std::move(loaded);
+  }();
+  return net;
+}
+
+template <class Search>
+void search_ballots(benchmark::State& state, const Checkers& game, Search make) {
+  const tabula::SearchLimits limits{static_cast<int>(state.range(1)),
+                                    state.range(1) == 0 ? 0.1 : 0.0};
+  std::uint64_t nodes = 0, depths = 0, searches = 0;
+  double seconds = 0;
+  for (auto _ : state) {
+    for (const State& position : ballots()) {
+      auto search = make();
+      const auto start = std::chrono::steady_clock::now();
+      const tabula::SearchResult result = search->search(position, limits);
+      seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      nodes += result.nodes;
+      depths += static_cast<std::uint64_t>(result.depth);
+      ++searches;
+      benchmark::DoNotOptimize(result.best);
+    }
+  }
+  (void)game;
+  state.counters["nps"] = static_cast<double>(nodes) / seconds;
+  state.counters["depth"] = static_cast<double>(depths) / static_cast<double>(searches);
+  state.counters["nodes"] = static_cast<double>(nodes) / static_cast<double>(searches);
+}
+
+void BM_SearchBallots(benchmark::State& state) {
+  const Checkers game;
+  const tabula::NetworkEvaluation<Checkers> evaluation{&game, &default_network()};
+  if (state.range(0) == 0) {
+    search_ballots(state, game, [&] {
+      return std::make_unique<tabula::AlphaBeta<Checkers, tabula::NetworkEvaluation<Checkers>>>(
+          game, evaluation, 18);
+    });
+  } else {
+    const tabula::SearchConfig config{.threads = static_cast<int>(state.range(0))};
+    search_ballots(state, game, [&] {
+      return std::make_unique<tabula::PvsSearch<Checkers, tabula::NetworkEvaluation<Checkers>>>(
+          game, evaluation, config);
+    });
+  }
+}
+BENCHMARK(BM_SearchBallots)
+    ->ArgsProduct({{0, 1, 2}, {0}})
+    ->ArgsProduct({{0, 1}, {10}})
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond);
 
 }  // namespace
 

@@ -29,6 +29,18 @@ CREATE TABLE q_values (
   PRIMARY KEY (model_id, state, move)
 ) WITHOUT ROWID;
 
+-- A value model's opening book (engine/opening_book.h), built by the search of
+-- its checkpoint at `games` (`tabula book build`); played by that checkpoint.
+-- (Schema version 3; IF NOT EXISTS because the same text migrates version 2.)
+CREATE TABLE IF NOT EXISTS value_books (
+  model_id INTEGER NOT NULL REFERENCES models(id) ON DELETE CASCADE,
+  games INTEGER NOT NULL,       -- the checkpoint whose search built it
+  positions INTEGER NOT NULL,   -- entries in the book
+  book BLOB NOT NULL,           -- OpeningBook::serialize()
+  created_at TEXT NOT NULL,
+  PRIMARY KEY (model_id, games)
+) WITHOUT ROWID;
+
 -- One `tabula train` invocation on a model.
 CREATE TABLE training_runs (
   id INTEGER PRIMARY KEY,

@@ -16,6 +16,7 @@ add_library(tabula_engine STATIC
   value_store.cc
   value_training.cc
   opening_match.cc
+  opening_book.cc
 )
 target_include_directories(tabula_engine PUBLIC ${PROJECT_SOURCE_DIR})
 
@@ -40,6 +41,8 @@ add_dependencies(store_test tabula)
 
 # Alpha-beta (search.h) on a game solved in closed form, defined in the test.
 tabula_test(search_test SOURCES search_test.cc LIBS tabula_engine)
+tabula_test(pvs_test SOURCES pvs_test.cc LIBS tabula_engine)
+tabula_test(opening_book_test SOURCES opening_book_test.cc LIBS tabula_games)
 
 # Tournament ratings (pure): cutechess match stats, Bradley-Terry, Glicko-2.
 tabula_test(ratings_test SOURCES ratings_test.cc LIBS tabula_engine)

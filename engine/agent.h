@@ -46,6 +46,15 @@ struct AgentOptions {
   // alphabeta and value models: exact values (engine/oracle.h) from this
   // directory; "": none.
   std::string oracle_dir;
+  // Value models (engine/value_search.h): "" the principal-variation search
+  // (engine/pvs.h), "baseline" the plain alpha-beta of engine/search.h; the
+  // transposition table in MiB (0: the search's default) and the threads of
+  // one search.
+  std::string search;
+  int hash_mb = 0;
+  int search_threads = 1;
+  // Value models: play the model's opening book where it has the position.
+  bool book = true;
 };
 
 class LearnedModel;  // engine/model.h

@@ -24,6 +24,7 @@ namespace tabula {
 class Agent;          // engine/agent.h
 struct AgentOptions;  // engine/agent.h
 class LearnedModel;   // engine/model.h
+class OpeningBook;    // engine/opening_book.h
 
 // A state of some game; only the DynGame that made it can read it.
 class DynState {
@@ -105,10 +106,11 @@ class DynGame {
       const ValueTrainerConfig& config) const = 0;
   // A player searching with `net` at the leaves (engine/value_search.h): depth
   // and movetime from `options` (default depth kValueModelDefaultDepth), the
-  // game's oracle from options.oracle_dir.
+  // game's oracle from options.oracle_dir; its opening `book` (nullptr: none)
+  // unless options.book is off.
   virtual Result<std::unique_ptr<LearnedModel>> make_value_model(
       std::string name, std::shared_ptr<const NTupleNetwork> net,
-      const AgentOptions& options) const = 0;
+      std::shared_ptr<const OpeningBook> book, const AgentOptions& options) const = 0;
 };
 
 }  // namespace tabula

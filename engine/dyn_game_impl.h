@@ -216,19 +216,21 @@ class DynGameOf final : public DynGame {
   }
   Result<std::unique_ptr<LearnedModel>> make_value_model(
       std::string name, std::shared_ptr<const NTupleNetwork> net,
-      const AgentOptions& options) const override {
+      std::shared_ptr<const OpeningBook> book, const AgentOptions& options) const override {
     if constexpr (HasFeatures<G>) {
-      if (!(net->layout() == game_->ntuple_layout())) {
+      if (!layout_fits(net->layout(), game_->ntuple_layout())) {
         return make_error("model '" + name + "': its n-tuple layout is not " +
                           std::string(G::kName) + "'s (trained by another Tabula version?)");
       }
       auto oracle = open_oracle(options);
       if (!oracle) return make_error(oracle.error());
       const typename ValueModelOf<G>::Unbox read = &unbox<G>;
-      return std::unique_ptr<LearnedModel>(std::make_unique<ValueModelOf<G>>(
-          std::move(name), game_, read, std::move(net), options, std::move(oracle).value()));
+      return std::unique_ptr<LearnedModel>(
+          std::make_unique<ValueModelOf<G>>(std::move(name), game_, read, std::move(net),
+                                            std::move(book), options, std::move(oracle).value()));
     } else {
       (void)net;
+      (void)book;
       (void)options;
       return make_error("model '" + name + "': " + std::string(G::kName) +
                         " has no feature encoding for a value function");

@@ -147,6 +147,15 @@ concept HasEndReason = requires(const G& game, const typename G::State& state) {
   { game.end_reason(state) } -> std::convertible_to<std::string_view>;
 };
 
+// Optional: a game whose positions may be unfit for a static evaluation says
+// which are fit: `bool is_quiet(const State&) const` (checkers: no capture is
+// pending). The search (engine/pvs.h) searches an unquiet position on at its
+// depth limit instead of evaluating it.
+template <class G>
+concept HasQuietness = Game<G> && requires(const G& game, const typename G::State& state) {
+  { game.is_quiet(state) } -> std::same_as<bool>;
+};
+
 template <Game G>
 typename G::State start_state(const G& game, Rng& rng) {
   if constexpr (HasRandomStart<G>) {

@@ -10,6 +10,7 @@
 
 #include "engine/agent.h"
 #include "engine/ntuple.h"
+#include "engine/opening_book.h"
 #include "engine/qtable.h"
 #include "engine/store.h"
 #include "engine/training.h"
@@ -95,8 +96,16 @@ Result<std::unique_ptr<LearnedModel>> load_model(const std::string& db_path,
     }
     auto net = NTupleNetwork::deserialize((*checkpoint)->weights);
     if (!net) return make_error(db_path + ": model '" + model + "': " + net.error());
+    auto book_bytes = load_value_book(**store, found->id, (*checkpoint)->games);
+    if (!book_bytes) return make_error(book_bytes.error());
+    std::shared_ptr<const OpeningBook> book;
+    if (*book_bytes) {
+      auto read = OpeningBook::deserialize(**book_bytes);
+      if (!read) return make_error(db_path + ": model '" + model + "': " + read.error());
+      book = std::make_shared<const OpeningBook>(std::move(read).value());
+    }
     return game.make_value_model(model, std::make_shared<const NTupleNetwork>(std::move(*net)),
-                                 options ? *options : AgentOptions{});
+                                 std::move(book), options ? *options : AgentOptions{});
   }
   if (spec->games) {
     return make_error("model '" + model +

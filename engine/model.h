@@ -15,11 +15,13 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "engine/dyn_game.h"
 #include "engine/result.h"
+#include "engine/search.h"
 
 namespace tabula {
 
@@ -38,6 +40,13 @@ class LearnedModel {
   virtual Move greedy_move(const DynState& state) const = 0;
   // True when greedy_move() runs a search (a value model) rather than a lookup.
   virtual bool searches() const { return false; }
+  // A value model's own search of the non-terminal `state` within `limits`,
+  // without its opening book (what builds the book); nullopt for a table.
+  virtual std::optional<SearchResult> search(const DynState& state, SearchLimits limits) const {
+    (void)state;
+    (void)limits;
+    return std::nullopt;
+  }
   // Where its values come from, as the protocol names it (AiInfo::source).
   virtual std::string source() const { return "q_table"; }
   // True when the model's oracle (engine/oracle.h, e.g. the endgame database a

@@ -16,6 +16,7 @@
 // saved and loaded plays exactly as before.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -31,6 +32,14 @@ struct NTupleLayout {
   std::vector<std::vector<int>> tuples;  // the cells of each tuple
   friend bool operator==(const NTupleLayout&, const NTupleLayout&) = default;
 };
+
+// True when a network of layout `net` can read positions encoded for `cells`:
+// its cells are the first of them, with the same cardinalities (a game that
+// adds cells keeps its older networks playable).
+inline bool layout_fits(const NTupleLayout& net, const NTupleLayout& cells) {
+  return net.cardinality.size() <= cells.cardinality.size() &&
+         std::equal(net.cardinality.begin(), net.cardinality.end(), cells.cardinality.begin());
+}
 
 // Cells a layout may have (callers keep encodings on the stack).
 inline constexpr int kMaxCells = 128;

@@ -192,8 +192,18 @@ CREATE TABLE IF NOT EXISTS value_checkpoints (
   created_at TEXT NOT NULL,
   PRIMARY KEY (model_id, games)
 ) WITHOUT ROWID;)sql";
-const std::array<const char*, Store::kSchemaVersion> kMigrations = {kSchemaSql,
-                                                                    kAddValueCheckpoints};
+// Version 2 to 3 adds value_books.
+constexpr const char* kAddValueBooks = R"sql(
+CREATE TABLE IF NOT EXISTS value_books (
+  model_id INTEGER NOT NULL REFERENCES models(id) ON DELETE CASCADE,
+  games INTEGER NOT NULL,
+  positions INTEGER NOT NULL,
+  book BLOB NOT NULL,
+  created_at TEXT NOT NULL,
+  PRIMARY KEY (model_id, games)
+) WITHOUT ROWID;)sql";
+const std::array<const char*, Store::kSchemaVersion> kMigrations = {
+    kSchemaSql, kAddValueCheckpoints, kAddValueBooks};
 
 Result<std::int64_t> query_int(sql::Database& db, const char* query) {
   auto statement = sql::Statement::prepare(db, query);
@@ -286,7 +296,8 @@ Result<Unit> Store::check_schema(Access access) {
     if (auto stamped = db.exec(stamp); !stamped) return make_error(stamped.error());
     if (auto committed = (*transaction)->commit(); !committed) return make_error(committed.error());
   }
-  for (const char* table : {"models", "q_values", "training_runs", "value_checkpoints"}) {
+  for (const char* table :
+       {"models", "q_values", "training_runs", "value_checkpoints", "value_books"}) {
     auto statement =
         sql::Statement::prepare(db, "SELECT count(*) FROM sqlite_master WHERE name = ?");
     if (!statement) return make_error(statement.error());

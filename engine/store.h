@@ -127,7 +127,7 @@ struct Checkpoint {
 class Store {
  public:
   // The Tabula schema version this build reads and writes (PRAGMA user_version).
-  static constexpr int kSchemaVersion = 2;
+  static constexpr int kSchemaVersion = 3;
 
   // kRead: the file must exist (play, eval, export). kWrite: created with the
   // schema if missing; a writable file is migrated to kSchemaVersion.

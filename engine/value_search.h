@@ -1,8 +1,11 @@
-// A learned value function as a player: the baseline's iterative-deepening
-// alpha-beta (engine/search.h, with the game's oracle where it has one, e.g. the
-// checkers endgame database) with the n-tuple network's value at the leaves.
-// One object serves many games at once (the server's AI): each call borrows a
-// search (their transposition tables are not shared) from a pool.
+// A learned value function as a player: the principal-variation search
+// (engine/pvs.h, with the game's oracle where it has one, e.g. the checkers
+// endgame database) with the n-tuple network's value at the leaves; with
+// AgentOptions::search "baseline", the baseline's plain alpha-beta
+// (engine/search.h) instead, as the model played before issue 27 (the ladder of
+// docs/benchmarks.md measures against it). One object serves many games at
+// once (the server's AI): each call borrows a search (their transposition
+// tables are not shared) from a pool.
 #pragma once
 
 #include <algorithm>
@@ -15,7 +18,9 @@
 #include "engine/agent.h"
 #include "engine/model.h"
 #include "engine/ntuple.h"
+#include "engine/opening_book.h"
 #include "engine/oracle.h"
+#include "engine/pvs.h"
 #include "engine/search.h"
 #include "engine/value_learner.h"
 
@@ -38,18 +43,23 @@ template <HasFeatures G>
 class ValueModelOf final : public LearnedModel {
  public:
   using State = typename G::State;
-  using Search = AlphaBeta<G, NetworkEvaluation<G>>;
+  static constexpr double kWinScore = AlphaBeta<G, NetworkEvaluation<G>>::kWinScore;
+  static_assert(kWinScore == PvsSearch<G, NetworkEvaluation<G>>::kWinScore);
 
   // `unbox` reads a DynState of this game (engine/dyn_game_impl.h).
   using Unbox = const State& (*)(const DynState&);
   ValueModelOf(std::string name, std::shared_ptr<const G> game, Unbox unbox,
-               std::shared_ptr<const NTupleNetwork> net, const AgentOptions& options,
-               std::shared_ptr<const Oracle<State>> oracle)
+               std::shared_ptr<const NTupleNetwork> net, std::shared_ptr<const OpeningBook> book,
+               const AgentOptions& options, std::shared_ptr<const Oracle<State>> oracle)
       : name_(std::move(name)),
         game_(std::move(game)),
         unbox_(unbox),
         net_(std::move(net)),
-        oracle_(std::move(oracle)) {
+        book_(options.book ? std::move(book) : nullptr),
+        oracle_(std::move(oracle)),
+        baseline_(options.search == "baseline") {
+    config_.hash_mb = options.hash_mb > 0 ? options.hash_mb : config_.hash_mb;
+    config_.threads = std::max(1, options.search_threads);
     limits_.depth = options.depth > 0      ? options.depth
                     : options.movetime > 0 ? 0
                                            : kValueModelDefaultDepth;
@@ -64,11 +74,22 @@ class ValueModelOf final : public LearnedModel {
     return oracle_ && oracle_->probe(unbox_(state)).has_value();
   }
 
+  // The book's move where it has the position (a legal one: the book is keyed
+  // by hash), else the search's.
   Move greedy_move(const DynState& state) const override {
-    auto search = borrow();
-    const Move move = search->search(unbox_(state), limits_).best;
-    give_back(std::move(search));
-    return move;
+    const State& s = unbox_(state);
+    if (book_ && !game_->is_terminal(s)) {
+      if (const auto entry = book_->probe(game_->hash(s))) {
+        typename G::Moves moves;
+        game_->legal_moves(s, moves);
+        if (std::find(moves.begin(), moves.end(), entry->move) != moves.end()) return entry->move;
+      }
+    }
+    return search_with(s, limits_).best;
+  }
+
+  std::optional<SearchResult> search(const DynState& state, SearchLimits limits) const override {
+    return search_with(unbox_(state), limits);
   }
 
   // Each legal move's value for the mover in [-1, 1] (a forced win 1): the
@@ -104,10 +125,46 @@ class ValueModelOf final : public LearnedModel {
   }
 
  private:
+  SearchResult search_with(const State& s, SearchLimits limits) const {
+    auto search = borrow();
+    const SearchResult result = search->search(s, limits);
+    give_back(std::move(search));
+    return result;
+  }
+
   // Search scores: forced results near +-kWinScore, the network's values within (-1, 1).
   static double to_unit(double score) {
-    if (std::abs(score) > Search::kWinScore / 2) return score > 0 ? 1.0 : -1.0;
+    if (std::abs(score) > kWinScore / 2) return score > 0 ? 1.0 : -1.0;
     return score;
+  }
+
+  // Either search, behind one face for the pool.
+  struct Search {
+    virtual ~Search() = default;
+    virtual SearchResult search(const State& s, SearchLimits limits) = 0;
+  };
+  template <class S>
+  struct SearchOf final : Search {
+    template <class... Args>
+    explicit SearchOf(Args&&... args) : s(std::forward<Args>(args)...) {}
+    SearchResult search(const State& state, SearchLimits limits) override {
+      return s.search(state, limits);
+    }
+    S s;
+  };
+
+  std::unique_ptr<Search> make_search() const {
+    const NetworkEvaluation<G> evaluation{game_.get(), net_.get()};
+    if (baseline_) {
+      auto search =
+          std::make_unique<SearchOf<AlphaBeta<G, NetworkEvaluation<G>>>>(*game_, evaluation, 18);
+      search->s.set_oracle(oracle_.get());
+      return search;
+    }
+    auto search =
+        std::make_unique<SearchOf<PvsSearch<G, NetworkEvaluation<G>>>>(*game_, evaluation, config_);
+    search->s.set_oracle(oracle_.get());
+    return search;
   }
 
   std::unique_ptr<Search> borrow() const {
@@ -119,10 +176,7 @@ class ValueModelOf final : public LearnedModel {
         return search;
       }
     }
-    auto search =
-        std::make_unique<Search>(*game_, NetworkEvaluation<G>{game_.get(), net_.get()}, 18);
-    search->set_oracle(oracle_.get());
-    return search;
+    return make_search();
   }
   void give_back(std::unique_ptr<Search> search) const {
     std::lock_guard lock(mutex_);
@@ -133,7 +187,10 @@ class ValueModelOf final : public LearnedModel {
   std::shared_ptr<const G> game_;
   Unbox unbox_;
   std::shared_ptr<const NTupleNetwork> net_;
+  std::shared_ptr<const OpeningBook> book_;
   std::shared_ptr<const Oracle<State>> oracle_;
+  bool baseline_ = false;
+  SearchConfig config_;
   SearchLimits limits_;
   mutable std::mutex mutex_;
   mutable std::vector<std::unique_ptr<Search>> idle_;

@@ -103,6 +103,33 @@ Result<Unit> set_checkpoint_evaluation(Store& store, std::int64_t model_id, std:
   return (*statement)->run();
 }
 
+Result<Unit> save_value_book(Store& store, std::int64_t model_id, std::int64_t games,
+                             const std::string& book, std::int64_t positions) {
+  auto statement = sql::Statement::prepare(
+      store.database(),
+      "INSERT OR REPLACE INTO value_books (model_id, games, positions, book, created_at) "
+      "VALUES (?, ?, ?, ?, strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))");
+  if (!statement) return make_error(statement.error());
+  (*statement)->bind(1, model_id);
+  (*statement)->bind(2, games);
+  (*statement)->bind(3, positions);
+  (*statement)->bind_blob(4, book, sql::Statement::Lifetime::kStatic);
+  return (*statement)->run();
+}
+
+Result<std::optional<std::string>> load_value_book(Store& store, std::int64_t model_id,
+                                                   std::int64_t games) {
+  auto statement = sql::Statement::prepare(
+      store.database(), "SELECT book FROM value_books WHERE model_id = ? AND games = ?");
+  if (!statement) return make_error(statement.error());
+  (*statement)->bind(1, model_id);
+  (*statement)->bind(2, games);
+  auto row = (*statement)->step();
+  if (!row) return make_error(row.error());
+  if (!*row) return std::optional<std::string>();
+  return std::optional<std::string>(std::string((*statement)->column_blob(0)));
+}
+
 Result<ModelSpec> parse_model_spec(const std::string& spec) {
   const auto at = spec.rfind('@');
   if (at == std::string::npos) return ModelSpec{spec, std::nullopt};

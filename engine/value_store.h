@@ -39,6 +39,13 @@ Result<std::vector<ValueCheckpoint>> list_value_checkpoints(Store& store, std::i
 Result<sql::Unit> set_checkpoint_evaluation(Store& store, std::int64_t model_id, std::int64_t games,
                                             const std::string& evaluation);
 
+// A value model's opening book (OpeningBook::serialize()) for its checkpoint at
+// `games`, replacing any; and reading it back (nullopt: no book).
+Result<sql::Unit> save_value_book(Store& store, std::int64_t model_id, std::int64_t games,
+                                  const std::string& book, std::int64_t positions);
+Result<std::optional<std::string>> load_value_book(Store& store, std::int64_t model_id,
+                                                   std::int64_t games);
+
 // "NAME@GAMES" split into the model name and the checkpoint; a name without
 // '@' has no checkpoint. An error for "NAME@" or a count that is not a number.
 struct ModelSpec {

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/agent.h"
+#include "engine/opening_book.h"
 #include "engine/opening_match.h"
 #include "engine/store.h"
 #include "engine/trainer.h"
@@ -300,13 +301,23 @@ namespace tabula {
 
 Result<bool> install_value_model(const DynGame& game, const std::string& db_path,
                                  const std::string& name, const std::string& weights_path,
-                                 const std::string& hyperparams, std::int64_t games,
-                                 double seconds) {
+                                 const std::string& hyperparams, std::int64_t games, double seconds,
+                                 const std::string& book_path) {
   std::ifstream in(weights_path, std::ios::binary);
   if (!in) return make_error(weights_path + ": cannot read the model's weights");
   std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   auto net = NTupleNetwork::deserialize(bytes);
   if (!net) return make_error(weights_path + ": " + net.error());
+  std::string book_bytes;
+  std::size_t book_positions = 0;
+  if (!book_path.empty()) {
+    std::ifstream book_in(book_path, std::ios::binary);
+    if (!book_in) return make_error(book_path + ": cannot read the model's opening book");
+    book_bytes.assign(std::istreambuf_iterator<char>(book_in), std::istreambuf_iterator<char>());
+    auto book = OpeningBook::deserialize(book_bytes);
+    if (!book) return make_error(book_path + ": " + book.error());
+    book_positions = book->size();
+  }
   auto store = Store::open(db_path, Access::kWrite);
   if (!store) return make_error(store.error());
   auto found = (*store)->find_model(name);
@@ -326,6 +337,13 @@ Result<bool> install_value_model(const DynGame& game, const std::string& db_path
                                          static_cast<std::int64_t>(net->num_weights()));
       !saved) {
     return make_error(saved.error());
+  }
+  if (!book_bytes.empty()) {
+    if (auto saved = save_value_book(**store, model->id, games, book_bytes,
+                                     static_cast<std::int64_t>(book_positions));
+        !saved) {
+      return make_error(saved.error());
+    }
   }
   return true;
 }

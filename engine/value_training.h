@@ -83,10 +83,12 @@ namespace tabula {
 // data/checkers-ntuple.weights) under `name` in `db_path`, unless the database
 // has a model of that name already: the server's default checkers model.
 // `hyperparams` (JSON) records how the weights were made; `games` and
-// `seconds` their training. True when it installed the model.
+// `seconds` their training; `book_path` (if not "") the model's opening book
+// (OpeningBook::serialize(), as data/checkers-ntuple.book). True when it
+// installed the model.
 Result<bool> install_value_model(const DynGame& game, const std::string& db_path,
                                  const std::string& name, const std::string& weights_path,
-                                 const std::string& hyperparams, std::int64_t games,
-                                 double seconds);
+                                 const std::string& hyperparams, std::int64_t games, double seconds,
+                                 const std::string& book_path = "");
 
 }  // namespace tabula

@@ -28,6 +28,9 @@ Result<std::shared_ptr<Ai>> Ai::create(const DynGame& game, const std::string& m
   ai->agent_options_.db_path = options.db_path;
   ai->agent_options_.movetime = options.search_movetime;
   ai->agent_options_.oracle_dir = options.endgame_dir;
+  ai->agent_options_.hash_mb = options.hash_mb;
+  ai->agent_options_.search_threads = options.search_threads;
+  ai->agent_options_.book = options.book;
   if (!options.db_path.empty()) {
     const std::string name = model.empty() ? default_model_name(game.name()) : model;
     // A value model searches within the same move time as the fallback.

@@ -30,6 +30,9 @@ struct AiOptions {
   std::string db_path;           // where learned models live ("" = none)
   double search_movetime = 0.2;  // seconds per move of the alpha-beta fallback
   std::string endgame_dir;       // the alpha-beta's endgame databases ("" = none)
+  int hash_mb = 0;               // a value model's search table in MiB (0: its default)
+  int search_threads = 1;        // threads of one value model's search
+  bool book = true;              // a value model plays its opening book
 };
 
 struct AiChoice {

@@ -82,6 +82,9 @@ Result<StartInfo> Server::start() {
   lobby_options.ai.db_path = s.options.db_path;
   lobby_options.ai.search_movetime = s.options.ai_movetime;
   lobby_options.ai.endgame_dir = s.options.endgame_dir;
+  lobby_options.ai.hash_mb = s.options.ai_hash_mb;
+  lobby_options.ai.search_threads = s.options.ai_search_threads;
+  lobby_options.ai.book = s.options.ai_book;
   lobby_options.disconnect_grace = s.options.disconnect_grace;
   s.lobby = std::make_unique<Lobby>(lobby_options, s.store.get());
   s.tournaments = std::make_unique<Tournaments>(*s.lobby, s.store.get());

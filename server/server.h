@@ -29,6 +29,9 @@ struct ServerOptions {
   int max_games_per_connection = 16;  // ongoing games one player may sit in
   double ai_movetime = 0.2;           // seconds per move of the search fallback AI
   std::string endgame_dir;            // endgame databases for the search AI; "": none
+  int ai_hash_mb = 0;                 // the learned AI's search table, MiB (0: its default)
+  int ai_search_threads = 1;          // threads of one search of the learned AI
+  bool ai_book = true;                // the learned AI plays its model's opening book
   double disconnect_grace = 5.0;      // seconds a tournament bot may be away before it forfeits
   double shutdown_grace = 3.0;        // seconds clients get to close
   bool log = true;                    // one line per connection and game on stderr

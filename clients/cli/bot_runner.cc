@@ -193,6 +193,9 @@ class BotPlayer {
     agent_options.db_path = options_.db;
     agent_options.movetime = options_.movetime;
     agent_options.oracle_dir = options_.endgame;
+    agent_options.hash_mb = options_.hash_mb;
+    agent_options.search_threads = options_.search_threads;
+    agent_options.book = options_.book;
     const std::string spec = options_.kind == "model" ? "model:" + options_.model : options_.kind;
     auto agent = make_agent(*kit.rules, spec, agent_options);
     if (!agent && options_.kind == "alphabeta" && !options_.endgame.empty()) {
@@ -296,6 +299,7 @@ void add_bot_run(CLI::App& bot) {
       ->capture_default_str();
   command->add_option("--seed", options->seed, "Seed of the random choices")->capture_default_str();
   command->add_flag("--quiet", options->quiet, "No line per game on stderr");
+  add_search_options(*command, options->hash_mb, options->search_threads, options->book);
   command->callback([options] {
     if (options->kind == "model" && options->model.empty()) {
       throw UsageError("bot run --kind model needs --model NAME");

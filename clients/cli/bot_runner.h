@@ -23,6 +23,9 @@ struct BotRunOptions {
   std::string endgame = "data/endgame";  // checkers endgames for alphabeta ("": none)
   double think_fraction = 0.5;           // alphabeta: share of the clock's move_ms it searches
   double movetime = 1.0;                 // alphabeta's seconds per move in untimed games
+  int hash_mb = 0;                       // a value model's table (0: its default)
+  int search_threads = 1;                // threads of one value model's search
+  bool book = true;                      // a value model plays its opening book
   double retry_seconds = 10;             // how long to try to reach the server before giving up
   std::uint64_t seed = 1;
   bool quiet = false;  // no line per game on stderr

@@ -13,6 +13,7 @@
 #include "engine/model_io.h"
 #include "engine/registry.h"
 #include "engine/store.h"
+#include "engine/value_training.h"
 
 namespace tabula::cli {
 
@@ -55,16 +56,35 @@ void add_import_command(CLI::App& app) {
     std::string db = "data/tabula.db";
     std::string file;
     std::string model;
+    std::string game = "checkers";
   };
   auto options = std::make_shared<Options>();
-  auto* command = app.add_subcommand("import", "Add a model from a `tabula export` file");
-  command->add_option("file", options->file, "The exported file (JSON or CSV)")->required();
+  auto* command = app.add_subcommand(
+      "import", "Add a model from a `tabula export` file or n-tuple weights (.weights)");
+  command->add_option("file", options->file, "The exported file (JSON or CSV) or weights file")
+      ->required();
   command->add_option("--model", options->model, "Name for the model (default: its own)");
+  command->add_option("--game", options->game, "The game of a weights file")->capture_default_str();
   command->add_option("--db", options->db, "SQLite database file")->capture_default_str();
   command->callback([options] {
     std::ifstream in(options->file, std::ios::binary);
     if (!in) throw RunError(options->file + ": cannot read the file");
     const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    if (text.rfind("TBNT", 0) == 0) {  // NTupleNetwork::serialize(): a value model
+      if (options->model.empty()) throw UsageError("--model: name the imported weights");
+      auto game = make_game(options->game, {});
+      if (!game) throw RunError(game.error());
+      const std::string hyperparams =
+          nlohmann::json{{"learner", "ntuple"}, {"imported_from", options->file}}.dump();
+      auto installed = install_value_model(**game, options->db, options->model, options->file,
+                                           hyperparams, 0, 0);
+      if (!installed) throw RunError(installed.error());
+      if (!*installed)
+        throw RunError(options->db + " has a model '" + options->model + "' already");
+      std::cout << "imported value model '" << options->model << "' (" << options->game << ") from "
+                << options->file << " into " << options->db << "\n";
+      return;
+    }
     auto imported = import_model_text(text, options->file);
     if (!imported) throw RunError(imported.error());
     if (!options->model.empty()) imported->model.name = options->model;

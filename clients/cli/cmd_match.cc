@@ -16,12 +16,60 @@
 #include "engine/opening_match.h"
 
 namespace tabula::cli {
+namespace {
+
+// One agent's options with `settings` (KEY=VALUE) over the common ones: how a
+// ladder row plays a model with another search, table or thread count than
+// its opponent (docs/benchmarks.md).
+AgentOptions with_settings(AgentOptions options, const std::vector<std::string>& settings,
+                           const std::string& flag) {
+  for (const std::string& setting : settings) {
+    const auto eq = setting.find('=');
+    const std::string key = setting.substr(0, eq);
+    const std::string value = eq == std::string::npos ? "" : setting.substr(eq + 1);
+    const auto number = [&](int low, int high) {
+      try {
+        std::size_t used = 0;
+        const int n = std::stoi(value, &used);
+        if (used == value.size() && n >= low && n <= high) return n;
+      } catch (const std::exception&) {
+      }
+      throw UsageError(flag + " " + setting + ": " + key + " takes a number in " +
+                       std::to_string(low) + ".." + std::to_string(high));
+    };
+    if (key == "search" && (value == "pvs" || value == "baseline")) {
+      options.search = value == "pvs" ? "" : value;
+    } else if (key == "hash-mb") {
+      options.hash_mb = number(1, 65536);
+    } else if (key == "search-threads") {
+      options.search_threads = number(1, 64);
+    } else if (key == "book" && (value == "0" || value == "1")) {
+      options.book = value == "1";
+    } else if (key == "depth") {
+      options.depth = number(0, 64);
+    } else if (key == "movetime") {
+      try {
+        options.movetime = std::stod(value);
+      } catch (const std::exception&) {
+        throw UsageError(flag + " " + setting + ": movetime takes seconds");
+      }
+    } else {
+      throw UsageError(flag + " '" + setting +
+                       "': use search=pvs|baseline, hash-mb=N, search-threads=N, book=0|1, depth=N "
+                       "or movetime=SECONDS");
+    }
+  }
+  return options;
+}
+
+}  // namespace
 
 void add_match_command(CLI::App& app) {
   struct Options {
     std::string game;
     std::vector<std::string> params;
     std::string a, b = "alphabeta";
+    std::vector<std::string> a_set, b_set;
     std::string openings;
     OpeningMatchOptions match;
     AgentOptions agent;
@@ -35,10 +83,16 @@ void add_match_command(CLI::App& app) {
   command->add_option("--a", options->a, "First agent: a model (NAME, NAME@GAMES) or an agent")
       ->required();
   command->add_option("--b", options->b, "Second agent")->capture_default_str();
+  command->add_option("--a-set", options->a_set,
+                      "KEY=VALUE for the first agent only: search=pvs|baseline, hash-mb=N, "
+                      "search-threads=N, book=0|1, depth=N, movetime=SECONDS");
+  command->add_option("--b-set", options->b_set, "KEY=VALUE for the second agent only");
   command->add_option("--depth", options->agent.depth, "Search depth of both (0: by time)")
       ->capture_default_str();
   command->add_option("--movetime", options->agent.movetime, "Seconds per move of both")
       ->capture_default_str();
+  add_search_options(*command, options->agent.hash_mb, options->agent.search_threads,
+                     options->agent.book, "--search-threads");
   command
       ->add_option("--openings", options->openings,
                    "Openings file (data/three-move-openings.txt); none: the start position")
@@ -67,19 +121,22 @@ void add_match_command(CLI::App& app) {
       openings = std::move(loaded).value();
     }
     const AgentOptions agent = options->agent;
-    const auto factory = [&](const std::string& spec) -> AgentFactory {
-      return [&game, spec, agent] { return make_agent(*game, spec, agent); };
+    const AgentOptions a_agent = with_settings(agent, options->a_set, "--a-set");
+    const AgentOptions b_agent = with_settings(agent, options->b_set, "--b-set");
+    const auto factory = [&](const std::string& spec, const AgentOptions& o) -> AgentFactory {
+      return [&game, spec, o] { return make_agent(*game, spec, o); };
     };
-    for (const std::string& spec : {options->a, options->b}) {
-      if (auto check = make_agent(*game, spec, agent); !check) throw UsageError(check.error());
+    for (const auto& [spec, o] : {std::pair{options->a, a_agent}, std::pair{options->b, b_agent}}) {
+      if (auto check = make_agent(*game, spec, o); !check) throw UsageError(check.error());
     }
     std::optional<Progress> progress;
     progress.emplace(ProgressOptions{.unit = "games",
                                      .total = 2 * options->match.pairs,
                                      .label = "match",
                                      .quiet = options->json});
-    auto result = play_opening_match(*game, factory(options->a), factory(options->b), openings,
-                                     options->match, [&](int done) { progress->update(done); });
+    auto result =
+        play_opening_match(*game, factory(options->a, a_agent), factory(options->b, b_agent),
+                           openings, options->match, [&](int done) { progress->update(done); });
     if (result) progress->finish();
     progress.reset();
     if (!result) throw RunError(result.error());
@@ -87,6 +144,8 @@ void add_match_command(CLI::App& app) {
     if (options->json) {
       nlohmann::ordered_json out = {{"a", options->a},
                                     {"b", options->b},
+                                    {"a_set", options->a_set},
+                                    {"b_set", options->b_set},
                                     {"depth", agent.depth},
                                     {"movetime", agent.movetime},
                                     {"pairs", options->match.pairs},

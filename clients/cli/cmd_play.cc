@@ -51,6 +51,8 @@ void add_play_command(CLI::App& app) {
   command->add_option("--db", options->agent.db_path, "Database with learned models");
   command->add_option("--depth", options->agent.depth, "Search depth limit of a search opponent");
   command->add_option("--movetime", options->agent.movetime, "Search time limit (seconds)");
+  add_search_options(*command, options->agent.hash_mb, options->agent.search_threads,
+                     options->agent.book);
   command
       ->add_option("--endgame", options->agent.oracle_dir,
                    "Endgame databases for the alphabeta opponent (checkers; \"\": none)")

@@ -41,12 +41,14 @@ void train_default_model(const std::string& db_path) {
 }
 
 // The default checkers model is committed weights (data/checkers-ntuple.weights,
-// 1.2 MB; how they were made, command and seed: data/checkers-ntuple.json and
-// docs/benchmarks.md): installed into the database on first start, at once,
-// where training it (minutes) would hold up the first start.
+// 4.6 MB, and its opening book data/checkers-ntuple.book; how they were made,
+// command and seed: data/checkers-ntuple.json and docs/benchmarks.md):
+// installed into the database on first start, at once, where training it
+// (half an hour) would hold up the first start.
 void install_default_checkers_model(const std::string& db_path) {
   const std::string weights = "data/checkers-ntuple.weights";
   const std::string meta_path = "data/checkers-ntuple.json";
+  const std::string book = "data/checkers-ntuple.book";  // its opening book, if any
   std::error_code ec;
   if (!std::filesystem::exists(weights, ec)) return;
   std::ifstream meta_file(meta_path);
@@ -56,9 +58,9 @@ void install_default_checkers_model(const std::string& db_path) {
   auto game = make_game("checkers");
   if (!game) throw RunError(game.error());
   const std::string name = server::default_model_name("checkers");
-  auto installed =
-      install_value_model(**game, db_path, name, weights, meta.dump(),
-                          meta.value("episodes", std::int64_t{0}), meta.value("seconds", 0.0));
+  auto installed = install_value_model(
+      **game, db_path, name, weights, meta.dump(), meta.value("episodes", std::int64_t{0}),
+      meta.value("seconds", 0.0), std::filesystem::exists(book, ec) ? book : "");
   if (!installed) throw RunError(installed.error());
   if (*installed) {
     std::cout << "Installed the default checkers model '" << name << "' from " << weights
@@ -119,6 +121,9 @@ void add_serve_command(CLI::App& app) {
                    "Seconds per move of the search AI (where there is no learned entry)")
       ->check(CLI::Range(0.001, 60.0))
       ->capture_default_str();
+  // --threads is the I/O threads' here: the AI's search threads are --ai-threads.
+  add_search_options(*command, options->ai_hash_mb, options->ai_search_threads, options->ai_book,
+                     "--ai-threads");
   command
       ->add_option("--disconnect-grace", options->disconnect_grace,
                    "Seconds a tournament bot may be disconnected before it forfeits its games")

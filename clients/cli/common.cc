@@ -64,4 +64,16 @@ std::string reason_in_words(const std::string& reason) {
   return "(" + reason + ")";
 }
 
+void add_search_options(CLI::App& command, int& hash_mb, int& search_threads, bool& book,
+                        const std::string& threads_flag) {
+  command.add_option("--hash-mb", hash_mb, "Transposition table of a value model's search (MiB)")
+      ->check(CLI::Range(1, 65536));
+  command.add_option(threads_flag, search_threads, "Threads of one value model's search")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  command.add_flag_function(
+      "--no-book", [&book](std::int64_t) { book = false; },
+      "Play without the value model's opening book");
+}
+
 }  // namespace tabula::cli

@@ -38,6 +38,11 @@ std::vector<std::string> stored_params(const std::string& db_path, const std::st
 
 // Adds the `--game` option (required) and the repeatable `--param NAME=VALUE`.
 void add_game_options(CLI::App& command, std::string& game, std::vector<std::string>& params);
+// A value model's search options: --hash-mb, the threads of one search
+// (`threads_flag`: --threads, or --search-threads where --threads means
+// something else) and --no-book.
+void add_search_options(CLI::App& command, int& hash_mb, int& search_threads, bool& book,
+                        const std::string& threads_flag = "--threads");
 
 // `text` without leading and trailing spaces, tabs and line ends (typed input).
 std::string trim(const std::string& text);

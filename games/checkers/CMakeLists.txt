@@ -8,6 +8,7 @@ tabula_test(checkers_test SOURCES checkers_test.cc LIBS tabula_checkers GTest::g
 tabula_test(checkers_notation_test SOURCES notation_test.cc LIBS tabula_checkers GTest::gmock)
 tabula_test(checkers_perft_slow_test SOURCES perft_slow_test.cc LIBS tabula_checkers LABELS slow)
 tabula_test(checkers_search_test SOURCES search_test.cc LIBS tabula_checkers)
+tabula_test(checkers_pvs_test SOURCES pvs_test.cc LIBS tabula_checkers)
 tabula_test(checkers_pdn_test SOURCES pdn_test.cc LIBS tabula_checkers GTest::gmock)
 target_compile_definitions(checkers_pdn_test PRIVATE
   TABULA_CHECKERS_TESTDATA="${CMAKE_CURRENT_SOURCE_DIR}/testdata")

@@ -126,6 +126,9 @@ class Checkers {
   // is 1, a king 1.5, and a man gains 0.05 per row advanced (the classic terms
   // of Samuel's 1959 evaluation, without its learned weights).
   double evaluate(const State& s) const;
+  // No capture is pending (HasQuietness, engine/game.h): captures are forced,
+  // so a position with one is searched on rather than evaluated.
+  bool is_quiet(const State& s) const { return !has_captures(s.board); }
 
   // The position for a learned value function (engine/features.h): the cells
   // and tuples of features.cc, from the view of the side to move.
@@ -162,5 +165,6 @@ static_assert(Game<Checkers> && HasEndReason<Checkers>);
 static_assert(HasOracle<Checkers>);
 static_assert(HasRandomStart<Checkers>);
 static_assert(HasFeatures<Checkers>);
+static_assert(HasQuietness<Checkers>);
 
 }  // namespace tabula::checkers

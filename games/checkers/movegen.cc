@@ -183,6 +183,10 @@ bool has_moves(const Board& board) {
   return board.side == kBlack ? any_move<kBlack>(board) : any_move<kWhite>(board);
 }
 
+bool has_captures(const Board& board) {
+  return (board.side == kBlack ? jumpers<kBlack>(board) : jumpers<kWhite>(board)) != 0;
+}
+
 Board make_move(const Board& board, const NativeMove& move) {
   return board.side == kBlack ? make<kBlack>(board, move) : make<kWhite>(board, move);
 }

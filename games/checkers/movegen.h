@@ -51,6 +51,8 @@ void generate_moves(const Board& board, MoveBuffer& out);
 int count_moves(const Board& board);
 // True iff the side to move has a legal move.
 bool has_moves(const Board& board);
+// True iff the side to move has a capture (and so must capture).
+bool has_captures(const Board& board);
 // The board after `move`, which must be legal in `board`.
 Board make_move(const Board& board, const NativeMove& move);
 // Leaf count of the move tree to `depth` plies (board rules only: draw rules do

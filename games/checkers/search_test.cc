@@ -10,9 +10,8 @@
 
 #include "games/checkers/checkers.h"
 #include "games/checkers/endgame_db.h"
-#include "games/checkers/endgame_test_file.h"
 #include "games/checkers/notation.h"
-#include "tests/scratch_dir.h"
+#include "games/checkers/search_oracle_fixture.h"
 
 namespace tabula::checkers {
 namespace {
@@ -117,30 +116,12 @@ TEST(CheckersSearch, BeatsTheRandomPlayer) {
   EXPECT_GE(wins, 3);
 }
 
-// The 3-piece database written to a scratch directory and opened the way the
-// `alphabeta` agent opens it (Checkers::open_oracle), with the database itself
-// for the expected values.
-struct OracleFixture {
-  OracleFixture() : dir("search_oracle") {
-    testing::write_endgame_dir(dir.file(""), 3);
-    db = *EndgameDb::open(dir.file(endgame_file_name(3)));
-    oracle = *game.open_oracle(dir.file(""));
-  }
-  tabula::testing::ScratchDir dir;
-  Checkers game{Rules{false, false}};
-  std::shared_ptr<const EndgameDb> db;
-  std::shared_ptr<const Oracle<State>> oracle;
-};
-
-// The search's score of a position the database values `v` (the game's last
-// move is made at ply v.plies - 1).
 double score_of(const EndgameValue& v) {
-  const double win = Search::kWinScore - (v.plies - 1);
-  return v.outcome == EndgameOutcome::kDraw ? 0.0 : v.outcome == EndgameOutcome::kWin ? win : -win;
+  return testing::database_score(v, Search::kWinScore);
 }
 
 TEST(CheckersSearch, WithTheDatabaseItPlaysTheFastestWinAndTheSlowestLoss) {
-  OracleFixture f;
+  testing::OracleFixture f("search_oracle");
   ASSERT_TRUE(f.oracle);
   const SignatureIndex index({0, 2, 0, 1});  // two kings against one
   Rng rng(3);
@@ -165,7 +146,7 @@ TEST(CheckersSearch, WithTheDatabaseItPlaysTheFastestWinAndTheSlowestLoss) {
 TEST(CheckersSearch, WithTheDatabaseBothSidesPlayOutTheDistance) {
   // Black's king and man against White's king: the winner takes the fastest
   // win, the loser the slowest loss, so the game lasts the database's plies.
-  OracleFixture f;
+  testing::OracleFixture f("search_oracle");
   const SignatureIndex index({1, 1, 0, 1});
   Rng rng(11);
   int played = 0;
@@ -190,7 +171,7 @@ TEST(CheckersSearch, AboveTheDatabaseACaptureIntoItIsScoredExactly) {
   // 4 pieces, White to move: its man on 23 must take Black's man on 18
   // (23x14), which leaves 3 pieces, inside the database: the root's score is
   // the database's value one ply down.
-  OracleFixture f;
+  testing::OracleFixture f("search_oracle");
   const State s = *f.game.parse_state("W:W23,K32:B18,K1");
   Search search(f.game, 12);
   search.set_oracle(f.oracle.get());
@@ -204,7 +185,7 @@ TEST(CheckersSearch, ItSaysWhetherTheOracleKnewTheRoot) {
   // 3 pieces: inside the database. 4 pieces: outside, though every move is a
   // capture into it (the root's value comes from the oracle one ply down, the
   // move from the search).
-  OracleFixture f;
+  testing::OracleFixture f("search_oracle");
   const State inside = *f.game.parse_state("B:WK14:BK1,K5");
   const State above = *f.game.parse_state("W:W23,K32:B18,K1");
   Search search(f.game, 12);
