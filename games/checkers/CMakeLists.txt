@@ -31,3 +31,6 @@ target_compile_definitions(checkers_value_learning_test PRIVATE
 tabula_test(checkers_agent_oracle_test SOURCES agent_oracle_test.cc LIBS tabula_games)
 target_compile_definitions(checkers_agent_oracle_test PRIVATE
   TABULA_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+# The committed opening book (issue 27): reachable from the ballots, legal moves.
+tabula_test(checkers_book_test SOURCES book_test.cc LIBS tabula_checkers)
+target_compile_definitions(checkers_book_test PRIVATE TABULA_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
