@@ -51,7 +51,7 @@ template <Game G, class Evaluation>
 class PvsSearch {
  public:
   using State = typename G::State;
-  static constexpr double kWinScore = 1e6;
+  static constexpr double kWinScore = kSearchWinScore;
   static constexpr int kMaxDepth = 64;
   static constexpr int kMaxPly = 128;  // depth plus the quiescence's forced lines
 
@@ -142,18 +142,6 @@ class PvsSearch {
     return (static_cast<std::uint32_t>(move) * 2654435761u) >> (32 - kHistoryBits);
   }
 
-  static double to_table(double v, int ply) {
-    return v > kWinScore / 2 ? v + ply : v < -kWinScore / 2 ? v - ply : v;
-  }
-  static double from_table(double v, int ply) {
-    return v > kWinScore / 2 ? v - ply : v < -kWinScore / 2 ? v + ply : v;
-  }
-  static double oracle_score(int plies, int ply) {
-    if (plies == 0) return 0.0;
-    const double win = kWinScore - (ply + std::abs(plies) - 1);
-    return plies > 0 ? win : -win;
-  }
-
   // One iteration at `depth`; with `around`, an aspiration window about the
   // last iteration's score, widened until the score falls inside it.
   void iterate(Worker& w, Shared& shared, const State& root, int depth, RootResult* out,
@@ -209,7 +197,7 @@ class PvsSearch {
     if (table_.probe(hash, hit)) {
       table_move = hit.move;
       if (hit.depth >= depth && ply > 0 && !pv) {
-        const double v = from_table(hit.value, ply);
+        const double v = score_from_table(hit.value, ply);
         if (hit.bound == Bound::kExact || (hit.bound == Bound::kLower && v >= beta) ||
             (hit.bound == Bound::kUpper && v <= alpha)) {
           return v;
@@ -282,7 +270,7 @@ class PvsSearch {
       }
     }
     if (best_out) *best_out = best_move;
-    table_.store(hash, best_move, to_table(best, ply), depth,
+    table_.store(hash, best_move, score_to_table(best, ply), depth,
                  best <= alpha_in ? Bound::kUpper
                  : best >= beta   ? Bound::kLower
                                   : Bound::kExact);

@@ -59,6 +59,24 @@ struct SearchResult {
   bool from_oracle = false;
 };
 
+// Scores shared by this search and engine/pvs.h: a win at ply p scores
+// kSearchWinScore - p. Win scores are stored in a table relative to the node,
+// so they stay right at any ply.
+inline constexpr double kSearchWinScore = 1e6;
+inline double score_to_table(double v, int ply) {
+  return v > kSearchWinScore / 2 ? v + ply : v < -kSearchWinScore / 2 ? v - ply : v;
+}
+inline double score_from_table(double v, int ply) {
+  return v > kSearchWinScore / 2 ? v - ply : v < -kSearchWinScore / 2 ? v + ply : v;
+}
+// The oracle's signed plies to the end at `ply`, scored like the search's own
+// result: the game's last move is made at ply + |plies| - 1.
+inline double oracle_score(int plies, int ply) {
+  if (plies == 0) return 0.0;
+  const double win = kSearchWinScore - (ply + std::abs(plies) - 1);
+  return plies > 0 ? win : -win;
+}
+
 // The leaf evaluation by default: the game's own evaluate().
 template <class G>
 struct StaticEvaluation {
@@ -73,7 +91,7 @@ template <Game G, class Evaluation = StaticEvaluation<G>>
 class AlphaBeta {
  public:
   using State = typename G::State;
-  static constexpr double kWinScore = 1e6;
+  static constexpr double kWinScore = kSearchWinScore;
   static constexpr int kMaxDepth = 64;
 
   // The table has 2^table_bits entries of 24 bytes (6 MiB by default: the
@@ -127,22 +145,6 @@ class AlphaBeta {
     Bound bound = kExact;
   };
 
-  // Win scores are stored relative to the node so they stay right at any ply.
-  static double to_table(double v, int ply) {
-    return v > kWinScore / 2 ? v + ply : v < -kWinScore / 2 ? v - ply : v;
-  }
-  static double from_table(double v, int ply) {
-    return v > kWinScore / 2 ? v - ply : v < -kWinScore / 2 ? v + ply : v;
-  }
-
-  // The oracle's signed plies to the end at `ply`, scored like the search's own
-  // result: the game's last move is made at ply + |plies| - 1.
-  static double oracle_score(int plies, int ply) {
-    if (plies == 0) return 0.0;
-    const double win = kWinScore - (ply + std::abs(plies) - 1);
-    return plies > 0 ? win : -win;
-  }
-
   double negamax(const State& s, int depth, double alpha, double beta, int ply, Move* best_out) {
     if ((++nodes_ & 1023) == 0 && has_deadline_ && may_stop_ && Clock::now() >= deadline_) {
       stopped_ = true;
@@ -159,7 +161,7 @@ class AlphaBeta {
     if (entry.hash == hash && entry.depth >= 0) {
       table_move = entry.move;
       if (entry.depth >= depth && ply > 0) {
-        const double v = from_table(entry.value, ply);
+        const double v = score_from_table(entry.value, ply);
         if (entry.bound == kExact || (entry.bound == kLower && v >= beta) ||
             (entry.bound == kUpper && v <= alpha)) {
           return v;
@@ -197,7 +199,7 @@ class AlphaBeta {
       if (alpha >= beta) break;
     }
     if (best_out) *best_out = best_move;
-    entry = {hash, to_table(best, ply), best_move, static_cast<std::int8_t>(depth),
+    entry = {hash, score_to_table(best, ply), best_move, static_cast<std::int8_t>(depth),
              best <= alpha_in ? kUpper
              : best >= beta   ? kLower
                               : kExact};
