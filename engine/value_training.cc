@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/agent.h"
+#include "engine/opening_book.h"
 #include "engine/opening_match.h"
 #include "engine/store.h"
 #include "engine/trainer.h"
@@ -384,17 +385,30 @@ Result<bool> install_value_model(const DynGame& game, const std::string& db_path
     progress.status = "finished";
     if (auto saved = save(shipped.checkpoints.back()); !saved) return make_error(saved.error());
   }
+  if (!shipped.book_path.empty()) {
+    std::ifstream in(shipped.book_path, std::ios::binary);
+    if (!in) return make_error(shipped.book_path + ": cannot read the model's opening book");
+    const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    auto book = OpeningBook::deserialize(bytes);
+    if (!book) return make_error(shipped.book_path + ": " + book.error());
+    if (auto saved = save_value_book(**store, model.id, shipped.checkpoints.back().games, bytes,
+                                     static_cast<std::int64_t>(book->size()));
+        !saved) {
+      return make_error(saved.error());
+    }
+  }
   return true;
 }
 
 Result<bool> install_value_model(const DynGame& game, const std::string& db_path,
                                  const std::string& name, const std::string& weights_path,
-                                 const std::string& hyperparams, std::int64_t games,
-                                 double seconds) {
+                                 const std::string& hyperparams, std::int64_t games, double seconds,
+                                 const std::string& book_path) {
   ShippedValueModel model;
   model.name = name;
   model.hyperparams = hyperparams;
   model.checkpoints.push_back({games, seconds, weights_path, "{}"});
+  model.book_path = book_path;
   return install_value_model(game, db_path, model);
 }
 

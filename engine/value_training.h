@@ -93,6 +93,7 @@ struct ShippedValueModel {
   std::string hyperparams;  // JSON object: how the weights were made
   std::vector<ShippedCheckpoint> checkpoints;
   std::string run_metrics;  // JSON array of the run's checkpoints; "": no run recorded
+  std::string book_path;    // the model's opening book (OpeningBook::serialize()); "": none
   std::uint64_t seed = 0;
   int threads = 1;
 };
@@ -100,15 +101,17 @@ struct ShippedValueModel {
 // Installs `model` under its name in `db_path`: the whole model when the
 // database has none of that name, or the checkpoints still missing from one
 // installed from the same hyperparams (an install cut short: the checkpoints go
-// in oldest first, the run last). A model of that name made otherwise (trained
-// here, or shipped by another version) is left alone. True when it wrote.
+// in oldest first, then the run and the book). A model of that name made
+// otherwise (trained here, or shipped by another version) is left alone. True
+// when it wrote.
 Result<bool> install_value_model(const DynGame& game, const std::string& db_path,
                                  const ShippedValueModel& model);
 
-// The same for one weights file (the model's only checkpoint, at `games`).
+// The same for one weights file (the model's only checkpoint, at `games`) and
+// `book_path` (if not "") its opening book.
 Result<bool> install_value_model(const DynGame& game, const std::string& db_path,
                                  const std::string& name, const std::string& weights_path,
-                                 const std::string& hyperparams, std::int64_t games,
-                                 double seconds);
+                                 const std::string& hyperparams, std::int64_t games, double seconds,
+                                 const std::string& book_path = "");
 
 }  // namespace tabula

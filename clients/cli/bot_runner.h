@@ -27,6 +27,9 @@ struct BotRunOptions {
   // move_ms - margin_ms at the latest (docs/benchmarks.md, "Time per move").
   double margin_ms = 10;
   double movetime = 1.0;      // searching kinds' seconds per move in untimed games
+  int hash_mb = 0;            // a value model's table (0: its default)
+  int search_threads = 1;     // threads of one value model's search
+  bool book = true;           // a value model plays its opening book
   double retry_seconds = 10;  // how long to try to reach the server before giving up
   std::uint64_t seed = 1;
   bool quiet = false;  // no line per game on stderr

@@ -10,6 +10,7 @@
 #include "clients/cli/common.h"
 #include "engine/store.h"
 #include "engine/value_store.h"
+#include "engine/value_training.h"
 
 namespace tabula::cli {
 
@@ -60,6 +61,31 @@ void print_checkpoints(const std::string& db, const std::string& name, bool json
     std::cout << std::left << std::setw(24) << name + "@" + std::to_string(c.games) << std::right
               << std::setw(10) << std::fixed << std::setprecision(1) << c.seconds << "  "
               << matches.str() << "\n";
+  }
+}
+
+void evaluate_checkpoints(const std::string& db, const std::string& name,
+                          const std::vector<std::int64_t>& games, int pairs, int depth,
+                          const std::string& openings, int threads) {
+  auto store = Store::open(db, sql::Database::Access::kWrite);
+  if (!store) throw RunError(store.error());
+  auto model = (*store)->require_model(name);
+  if (!model) throw RunError(model.error());
+  if (!is_value_model(*model)) throw RunError(db + ": model '" + name + "' is a Q-table");
+  const auto game = require_game(model->game, stored_params(db, name));
+  ValueTrainOptions options;
+  options.eval_pairs = pairs;
+  options.eval_depth = depth;
+  options.openings = openings;
+  options.threads = threads;
+  for (const std::int64_t at : games) {
+    const std::string spec = name + "@" + std::to_string(at);
+    auto measured = evaluate_checkpoint(*game, db, spec, options);
+    if (!measured) throw RunError(measured.error());
+    if (auto stored = set_checkpoint_evaluation(**store, model->id, at, *measured); !stored) {
+      throw RunError(stored.error());
+    }
+    std::cerr << spec << ": " << *measured << "\n";
   }
 }
 

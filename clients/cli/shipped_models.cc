@@ -49,6 +49,8 @@ std::optional<ShippedValueModel> read_manifest() {
                                  meta.value("seconds", 0.0),
                                  (path.parent_path() / "checkers-ntuple.weights").string(), "{}"});
   }
+  // The newest checkpoint's opening book, when it ships one.
+  if (meta.contains("book_file")) model.book_path = in_data(meta["book_file"]);
   if (meta.contains("run") && meta["run"].is_object()) {
     const json& run = meta["run"];
     model.run_metrics = run.value("metrics", json::array()).dump();
