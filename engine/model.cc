@@ -10,6 +10,7 @@
 
 #include "engine/agent.h"
 #include "engine/ntuple.h"
+#include "engine/opening_book.h"
 #include "engine/qtable.h"
 #include "engine/training.h"
 
@@ -92,8 +93,16 @@ Result<std::unique_ptr<LearnedModel>> load_model(const ModelSource& source,
     }
     auto net = NTupleNetwork::deserialize((*checkpoint)->weights);
     if (!net) return make_error(db + ": model '" + model + "': " + net.error());
+    auto book_bytes = source.load_value_book(found->id, (*checkpoint)->games);
+    if (!book_bytes) return book_bytes.failure();
+    std::shared_ptr<const OpeningBook> book;
+    if (*book_bytes) {
+      auto read = OpeningBook::deserialize(**book_bytes);
+      if (!read) return make_error(db + ": model '" + model + "': " + read.error());
+      book = std::make_shared<const OpeningBook>(std::move(read).value());
+    }
     return game.make_value_model(model, std::make_shared<const NTupleNetwork>(std::move(*net)),
-                                 options ? *options : AgentOptions{});
+                                 std::move(book), options ? *options : AgentOptions{});
   }
   if (spec->games) {
     return make_error("model '" + model +

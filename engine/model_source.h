@@ -1,5 +1,6 @@
 // What the engine needs from a database, and nothing more: the learner's
-// records (a model, a value checkpoint, a checkpoint's progress) and two narrow
+// records (a model, a value checkpoint and its opening book, a checkpoint's
+// progress) and two narrow
 // interfaces over them. ModelSource reads models for play (`model:NAME`
 // agents, the server's AI, eval); CheckpointSink is what training writes
 // through. The store implements both (store/models.h) over SQLite or
@@ -81,6 +82,10 @@ class ModelSource {
   // Every checkpoint of a value model, oldest first, without the weights.
   virtual Result<std::vector<ValueCheckpoint>> list_value_checkpoints(
       std::int64_t model_id) const = 0;
+  // The opening book (OpeningBook::serialize()) of a value model's checkpoint
+  // at `games`; nullopt when it has none.
+  virtual Result<std::optional<std::string>> load_value_book(std::int64_t model_id,
+                                                             std::int64_t games) const = 0;
 };
 
 // What training writes, each call one transaction: a run killed at any point
@@ -106,6 +111,10 @@ class CheckpointSink {
                                              std::int64_t num_weights) = 0;
   virtual Result<Unit> set_checkpoint_evaluation(std::int64_t model_id, std::int64_t games,
                                                  const std::string& evaluation) = 0;
+  // The opening book of the checkpoint at `games` (`tabula book build`, a
+  // shipped model's book), replacing any; `positions`: its entries.
+  virtual Result<Unit> save_value_book(std::int64_t model_id, std::int64_t games,
+                                       const std::string& book, std::int64_t positions) = 0;
 };
 
 // "NAME@GAMES" split into the model name and the checkpoint; a name without

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/agent.h"
+#include "engine/opening_book.h"
 #include "engine/opening_match.h"
 #include "engine/trainer.h"
 #include "engine/training.h"
@@ -323,12 +324,28 @@ Result<std::optional<std::vector<ShippedCheckpoint>>> missing_checkpoints(
   return std::optional(std::move(missing));
 }
 
+// Whether the shipped opening book is still to be written for `model` (the
+// one found by missing_checkpoints; id 0: not there yet): an install cut short
+// before its last step.
+Result<bool> book_missing(const ModelSource& models, const ShippedValueModel& shipped,
+                          const ModelInfo& model) {
+  if (shipped.book_path.empty()) return false;
+  if (model.id == 0) return true;
+  auto book = models.load_value_book(model.id, shipped.checkpoints.back().games);
+  if (!book) return book.failure();
+  return !book->has_value();
+}
+
 }  // namespace
 
 Result<bool> value_model_to_install(const ModelSource& models, const ShippedValueModel& shipped) {
-  auto missing = missing_checkpoints(models, shipped, nullptr);
+  if (shipped.checkpoints.empty()) return false;
+  ModelInfo model;
+  auto missing = missing_checkpoints(models, shipped, &model);
   if (!missing) return missing.failure();
-  return *missing && !(*missing)->empty();
+  if (!*missing) return false;
+  if (!(*missing)->empty()) return true;
+  return book_missing(models, shipped, model);
 }
 
 Result<bool> install_value_model(const DynGame& game, CheckpointSink& sink,
@@ -337,7 +354,10 @@ Result<bool> install_value_model(const DynGame& game, CheckpointSink& sink,
   ModelInfo model;
   auto missing = missing_checkpoints(*sink.models(), shipped, &model);
   if (!missing) return missing.failure();
-  if (!*missing || (*missing)->empty()) return false;
+  if (!*missing) return false;
+  auto book_needed = book_missing(*sink.models(), shipped, model);
+  if (!book_needed) return book_needed.failure();
+  if ((*missing)->empty() && !*book_needed) return false;
   if (model.id == 0) {
     auto created = sink.create_model(shipped.name, std::string(game.name()),
                                      game_params_json(game.params()), shipped.hyperparams);
@@ -365,7 +385,7 @@ Result<bool> install_value_model(const DynGame& game, CheckpointSink& sink,
   for (const ShippedCheckpoint& checkpoint : **missing) {
     if (auto saved = save(checkpoint); !saved) return saved.failure();
   }
-  if (!shipped.run_metrics.empty()) {
+  if (!shipped.run_metrics.empty() && !(*missing)->empty()) {
     // The run that made the checkpoints, so the model's history (its runs'
     // metrics: the training page's game lengths) comes with it: the newest
     // checkpoint saved again, now with the run.
@@ -377,16 +397,29 @@ Result<bool> install_value_model(const DynGame& game, CheckpointSink& sink,
     progress.status = RunStatus::kFinished;
     if (auto saved = save(shipped.checkpoints.back()); !saved) return saved.failure();
   }
+  if (*book_needed) {
+    std::ifstream in(shipped.book_path, std::ios::binary);
+    if (!in) return make_error(shipped.book_path + ": cannot read the model's opening book");
+    const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    auto book = OpeningBook::deserialize(bytes);
+    if (!book) return make_error(shipped.book_path + ": " + book.error());
+    if (auto saved = sink.save_value_book(model.id, shipped.checkpoints.back().games, bytes,
+                                          static_cast<std::int64_t>(book->size()));
+        !saved) {
+      return saved.failure();
+    }
+  }
   return true;
 }
 
 Result<bool> install_value_model(const DynGame& game, CheckpointSink& sink, const std::string& name,
                                  const std::string& weights_path, const std::string& hyperparams,
-                                 std::int64_t games, double seconds) {
+                                 std::int64_t games, double seconds, const std::string& book_path) {
   ShippedValueModel model;
   model.name = name;
   model.hyperparams = hyperparams;
   model.checkpoints.push_back({games, seconds, weights_path, "{}"});
+  model.book_path = book_path;
   return install_value_model(game, sink, model);
 }
 

@@ -37,4 +37,11 @@ tabula_test(models_test SOURCES models_test.cc LIBS tabula_store POSTGRES)
 # db copy and db check through the real binary.
 tabula_test(copy_test SOURCES copy_test.cc LIBS tabula_store tabula_test_process
   nlohmann_json::nlohmann_json POSTGRES)
+target_compile_definitions(copy_test PRIVATE TABULA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(copy_test tabula)
+# Opening books through the real binary: book build, the shipped book, the
+# upgrade of a file from before the store layer.
+tabula_test(books_test SOURCES books_test.cc
+  LIBS tabula_store tabula_test_process nlohmann_json::nlohmann_json POSTGRES)
+target_compile_definitions(books_test PRIVATE TABULA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(books_test tabula)

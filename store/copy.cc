@@ -307,6 +307,9 @@ Result<CheckReport> check_database(const std::string& url_text) {
       {"value_checkpoints of a missing model: model ",
        "SELECT DISTINCT CAST(model_id AS TEXT) FROM value_checkpoints v WHERE NOT EXISTS "
        "(SELECT 1 FROM models m WHERE m.id = v.model_id)"},
+      {"value_books of a missing model: model ",
+       "SELECT DISTINCT CAST(model_id AS TEXT) FROM value_books b WHERE NOT EXISTS "
+       "(SELECT 1 FROM models m WHERE m.id = b.model_id)"},
       {"a Q-table whose entries differ from its rows: model ",
        "SELECT m.name FROM models m WHERE m.states > 0 AND m.entries <> "
        "(SELECT count(*) FROM q_values q WHERE q.model_id = m.id)"},

@@ -1,10 +1,10 @@
 // `tabula db copy` and `tabula db check` through the real binary: a SQLite
 // database with every table filled (a Q-table trained, a value model's
-// checkpoints, accounts, games and their moves, a finished tournament with
-// ratings) copied to PostgreSQL and back gives the same rows, compared table
-// by table with SQLite itself (not with the store's checksums); a copy into a
-// database that is not empty writes nothing; `db check` finds what is wrong
-// on either backend.
+// checkpoints and opening book, accounts, games and their moves, a finished
+// tournament with ratings) copied to PostgreSQL and back gives the same rows,
+// compared table by table with SQLite itself (not with the store's checksums);
+// a copy into a database that is not empty writes nothing; `db check` finds
+// what is wrong on either backend.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "store/game_store.h"
+#include "store/migrations.h"
 #include "tests/process.h"
 #include "tests/scratch_dir.h"
 #include "tests/test_database.h"
@@ -28,9 +29,9 @@ using tabula::testing::TestDatabase;
 // what "the same tables" means.
 std::string dump(const TestDatabase& db) {
   std::string out;
-  for (const char* table :
-       {"models", "q_values", "training_runs", "value_checkpoints", "players", "games",
-        "game_moves", "tournaments", "tournament_entrants", "tournament_games", "bot_ratings"}) {
+  for (const char* table : {"models", "q_values", "training_runs", "value_checkpoints",
+                            "value_books", "players", "games", "game_moves", "tournaments",
+                            "tournament_entrants", "tournament_games", "bot_ratings"}) {
     std::vector<std::string> rows = db.rows(std::string("SELECT * FROM ") + table);
     std::sort(rows.begin(), rows.end());
     out += std::string(table) + " (" + std::to_string(rows.size()) + " rows):\n";
@@ -53,6 +54,11 @@ class DatabaseCopyTest : public ::testing::Test {
                                       "--model", "v", "--episodes", "16", "--checkpoint-every", "8",
                                       "--eval-pairs", "0", "--db", db.url()});
     ASSERT_EQ(value.exit_code, 0) << value.err;
+    const auto book = run_process(
+        tabula_binary(), {"book", "build", "--game", "checkers", "--model", "v", "--openings",
+                          TABULA_SOURCE_DIR "/data/three-move-openings.txt", "--searches", "2",
+                          "--depth", "1", "--threads", "1", "--db", db.url()});
+    ASSERT_EQ(book.exit_code, 0) << book.err;
     for (const char* bot : {"alpha", "beta"}) {
       ASSERT_EQ(run_process(tabula_binary(), {"bot", "add", bot, "--db", db.url()}).exit_code, 0);
     }
@@ -117,9 +123,10 @@ TEST_F(DatabaseCopyTest, SqliteToPostgresToSqliteGivesTheSameTables) {
   for (const auto& table : report["tables"]) rows[table["table"]] = table["rows"];
   EXPECT_EQ(rows["q_values"], 2270);  // tic-tac-toe's learned table
   EXPECT_EQ(rows["value_checkpoints"], 3);
+  EXPECT_EQ(rows["value_books"], 1);
   EXPECT_EQ(rows["game_moves"], 6);
   EXPECT_EQ(rows["bot_ratings"], 2);
-  EXPECT_EQ(rows.size(), 11u);
+  EXPECT_EQ(rows.size(), 12u);
   const auto again = run_process(tabula_binary(), {"db", "copy", postgres.url(), back.url()});
   ASSERT_EQ(again.exit_code, 0) << again.err;
   EXPECT_EQ(dump(back), dump(first));
@@ -191,7 +198,7 @@ TEST_P(DatabaseCheckTest, FindsOrphansGapsAndCountersThatDisagree) {
         << problems;
   }
   EXPECT_EQ(report["backend"], db_.sqlite() ? "sqlite" : "postgresql");
-  EXPECT_EQ(report["schema_version"], 3);
+  EXPECT_EQ(report["schema_version"], kSchemaVersion);
 }
 
 }  // namespace

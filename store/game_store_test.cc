@@ -10,7 +10,9 @@
 #include <thread>
 
 #include "store/database.h"
+#include "store/migrations.h"
 #include "tests/postgres_server.h"
+#include "tests/pre_store_schema.h"
 #include "tests/scratch_dir.h"
 #include "tests/test_database.h"
 
@@ -183,23 +185,8 @@ TEST(GameStoreSqliteTest, AFileFromBeforeWithoutRowidIsMigratedWithItsMoves) {
   tabula::testing::ScratchDir dir("tabula_game_store_");
   const TestDatabase db(Backend::kSqlite, dir, "old.db");
   // A version-2 file (the learner's tables) with the first server's tables.
+  ASSERT_TRUE(db.exec(tabula::testing::kPreStoreLearnerTables));
   ASSERT_TRUE(db.exec(R"sql(
-    CREATE TABLE models (id INTEGER PRIMARY KEY, name TEXT NOT NULL UNIQUE, game TEXT NOT NULL,
-      game_params TEXT NOT NULL DEFAULT '{}', hyperparams TEXT NOT NULL DEFAULT '{}',
-      episodes INTEGER NOT NULL DEFAULT 0, states INTEGER NOT NULL DEFAULT 0,
-      entries INTEGER NOT NULL DEFAULT 0, created_at TEXT NOT NULL, updated_at TEXT NOT NULL);
-    CREATE TABLE q_values (model_id INTEGER NOT NULL REFERENCES models(id) ON DELETE CASCADE,
-      state BLOB NOT NULL, move INTEGER NOT NULL, q REAL NOT NULL, visits INTEGER NOT NULL,
-      state_hash INTEGER NOT NULL, PRIMARY KEY (model_id, state, move)) WITHOUT ROWID;
-    CREATE TABLE training_runs (id INTEGER PRIMARY KEY, model_id INTEGER NOT NULL
-      REFERENCES models(id) ON DELETE CASCADE, started_at TEXT NOT NULL, ended_at TEXT,
-      episodes_start INTEGER NOT NULL, episodes INTEGER NOT NULL DEFAULT 0, seed INTEGER NOT NULL,
-      threads INTEGER NOT NULL, opponent TEXT NOT NULL, status TEXT NOT NULL,
-      metrics TEXT NOT NULL DEFAULT '[]');
-    CREATE TABLE value_checkpoints (model_id INTEGER NOT NULL REFERENCES models(id)
-      ON DELETE CASCADE, games INTEGER NOT NULL, seconds REAL NOT NULL, weights BLOB NOT NULL,
-      evaluation TEXT NOT NULL DEFAULT '{}', created_at TEXT NOT NULL,
-      PRIMARY KEY (model_id, games)) WITHOUT ROWID;
     INSERT INTO models VALUES (1, 'm', 'tictactoe', '{}', '{}', 10, 1, 1,
       '2026-12-01T10:00:00Z', '2026-12-02T10:00:00Z');
     INSERT INTO q_values VALUES (1, x'0102', 4, 0.5, 3, 77);
@@ -218,7 +205,6 @@ TEST(GameStoreSqliteTest, AFileFromBeforeWithoutRowidIsMigratedWithItsMoves) {
       VALUES ('g1', 'tictactoe', 'p1', '@ai', 'ongoing', 1);
     INSERT INTO game_moves VALUES ('g1', 0, '4'), ('g1', 1, '0'), ('g1', 2, '8');
     PRAGMA user_version = 2;
-    PRAGMA application_id = 1413562956;  -- "TABL"
   )sql"));
   {
     auto store = GameStore::open(db.url());
@@ -228,7 +214,7 @@ TEST(GameStoreSqliteTest, AFileFromBeforeWithoutRowidIsMigratedWithItsMoves) {
     ASSERT_EQ(games->size(), 1u);
     EXPECT_EQ(games->front().moves, (std::vector<std::string>{"4", "0", "8"}));
   }
-  EXPECT_EQ(db.query("PRAGMA user_version"), "3");
+  EXPECT_EQ(db.query("PRAGMA user_version"), std::to_string(kSchemaVersion));
   EXPECT_NE(
       db.query("SELECT sql FROM sqlite_master WHERE name = 'game_moves'").find("WITHOUT ROWID"),
       std::string::npos);

@@ -456,13 +456,75 @@ Result<Unit> version3_sqlite(Connection& connection) {
   return Unit{};
 }
 
+// ---------------------------------------------------------------------------
+// 4: a value model's opening books (engine/opening_book.h), one per
+// checkpoint: built by that checkpoint's own search (`tabula book build`) or
+// shipped with it, and played by it.
+//
+// Builds before the store layer (the strength work, issue 27) made this table
+// themselves, with ISO 8601 text times, and stamped those files version 3: a
+// different change from this list's 3. list_version() reads such a file as
+// the list's version 2, so steps 3 and 4 run on it; step 4 takes its books
+// across.
+
+constexpr const char* kValueBooksSqlite = R"sql(
+CREATE TABLE value_books_v4 (
+  model_id INTEGER NOT NULL REFERENCES models(id) ON DELETE CASCADE,
+  games INTEGER NOT NULL,       -- the checkpoint whose search built it
+  positions INTEGER NOT NULL,   -- entries in the book
+  book BLOB NOT NULL,           -- OpeningBook::serialize()
+  created_at INTEGER NOT NULL,  -- unix seconds
+  PRIMARY KEY (model_id, games)
+) WITHOUT ROWID;
+)sql";
+
+constexpr const char* kValueBooksPostgres = R"sql(
+CREATE TABLE value_books (
+  model_id BIGINT NOT NULL REFERENCES models(id) ON DELETE CASCADE,
+  games BIGINT NOT NULL,
+  positions BIGINT NOT NULL,
+  book BYTEA NOT NULL,
+  created_at BIGINT NOT NULL,
+  PRIMARY KEY (model_id, games)
+);
+)sql";
+
+Result<Unit> version4_sqlite(Connection& connection) {
+  auto old_books = connection.has_table("value_books");
+  if (!old_books) return old_books.failure();
+  std::vector<std::string> steps = {kValueBooksSqlite};
+  if (*old_books) {
+    steps.push_back(
+        "INSERT INTO value_books_v4 SELECT model_id, games, positions, book, "
+        "CAST(coalesce(strftime('%s', created_at), 0) AS INTEGER) FROM value_books; "
+        "DROP TABLE value_books");
+  }
+  steps.push_back("ALTER TABLE value_books_v4 RENAME TO value_books");
+  for (const std::string& step : steps) {
+    if (auto done = connection.exec(step); !done) return done;
+  }
+  return Unit{};
+}
+
 const std::vector<Migration>& migrations() {
   static const std::vector<Migration> list = {
       {1, kLearnerSqlite, kLearnerPostgres},
       {2, kValueCheckpointsSqlite, kValueCheckpointsPostgres},
       {3, nullptr, kVersion3Postgres, version3_sqlite},
+      {4, nullptr, kValueBooksPostgres, version4_sqlite},
   };
   return list;
+}
+
+// The version `connection` is at by this list: its stamp, except for a SQLite
+// file stamped 3 that has value_books (see step 4), which is at 2.
+Result<int> list_version(Connection& connection) {
+  auto version = connection.schema_version();
+  if (!version) return version;
+  if (connection.backend() != Backend::kSqlite || *version != 3) return version;
+  auto books = connection.has_table("value_books");
+  if (!books) return books.failure();
+  return *books ? 2 : 3;
 }
 
 // Applies step `m` in its own transaction, unless another process has
@@ -471,7 +533,7 @@ Result<Unit> apply(Connection& connection, const Migration& m) {
   auto transaction = Transaction::begin(connection);
   if (!transaction) return transaction.failure();
   if (auto locked = connection.lock_schema(); !locked) return locked;
-  auto version = connection.schema_version();
+  auto version = list_version(connection);
   if (!version) return version.failure();
   if (*version >= m.version) return Unit{};
   if (connection.backend() == Backend::kSqlite && m.sqlite_step) {
@@ -496,17 +558,19 @@ Result<Unit> check_and_migrate(Connection& connection, Access access) {
                                    : ": not a Tabula database (it has other tables and no "
                                      "Tabula schema version)"));
   }
-  auto version = connection.schema_version();
-  if (!version) return version.failure();
-  if (*version > kSchemaVersion) {
-    return make_error(where + ": schema version " + std::to_string(*version) +
+  auto stamped = connection.schema_version();
+  if (!stamped) return stamped.failure();
+  if (*stamped > kSchemaVersion) {
+    return make_error(where + ": schema version " + std::to_string(*stamped) +
                       " is newer than this tabula supports (" + std::to_string(kSchemaVersion) +
                       ")");
   }
+  auto version = list_version(connection);
+  if (!version) return version.failure();
   if (*version < kSchemaVersion) {
     if (access == Access::kRead) {
       if (*version == 0) return make_error(where + ": empty database (no Tabula models)");
-      return make_error(where + ": schema version " + std::to_string(*version) +
+      return make_error(where + ": schema version " + std::to_string(*stamped) +
                         " is older than this tabula's (" + std::to_string(kSchemaVersion) +
                         "): upgrade it in place with `tabula db upgrade " + where +
                         "` (or any command that writes it)");

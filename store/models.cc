@@ -361,6 +361,33 @@ Result<Unit> ModelRepository::set_checkpoint_evaluation(std::int64_t model_id, s
   return (*statement)->run();
 }
 
+Result<Unit> ModelRepository::save_value_book(std::int64_t model_id, std::int64_t games,
+                                              const std::string& book, std::int64_t positions) {
+  auto statement = db_.prepare(
+      "INSERT INTO value_books (model_id, games, positions, book, created_at) "
+      "VALUES (?, ?, ?, ?, ?) ON CONFLICT (model_id, games) DO UPDATE SET "
+      "positions = excluded.positions, book = excluded.book, created_at = excluded.created_at");
+  if (!statement) return statement.failure();
+  (*statement)->bind(1, model_id);
+  (*statement)->bind(2, games);
+  (*statement)->bind(3, positions);
+  (*statement)->bind_blob(4, book);
+  (*statement)->bind(5, unix_seconds());
+  return (*statement)->run();
+}
+
+Result<std::optional<std::string>> ModelRepository::load_value_book(std::int64_t model_id,
+                                                                    std::int64_t games) {
+  auto statement = db_.prepare("SELECT book FROM value_books WHERE model_id = ? AND games = ?");
+  if (!statement) return statement.failure();
+  (*statement)->bind(1, model_id);
+  (*statement)->bind(2, games);
+  auto row = (*statement)->step();
+  if (!row) return row.failure();
+  if (!*row) return std::optional<std::string>();
+  return std::optional<std::string>(std::string((*statement)->column_blob(0)));
+}
+
 // ---------------------------------------------------------------------------
 
 Result<std::shared_ptr<ModelLibrary>> ModelLibrary::open(const std::string& url) {
@@ -426,6 +453,12 @@ Result<std::vector<ValueCheckpoint>> ModelLibrary::list_value_checkpoints(
       [&](ModelRepository& models) { return models.list_value_checkpoints(model_id); });
 }
 
+Result<std::optional<std::string>> ModelLibrary::load_value_book(std::int64_t model_id,
+                                                                 std::int64_t games) const {
+  return with_repository<std::optional<std::string>>(
+      [&](ModelRepository& models) { return models.load_value_book(model_id, games); });
+}
+
 // ---------------------------------------------------------------------------
 
 Result<std::unique_ptr<TrainingStore>> TrainingStore::open(const std::string& url) {
@@ -464,6 +497,11 @@ Result<Unit> TrainingStore::save_value_checkpoint(const Checkpoint& progress,
 Result<Unit> TrainingStore::set_checkpoint_evaluation(std::int64_t model_id, std::int64_t games,
                                                       const std::string& evaluation) {
   return models_.set_checkpoint_evaluation(model_id, games, evaluation);
+}
+
+Result<Unit> TrainingStore::save_value_book(std::int64_t model_id, std::int64_t games,
+                                            const std::string& book, std::int64_t positions) {
+  return models_.save_value_book(model_id, games, book, positions);
 }
 
 Result<bool> model_exists(const std::string& url, const std::string& name, Access access) {

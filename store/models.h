@@ -1,4 +1,5 @@
-// The learner's tables: models, q_values, training_runs, value_checkpoints.
+// The learner's tables: models, q_values, training_runs, value_checkpoints,
+// value_books.
 //  - ModelRepository: their SQL, on a connection the caller owns.
 //  - TrainingStore: engine's CheckpointSink on a database opened for writing
 //    (`tabula train`, `tabula import`, the server's first start).
@@ -56,6 +57,10 @@ class ModelRepository {
   Result<std::vector<ValueCheckpoint>> list_value_checkpoints(std::int64_t model_id);
   Result<Unit> set_checkpoint_evaluation(std::int64_t model_id, std::int64_t games,
                                          const std::string& evaluation);
+  // value_books: one opening book per checkpoint (replaced when saved again).
+  Result<Unit> save_value_book(std::int64_t model_id, std::int64_t games, const std::string& book,
+                               std::int64_t positions);
+  Result<std::optional<std::string>> load_value_book(std::int64_t model_id, std::int64_t games);
 
  private:
   // save_checkpoint's writes, inside the caller's transaction.
@@ -82,6 +87,8 @@ class ModelLibrary final : public ModelSource {
   Result<std::vector<ModelInfo>> list_models() const;
   Result<std::vector<TrainingRun>> list_runs(std::int64_t model_id) const;
   Result<std::vector<ValueCheckpoint>> list_value_checkpoints(std::int64_t model_id) const override;
+  Result<std::optional<std::string>> load_value_book(std::int64_t model_id,
+                                                     std::int64_t games) const override;
 
  private:
   ModelLibrary(std::unique_ptr<Connection> connection, std::string url, std::string where)
@@ -113,6 +120,8 @@ class TrainingStore final : public CheckpointSink {
                                      std::int64_t num_weights) override;
   Result<Unit> set_checkpoint_evaluation(std::int64_t model_id, std::int64_t games,
                                          const std::string& evaluation) override;
+  Result<Unit> save_value_book(std::int64_t model_id, std::int64_t games, const std::string& book,
+                               std::int64_t positions) override;
 
  private:
   TrainingStore(std::unique_ptr<Connection> connection, std::shared_ptr<ModelLibrary> library)

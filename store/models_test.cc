@@ -2,8 +2,9 @@
 // what --db takes; that the catalogue db copy uses is the schema the migrations
 // make; that a checkpoint writes only the rows changed since the previous one
 // (counted by a trigger the test puts on q_values, the database's own count of
-// the rows written); a value model's checkpoints kept and read back; the
-// schema's version and its refusal of a newer one.
+// the rows written); a value model's checkpoints and opening books kept and
+// read back; the schema's version, the upgrade of a version-3 database and the
+// refusal of a newer one.
 #include "store/models.h"
 
 #include <gtest/gtest.h>
@@ -197,17 +198,71 @@ TEST_P(ModelsTest, ValueCheckpointsAreKeptEachWithItsWeightsAndEvaluation) {
   EXPECT_TRUE(runs->front().ended_at.has_value());
 }
 
+TEST_P(ModelsTest, OpeningBooksAreKeptOnePerCheckpointAndReplacedWhenBuiltAgain) {
+  auto sink = TrainingStore::open(db_.url());
+  ASSERT_TRUE(sink.ok()) << sink.error();
+  auto model = (*sink)->create_model("v", "checkers", "{}", R"({"learner":"ntuple"})");
+  ASSERT_TRUE(model.ok()) << model.error();
+  auto other = (*sink)->create_model("w", "checkers", "{}", R"({"learner":"ntuple"})");
+  ASSERT_TRUE(other.ok()) << other.error();
+  // Every byte value, zeros among them, as a book.
+  std::string book;
+  for (int i = 0; i < 2 * 256; ++i) book += static_cast<char>(i % 256);
+  ASSERT_TRUE((*sink)->save_value_book(model->id, 100, book, 37).ok());
+  ASSERT_TRUE((*sink)->save_value_book(model->id, 200, book + "200", 38).ok());
+  const auto models = (*sink)->models();
+  auto at_100 = models->load_value_book(model->id, 100);
+  ASSERT_TRUE(at_100.ok()) << at_100.error();
+  ASSERT_TRUE(at_100->has_value());
+  EXPECT_EQ(**at_100, book);
+  EXPECT_EQ(**models->load_value_book(model->id, 200), book + "200");
+  // No book: another checkpoint, another model.
+  EXPECT_FALSE(models->load_value_book(model->id, 150)->has_value());
+  EXPECT_FALSE(models->load_value_book(other->id, 100)->has_value());
+  // Built again, the book replaces the one before.
+  ASSERT_TRUE((*sink)->save_value_book(model->id, 100, "again", 1).ok());
+  EXPECT_EQ(**models->load_value_book(model->id, 100), "again");
+  EXPECT_EQ(db_.query("SELECT count(*) FROM value_books"), "2");
+  EXPECT_EQ(db_.query("SELECT positions FROM value_books WHERE games = 100"), "1");
+  EXPECT_EQ(db_.query("SELECT length(book) FROM value_books WHERE games = 200"),
+            std::to_string(book.size() + 3));
+  EXPECT_GT(std::stoll(db_.query("SELECT created_at FROM value_books WHERE games = 200")),
+            1700000000);  // unix seconds
+}
+
+// A database at version 3 (this list's: no value_books yet) gains the table.
+TEST_P(ModelsTest, AVersion3DatabaseIsUpgradedWithTheBooksTable) {
+  {
+    auto made = open_database(db_.url(), Access::kWrite);
+    ASSERT_TRUE(made.ok()) << made.error();
+  }
+  ASSERT_TRUE(db_.exec(db_.sqlite()
+                           ? "DROP TABLE value_books; PRAGMA user_version = 3"
+                           : "DROP TABLE value_books; UPDATE tabula_schema SET version = 3"));
+  auto older = open_database(db_.url(), Access::kRead);
+  ASSERT_FALSE(older.ok());
+  EXPECT_NE(older.error().find("schema version 3 is older"), std::string::npos) << older.error();
+  auto sink = TrainingStore::open(db_.url());
+  ASSERT_TRUE(sink.ok()) << sink.error();
+  EXPECT_EQ(db_.query(db_.sqlite() ? "PRAGMA user_version" : "SELECT version FROM tabula_schema"),
+            std::to_string(kSchemaVersion));
+  auto model = (*sink)->create_model("v", "checkers", "{}", R"({"learner":"ntuple"})");
+  ASSERT_TRUE(model.ok()) << model.error();
+  ASSERT_TRUE((*sink)->save_value_book(model->id, 0, "book", 1).ok());
+  EXPECT_EQ(**(*sink)->models()->load_value_book(model->id, 0), "book");
+}
+
 TEST_P(ModelsTest, ANewerSchemaIsRefusedAndAnOlderOneIsNotReadUntilUpgraded) {
   {
     auto made = open_database(db_.url(), Access::kWrite);
     ASSERT_TRUE(made.ok()) << made.error();
   }
   ASSERT_TRUE(
-      db_.exec(db_.sqlite() ? "PRAGMA user_version = 4" : "UPDATE tabula_schema SET version = 4"));
+      db_.exec(db_.sqlite() ? "PRAGMA user_version = 5" : "UPDATE tabula_schema SET version = 5"));
   for (Access access : {Access::kRead, Access::kWrite}) {
     auto refused = open_database(db_.url(), access);
     ASSERT_FALSE(refused.ok());
-    EXPECT_NE(refused.error().find("schema version 4 is newer than this tabula supports (3)"),
+    EXPECT_NE(refused.error().find("schema version 5 is newer than this tabula supports (4)"),
               std::string::npos)
         << refused.error();
   }

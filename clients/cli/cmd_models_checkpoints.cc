@@ -9,6 +9,8 @@
 
 #include "clients/cli/common.h"
 #include "engine/unix_time.h"
+#include "engine/value_training.h"
+#include "store/models.h"
 
 namespace tabula::cli {
 
@@ -59,6 +61,32 @@ void print_checkpoints(const std::string& db, const std::string& name, bool json
     std::cout << std::left << std::setw(24) << name + "@" + std::to_string(c.games) << std::right
               << std::setw(10) << std::fixed << std::setprecision(1) << c.seconds << "  "
               << matches.str() << "\n";
+  }
+}
+
+void evaluate_checkpoints(const std::string& db, const std::string& name,
+                          const std::vector<std::int64_t>& games, int pairs, int depth,
+                          const std::string& openings, int threads) {
+  auto sink = store::TrainingStore::open(db);
+  if (!sink) throw RunError(sink.error());
+  const auto models = (*sink)->models();
+  auto model = require_model(*models, name);
+  if (!model) throw RunError(model.error());
+  if (!is_value_model(*model)) throw RunError(db + ": model '" + name + "' is a Q-table");
+  const auto game = require_game(model->game, stored_params(db, name));
+  ValueTrainOptions options;
+  options.eval_pairs = pairs;
+  options.eval_depth = depth;
+  options.openings = openings;
+  options.threads = threads;
+  for (const std::int64_t at : games) {
+    const std::string spec = name + "@" + std::to_string(at);
+    auto measured = evaluate_checkpoint(*game, models, spec, options);
+    if (!measured) throw RunError(measured.error());
+    if (auto stored = (*sink)->set_checkpoint_evaluation(model->id, at, *measured); !stored) {
+      throw RunError(stored.error());
+    }
+    std::cerr << spec << ": " << *measured << "\n";
   }
 }
 

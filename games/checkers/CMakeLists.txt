@@ -8,6 +8,7 @@ tabula_test(checkers_test SOURCES checkers_test.cc LIBS tabula_checkers GTest::g
 tabula_test(checkers_notation_test SOURCES notation_test.cc LIBS tabula_checkers GTest::gmock)
 tabula_test(checkers_perft_slow_test SOURCES perft_slow_test.cc LIBS tabula_checkers LABELS slow)
 tabula_test(checkers_search_test SOURCES search_test.cc LIBS tabula_checkers)
+tabula_test(checkers_pvs_test SOURCES pvs_test.cc LIBS tabula_checkers)
 tabula_test(checkers_pdn_test SOURCES pdn_test.cc LIBS tabula_checkers GTest::gmock)
 target_compile_definitions(checkers_pdn_test PRIVATE
   TABULA_CHECKERS_TESTDATA="${CMAKE_CURRENT_SOURCE_DIR}/testdata")
@@ -30,3 +31,6 @@ target_compile_definitions(checkers_value_learning_test PRIVATE
 tabula_test(checkers_agent_oracle_test SOURCES agent_oracle_test.cc LIBS tabula_games tabula_store)
 target_compile_definitions(checkers_agent_oracle_test PRIVATE
   TABULA_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+# The committed opening book (issue 27): reachable from the ballots, legal moves.
+tabula_test(checkers_book_test SOURCES book_test.cc LIBS tabula_checkers)
+target_compile_definitions(checkers_book_test PRIVATE TABULA_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
