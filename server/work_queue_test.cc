@@ -64,5 +64,41 @@ TEST(WorkQueue, AWaitingWorkerOutlivesTheHeapMovingAndTheQueueEnding) {
   }
 }
 
+TEST(WorkQueue, AQueueMayRunItsWorkersAtALowerPriority) {
+  const int here = WorkQueue::current_nice();
+  std::atomic<int> seen = -100, plain = -100;
+  {
+    WorkQueue niced(WorkQueue::Options{1, 7, 0});
+    WorkQueue normal(1);
+    niced.post([&] { seen = WorkQueue::current_nice(); });
+    normal.post([&] { plain = WorkQueue::current_nice(); });
+    while (seen == -100 || plain == -100) std::this_thread::sleep_for(1ms);
+  }
+  EXPECT_EQ(seen, std::min(19, here + 7));
+  EXPECT_EQ(plain, here);
+  EXPECT_EQ(WorkQueue::current_nice(), here);  // the caller's own priority is untouched
+}
+
+TEST(WorkQueue, ABoundedQueueRefusesJobsBeyondItsBound) {
+  std::atomic<bool> release = false, started = false;
+  std::atomic<int> ran = 0;
+  {
+    WorkQueue queue(WorkQueue::Options{1, 0, 2});
+    ASSERT_TRUE(queue.try_post([&] {
+      started = true;
+      while (!release) std::this_thread::sleep_for(1ms);
+    }));
+    while (!started) std::this_thread::sleep_for(1ms);  // the worker is busy now
+    EXPECT_TRUE(queue.try_post([&] { ++ran; }));
+    EXPECT_TRUE(queue.try_post([&] { ++ran; }));
+    EXPECT_FALSE(queue.try_post([&] { ++ran; }));  // two wait already
+    release = true;
+    while (ran < 2) std::this_thread::sleep_for(1ms);
+    EXPECT_TRUE(queue.try_post([&] { ++ran; }));  // room again
+    while (ran < 3) std::this_thread::sleep_for(1ms);
+  }
+  EXPECT_EQ(ran, 3);
+}
+
 }  // namespace
 }  // namespace tabula::server
