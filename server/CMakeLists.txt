@@ -45,6 +45,7 @@ target_compile_definitions(tabula_server PUBLIC BOOST_ASIO_NO_DEPRECATED)
 
 tabula_test(server_core_test SOURCES protocol_test.cc static_files_test.cc game_store_test.cc
   rate_limit_test.cc log_test.cc models_api_test.cc move_clock_test.cc work_queue_test.cc
+  lru_cache_test.cc
   LIBS tabula_server_core)
 
 # The AI with the committed learned checkers model (issue 14).
@@ -55,6 +56,8 @@ target_compile_definitions(ai_test PRIVATE TABULA_DATA_DIR="${PROJECT_SOURCE_DIR
 add_library(tabula_ws_client STATIC ws_client.cc)
 target_link_libraries(tabula_ws_client PUBLIC tabula_server)
 tabula_test(server_test SOURCES server_test.cc LIBS tabula_ws_client)
+# The I/O threads never wait on slow work (issue 24): pools, limits, caches.
+tabula_test(server_io_test SOURCES server_io_test.cc LIBS tabula_ws_client)
 tabula_test(tournament_test SOURCES tournament_test.cc LIBS tabula_ws_client)
 # What a hostile client cannot do (docs/reliability.md, "Security").
 tabula_test(security_test SOURCES security_test.cc LIBS tabula_ws_client)
