@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <optional>
 
@@ -217,8 +218,8 @@ Result<nlohmann::json> record_trace(const TraceOptions& options) {
     const EpisodeStats stats = learner.run_episode(rng, epsilon);
     log.flush();
     total_steps += static_cast<std::int64_t>(log.actions.size());
-    if (total_steps > kMaxTraceSteps) {
-      return make_error("trace too long: over " + std::to_string(kMaxTraceSteps) +
+    if (total_steps > options.max_steps) {
+      return make_error("trace too long: over " + std::to_string(options.max_steps) +
                         " steps by episode " + std::to_string(e + 1) +
                         "; ask for fewer episodes or a lower max_steps");
     }
@@ -262,6 +263,39 @@ Result<nlohmann::json> record_trace(const TraceOptions& options) {
       {"episodes", std::move(episodes)},
       {"q_final", q_rows(game, [&](const State& s, Move m) { return learner.q(s, m); })},
       {"q_star", q_rows(game, [&](const State& s, Move m) { return exact->q(game, s, m); })}};
+}
+
+std::string trace_key(const TraceOptions& options) {
+  // %.17g: every double apart from another prints apart.
+  char numbers[256];
+  std::snprintf(numbers, sizeof numbers,
+                "episodes=%d&seed=%llu&alpha=%.17g&omega=%.17g&gamma=%.17g"
+                "&epsilon=%.17g&epsilon_min=%.17g&max_steps=%lld",
+                options.episodes, static_cast<unsigned long long>(options.seed), options.alpha,
+                options.omega, options.gamma, options.epsilon, options.epsilon_min,
+                static_cast<long long>(options.max_steps));
+  // Names and values escaped, so that no two parameter sets give one key.
+  const auto escaped = [](const std::string& text) {
+    std::string out;
+    for (const char c : text) {
+      if (c == '%' || c == '&' || c == '=') {
+        char hex[4];
+        std::snprintf(hex, sizeof hex, "%%%02X", static_cast<unsigned char>(c));
+        out += hex;
+      } else {
+        out += c;
+      }
+    }
+    return out;
+  };
+  std::string key = numbers;
+  for (const auto& [name, value] : options.game) {  // a std::map: in name order
+    key += '&';
+    key += escaped(name);
+    key += '=';
+    key += escaped(value);
+  }
+  return key;
 }
 
 Result<std::string> trace_json(std::string_view query) {

@@ -34,10 +34,17 @@ struct TraceOptions {
   // The textbook's learner: alpha 1, gamma 0.8; exploration from fully random
   // down to greedy (ties broken at random) over the run.
   double alpha = 1.0, omega = 0.0, gamma = 0.8, epsilon = 1.0, epsilon_min = 0.0;
+  // A run longer than this many steps is refused (the server asks less of
+  // callers it does not know: `tabula serve --trace-anonymous-steps`).
+  std::int64_t max_steps = 200'000;
 };
 
 inline constexpr int kMaxTraceEpisodes = 5000;
 inline constexpr std::int64_t kMaxTraceSteps = 200'000;  // bounds the answer (a few MB)
+
+// The same text for options that record the same trace (every field, game
+// parameters in name order): the key of the server's cache of answers.
+std::string trace_key(const TraceOptions& options);
 
 // Parses a query string ("episodes=200&seed=3&slip=0.2", with or without '?'):
 // episodes, seed, alpha, omega, gamma, epsilon, epsilon_min; every other name is
