@@ -84,12 +84,13 @@ bool Ai::searches(const DynState& state) const {
   return fallback_name_ != "minimax";
 }
 
-AiChoice Ai::choose(const DynState& state, Rng& rng) {
+AiChoice Ai::choose(const DynState& state, Rng& rng, double seconds) {
   if (model_ && model_->knows(state)) {
     const std::string source = model_->oracle_knows(state) ? kEndgameSource : model_->source();
     return {model_->greedy_move(state), {source, model_->name()}};
   }
   auto agent = borrow_agent();
+  agent->set_movetime(seconds > 0 ? seconds : agent_options_.movetime);
   const Move move = agent->choose_move(state, rng);
   const bool from_oracle = agent->last_move_from_oracle();
   return_agent(std::move(agent));

@@ -12,6 +12,8 @@
 // bound in one game never waits for another game's.
 #pragma once
 
+#include <algorithm>
+#include <chrono>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -45,8 +47,9 @@ class Ai {
   static Result<std::shared_ptr<Ai>> create(const DynGame& game, const std::string& model,
                                             const AiOptions& options);
 
-  // A move for the non-terminal `state`.
-  AiChoice choose(const DynState& state, Rng& rng);
+  // A move for the non-terminal `state`; a search gets `seconds` (> 0), or
+  // the configured move time.
+  AiChoice choose(const DynState& state, Rng& rng, double seconds = 0);
 
   // True when choose(state) would run a time-bounded search rather than answer
   // at once from the Q-table or the solver (the lobby runs those off the I/O threads).
@@ -75,6 +78,18 @@ class Ai {
   std::vector<std::unique_ptr<Agent>> idle_agents_;
   std::unique_ptr<DynSolver> solver_;  // for analyze without a model (small games)
 };
+
+// The least time a search is given: its first iteration (depth 1) always
+// finishes, so even a search that waited out its whole limit in the queue
+// answers at once with a legal move.
+inline constexpr double kLeastSearchSeconds = 0.001;
+
+// Seconds a search that must end by `deadline` may take when it starts at
+// `now`: what is left, and at least kLeastSearchSeconds.
+inline double search_budget(std::chrono::steady_clock::time_point deadline,
+                            std::chrono::steady_clock::time_point now) {
+  return std::max(kLeastSearchSeconds, std::chrono::duration<double>(deadline - now).count());
+}
 
 // Name of the model `tabula serve` trains and serves for `game` by default.
 std::string default_model_name(std::string_view game);

@@ -109,5 +109,29 @@ TEST_F(LearnedAiTest, InTheEndgameDatabaseTheModelAndTheSearchSayTheyAnsweredFro
   EXPECT_EQ((*search)->choose(*game_->initial_state(), rng).info.source, "search");
 }
 
+TEST(SearchBudget, ASearchGetsWhatIsLeftOfItsLimitAndAlwaysALittle) {
+  const auto now = std::chrono::steady_clock::now();
+  EXPECT_DOUBLE_EQ(search_budget(now + std::chrono::milliseconds(80), now), 0.08);
+  // It waited out its whole limit in the queue: the least, which still finishes depth 1.
+  EXPECT_DOUBLE_EQ(search_budget(now - std::chrono::milliseconds(30), now), kLeastSearchSeconds);
+  EXPECT_DOUBLE_EQ(search_budget(now, now), kLeastSearchSeconds);
+}
+
+TEST(SearchBudget, TheLeastBudgetStillGivesALegalMove) {
+  auto made = make_game("checkers");
+  ASSERT_TRUE(made.ok()) << made.error();
+  auto ai = Ai::create(**made, "", {"", 5.0, ""});  // no model: the alpha-beta search
+  ASSERT_TRUE(ai.ok()) << ai.error();
+  auto state = (*made)->initial_state();
+  Rng rng(1);
+  const auto started = std::chrono::steady_clock::now();
+  const AiChoice choice = (*ai)->choose(*state, rng, kLeastSearchSeconds);
+  const auto moves = (*made)->legal_moves(*state);
+  EXPECT_NE(std::find(moves.begin(), moves.end(), choice.move), moves.end());
+  EXPECT_EQ(choice.info.source, "search");
+  // Not the configured 5 s: the budget given was used.
+  EXPECT_LT(std::chrono::steady_clock::now() - started, std::chrono::seconds(2));
+}
+
 }  // namespace
 }  // namespace tabula::server

@@ -1,18 +1,31 @@
 // What every connection of one server shares: the options, the lobby, the count
-// of open connections and the live sessions that shutdown must close. Free of
-// Beast; owned by Server::Impl, which outlives every session.
+// of open connections and the live sessions that shutdown must close, the pool
+// that answers slow requests, the HTTP rate limits and the cache of costly
+// answers. Free of Beast; owned by Server::Impl, which outlives every session.
 #pragma once
 
 #include <atomic>
 #include <condition_variable>
 #include <memory>
 #include <mutex>
+#include <string>
 #include <unordered_map>
 
 #include "server/lobby.h"
+#include "server/lru_cache.h"
+#include "server/rate_limit.h"
 #include "server/server.h"
+#include "server/work_queue.h"
 
 namespace tabula::server {
+
+// An HTTP answer worth keeping (server/http.cc): a static file, a grid-world trace.
+struct CachedAnswer {
+  int status = 200;
+  std::string content_type;
+  std::shared_ptr<const std::string> body;
+  std::string etag;  // quoted, strong; "" for none
+};
 
 // A connection that shutdown can close (posted to its own strand).
 class Closable {
@@ -22,9 +35,25 @@ class Closable {
 };
 
 struct ServerContext {
+  explicit ServerContext(const ServerOptions& server_options)
+      : options(server_options),
+        http_limits(server_options.http_rate),
+        answers(server_options.http_cache_bytes, [](const CachedAnswer& answer) {
+          // A failure that may pass (a file that could not be read) is not kept.
+          return answer.status >= 500 ? ComputedCache<CachedAnswer>::kDoNotKeep
+                                      : (answer.body ? answer.body->size() : 0) +
+                                            answer.content_type.size() + answer.etag.size();
+        }) {}
+
   ServerOptions options;
   Lobby* lobby = nullptr;
   std::atomic<bool> stopping{false};
+  // The pool for requests too slow for an I/O thread (Server::Impl owns it and
+  // stops it before the lobby goes): HTTP answers but /healthz, and the
+  // WebSocket requests Lobby::needs_worker names.
+  WorkQueue* work = nullptr;
+  AddressLimiter http_limits;           // per client address, plain HTTP
+  ComputedCache<CachedAnswer> answers;  // files and traces, bounded in bytes
 
   std::mutex mutex;
   std::condition_variable all_closed;

@@ -63,7 +63,9 @@ std::uint64_t unix_milliseconds() {
 Lobby::Lobby(LobbyOptions options, GameStore* store)
     : options_(std::move(options)),
       store_(store),
-      rng_seed_(std::stoull(random_hex(8), nullptr, 16)) {
+      rng_seed_(std::stoull(random_hex(8), nullptr, 16)),
+      ai_jobs_(WorkQueue::Options{static_cast<unsigned>(std::max(1, options_.ai_threads)),
+                                  options_.ai_nice, 0}) {
   for (const GameInfo& info : registered_games()) {
     auto game = make_game(info.name);
     if (!game || (*game)->num_players() != 2) continue;  // the server hosts two-player games
@@ -102,6 +104,8 @@ Result<std::shared_ptr<Ai>> Lobby::ai_for(const DynGame& game, const std::string
   auto ai = Ai::create(game, model, options_.ai);
   if (!ai) return ai;
   ais_[key] = *ai;
+  std::lock_guard index_lock(ai_index_mutex_);
+  ais_loaded_.insert(key);
   return ai;
 }
 
@@ -275,6 +279,41 @@ void Lobby::handle(const std::shared_ptr<Client>& client, const protocol::Reques
         }
       },
       request.body);
+}
+
+bool Lobby::needs_worker(const protocol::Request& request) {
+  return std::visit(
+      [&](const auto& body) {
+        using T = std::decay_t<decltype(body)>;
+        if constexpr (std::is_same_v<T, protocol::Hello>) {
+          // A token is looked up in the store (a bot's or admin's at every
+          // hello), and the games to resume are found among all of them.
+          return body.token.has_value();
+        } else if constexpr (std::is_same_v<T, protocol::NewGame>) {
+          if (body.opponent != "ai") return false;
+          std::lock_guard lock(ai_index_mutex_);
+          return !ais_loaded_.contains({body.game, body.model});  // the first loads the model
+        } else if constexpr (std::is_same_v<T, protocol::Analyze>) {
+          return true;  // a value model searches; the solver's first answer solves the game
+        } else if constexpr (std::is_same_v<T, protocol::ListGames>) {
+          return true;  // visits every game
+        } else {
+          return false;
+        }
+      },
+      request.body);
+}
+
+bool Lobby::knows_token(const std::string& token) {
+  const std::string hash = sha256_hex(token);
+  {
+    std::lock_guard lock(mutex_);
+    if (players_by_token_.contains(hash)) return true;
+  }
+  if (!store_) return false;
+  auto account = store_->read<std::optional<Account>>(
+      [&](sql::Database& db) { return find_account(db, hash); });
+  return account && *account;
 }
 
 void Lobby::to_tournaments(const std::shared_ptr<Client>& client,
@@ -724,8 +763,16 @@ void Lobby::play_ai_moves(const std::shared_ptr<Game>& game) {
       std::shared_ptr<const DynState> position = game->state->clone();
       Rng rng = game->rng.fork(game->moves.size());
       const std::size_t ply = game->moves.size();
-      ai_jobs_.post([this, game, position, rng, ply]() mutable {
-        const AiChoice choice = game->ai->choose(*position, rng);
+      // The time limit runs from now, not from when a search thread is free:
+      // a search that waited its turn in the pool (every thread busy with
+      // other games) gets what is left of it, so the reply comes within the
+      // limit whatever the load (the least budget still finishes depth 1).
+      const auto deadline = std::chrono::steady_clock::now() +
+                            std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                std::chrono::duration<double>(options_.ai.search_movetime));
+      ai_jobs_.post([this, game, position, rng, ply, deadline]() mutable {
+        const AiChoice choice = game->ai->choose(
+            *position, rng, search_budget(deadline, std::chrono::steady_clock::now()));
         std::lock_guard game_lock(game->mutex);
         game->ai_searching = false;
         if (game->over() || game->moves.size() != ply) return;

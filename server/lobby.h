@@ -27,6 +27,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
 #include <thread>
 #include <unordered_map>
@@ -59,6 +60,9 @@ struct LobbyOptions {
   int finished_games_kept = 1024;  // finished games still answered (game_over, watch)
   double disconnect_grace = 5.0;   // seconds a tournament player may be away
   AiOptions ai;
+  // The AI's searches: threads of their own, at a lower OS priority (nice).
+  int ai_threads = 1;
+  int ai_nice = 10;
 };
 
 // A tournament game for the lobby to start.
@@ -115,6 +119,13 @@ class Lobby {
 
   // Answers one request of `client`.
   void handle(const std::shared_ptr<Client>& client, const protocol::Request& request);
+  // True when handling `request` may wait or take long (read the store, load
+  // a model, visit every game, search): the session then hands it to the work
+  // pool rather than serve it on an I/O thread. Itself cheap and non-blocking.
+  bool needs_worker(const protocol::Request& request);
+  // Whether `token` is a player's resume token (or a bot's or admin's); may
+  // read the store.
+  bool knows_token(const std::string& token);
   // `client`'s connection has closed (its session calls this once).
   void disconnected(const std::shared_ptr<Client>& client);
   // The server is shutting down: nobody is counted as away from here on, and
@@ -230,6 +241,10 @@ class Lobby {
   std::deque<std::string> finished_;                                        // oldest first
   std::map<std::pair<std::string, std::string>, std::shared_ptr<Ai>> ais_;  // (game, model)
   std::mutex ai_mutex_;  // creating an Ai loads a model: kept off mutex_
+  // The (game, model) pairs of ais_, for needs_worker: ai_mutex_ is held while
+  // a model loads, and an I/O thread must not wait for that.
+  std::mutex ai_index_mutex_;
+  std::set<std::pair<std::string, std::string>> ais_loaded_;
   std::unordered_map<std::string, std::string> bots_by_name_;  // bot name -> player id
   std::atomic<TournamentHost*> tournaments_{nullptr};
   std::atomic<bool> stopping_{false};
@@ -240,7 +255,7 @@ class Lobby {
   // Clocks, grace periods and coalesced updates fall due here.
   WorkQueue timers_{1};
   // Last member, so it is destroyed (its workers joined) before what jobs use.
-  WorkQueue ai_jobs_{std::max(1u, std::thread::hardware_concurrency())};
+  WorkQueue ai_jobs_;
 };
 
 }  // namespace tabula::server

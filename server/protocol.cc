@@ -342,6 +342,8 @@ std::string_view code_name(ErrorCode code) {
       return "already_exists";
     case ErrorCode::kWrongStatus:
       return "wrong_status";
+    case ErrorCode::kBusy:
+      return "busy";
   }
   return "unknown";
 }
@@ -473,14 +475,17 @@ std::string api_games(const std::vector<std::pair<std::string, std::string>>& ga
   return end_message(out, {});
 }
 
-std::string health(std::int64_t connections, std::int64_t ongoing_games,
-                   std::int64_t sqlite_memory_bytes) {
+std::string health(const Health& health) {
   Writer out;
   out.begin_object();
   out.key("status").value("ok");
-  out.key("connections").value(connections);
-  out.key("ongoing_games").value(ongoing_games);
-  out.key("sqlite_memory_bytes").value(sqlite_memory_bytes);
+  out.key("connections").value(health.connections);
+  out.key("ongoing_games").value(health.ongoing_games);
+  out.key("sqlite_memory_bytes").value(health.sqlite_memory_bytes);
+  out.key("http_cache_entries").value(health.http_cache_entries);
+  out.key("http_cache_bytes").value(health.http_cache_bytes);
+  out.key("http_cache_hits").value(health.http_cache_hits);
+  out.key("http_cache_misses").value(health.http_cache_misses);
   return end_message(out, {});
 }
 

@@ -34,6 +34,7 @@ enum class ErrorCode {
   kBadPosition,    // analyze/new_game: the position text does not parse
   kAlreadyExists,  // create_tournament: the name is taken
   kWrongStatus,    // start/cancel_tournament: not in a status that allows it
+  kBusy,           // the server's pool for slow requests is full: try again shortly
 };
 std::string_view code_name(ErrorCode code);
 
@@ -288,10 +289,19 @@ std::string result_text(const std::string& status, int winner);
 // open and running games) and GET /healthz.
 std::string api_games(const std::vector<std::pair<std::string, std::string>>& games,
                       const std::vector<GameSummary>& active);
-// `sqlite_memory_bytes`: what SQLite holds on the heap (its page caches
-// above all), so that a soak can tell the server's memory from the cache's.
-std::string health(std::int64_t connections, std::int64_t ongoing_games,
-                   std::int64_t sqlite_memory_bytes);
+struct Health {
+  std::int64_t connections = 0;
+  std::int64_t ongoing_games = 0;
+  // What SQLite holds on the heap (its page caches above all), so that a soak
+  // can tell the server's memory from the cache's.
+  std::int64_t sqlite_memory_bytes = 0;
+  // The HTTP answers kept in memory (static files, traces) and their bytes.
+  std::int64_t http_cache_entries = 0;
+  std::int64_t http_cache_bytes = 0;
+  std::int64_t http_cache_hits = 0;    // answers served from the cache
+  std::int64_t http_cache_misses = 0;  // answers computed (then kept if they fit)
+};
+std::string health(const Health& health);
 inline std::string error(const ErrorReply& reply) {
   return error(reply.code, reply.message, reply.id);
 }

@@ -194,10 +194,14 @@ TEST(Protocol, AnalysisListsEveryMoveWithItsValueAndVisits) {
   EXPECT_EQ(list["games"][0]["players"], json({nullptr, "bob"}));
   EXPECT_EQ(list["games"][0]["moves"], 2);
   EXPECT_FALSE(list.contains("id"));
-  EXPECT_EQ(json::parse(health(3, 1, 65536)), json({{"status", "ok"},
-                                                    {"connections", 3},
-                                                    {"ongoing_games", 1},
-                                                    {"sqlite_memory_bytes", 65536}}));
+  EXPECT_EQ(json::parse(health({3, 1, 65536, 2, 4096, 7, 5})), json({{"status", "ok"},
+                                                                     {"connections", 3},
+                                                                     {"ongoing_games", 1},
+                                                                     {"sqlite_memory_bytes", 65536},
+                                                                     {"http_cache_entries", 2},
+                                                                     {"http_cache_bytes", 4096},
+                                                                     {"http_cache_hits", 7},
+                                                                     {"http_cache_misses", 5}}));
 }
 
 TEST(Protocol, ErrorCodeNamesAreTheContract) {
@@ -214,6 +218,7 @@ TEST(Protocol, ErrorCodeNamesAreTheContract) {
   EXPECT_EQ(code_name(ErrorCode::kRateLimited), "rate_limited");
   EXPECT_EQ(code_name(ErrorCode::kAlreadyExists), "already_exists");
   EXPECT_EQ(code_name(ErrorCode::kWrongStatus), "wrong_status");
+  EXPECT_EQ(code_name(ErrorCode::kBusy), "busy");
 }
 
 TEST(Protocol, TournamentRequestsParseWithTheDocumentedDefaults) {

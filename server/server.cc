@@ -20,6 +20,11 @@ namespace tabula::server {
 
 namespace net = boost::asio;
 
+namespace {
+// The work pool's threads yield to the I/O threads, less than the AI's searches do.
+constexpr int kWorkNice = 5;
+}  // namespace
+
 std::string default_web_root() {
   return TABULA_WEB_ROOT;
 }
@@ -27,13 +32,15 @@ std::string default_web_root() {
 struct Server::Impl {
   explicit Impl(ServerOptions opts) : options(std::move(opts)) {
     if (options.web_root.empty()) options.web_root = default_web_root();
-    if (options.threads <= 0) {
-      options.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-    }
+    const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    if (options.threads <= 0) options.threads = cores;
+    // A core's worth of threads left for I/O: on 2 cores one search thread.
+    if (options.ai_threads <= 0) options.ai_threads = std::max(1, cores - 1);
   }
   // The director goes before the lobby: the lobby must not tell it anything
   // from then on (a start that failed half way never ran stop()).
   ~Impl() {
+    work_pool.reset();  // its jobs use the lobby and the store
     if (lobby) {
       lobby->stop();
       lobby->set_tournament_host(nullptr);
@@ -50,6 +57,9 @@ struct Server::Impl {
   std::unique_ptr<Lobby> lobby;
   std::unique_ptr<Tournaments> tournaments;  // destroyed before the lobby it calls
   std::shared_ptr<ServerContext> context;
+  // Slow requests (ServerContext::work), at a slightly lower priority than the
+  // I/O threads: what they compute (a trace, a file read) must not delay moves.
+  std::unique_ptr<WorkQueue> work_pool;
   std::shared_ptr<Listener> listener;
   std::vector<std::thread> threads;
   unsigned short port = 0;
@@ -83,6 +93,8 @@ Result<StartInfo> Server::start() {
   lobby_options.ai.search_movetime = s.options.ai_movetime;
   lobby_options.ai.endgame_dir = s.options.endgame_dir;
   lobby_options.disconnect_grace = s.options.disconnect_grace;
+  lobby_options.ai_threads = s.options.ai_threads;
+  lobby_options.ai_nice = s.options.ai_nice;
   s.lobby = std::make_unique<Lobby>(lobby_options, s.store.get());
   s.tournaments = std::make_unique<Tournaments>(*s.lobby, s.store.get());
   s.lobby->set_tournament_host(s.tournaments.get());
@@ -94,9 +106,12 @@ Result<StartInfo> Server::start() {
   if (!restored) return make_error(restored.error());
   s.tournaments->resume();
 
-  s.context = std::make_shared<ServerContext>();
-  s.context->options = s.options;
+  s.context = std::make_shared<ServerContext>(s.options);
   s.context->lobby = s.lobby.get();
+  s.work_pool = std::make_unique<WorkQueue>(
+      WorkQueue::Options{static_cast<unsigned>(std::max(1, s.options.work_threads)), kWorkNice,
+                         static_cast<std::size_t>(std::max(1, s.options.work_queue))});
+  s.context->work = s.work_pool.get();
   boost::system::error_code ec;
   const auto address = net::ip::make_address(s.options.host, ec);
   if (ec) return make_error("bad --host '" + s.options.host + "': " + ec.message());
@@ -142,6 +157,10 @@ void Server::stop() {
   s.io.stop();
   for (auto& thread : s.threads) thread.join();
   s.threads.clear();
+  // No session runs now; a slow request being served ends first (its answer
+  // is posted to an io_context that no longer runs), the waiting ones are dropped.
+  s.context->work = nullptr;
+  s.work_pool.reset();
   if (s.store) {
     s.store->flush();
     if (s.store->write_failures() > 0) log_line("some game records could not be written");

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <string>
 
@@ -28,10 +29,28 @@ struct ServerOptions {
   int max_connections = 2000;
   int max_games_per_connection = 16;  // ongoing games one player may sit in
   double ai_movetime = 0.2;           // seconds per move of the search fallback AI
-  std::string endgame_dir;            // endgame databases for the search AI; "": none
-  double disconnect_grace = 5.0;      // seconds a tournament bot may be away before it forfeits
-  double shutdown_grace = 3.0;        // seconds clients get to close
-  bool log = true;                    // one line per connection and game on stderr
+  // The AI's searches run on a pool of their own at a lower OS priority, so
+  // that the I/O threads win the CPU: 0 threads = one fewer than the cores
+  // (at least 1), niced by ai_nice.
+  int ai_threads = 0;
+  int ai_nice = 10;
+  // The pool for slow requests (HTTP answers, a hello that reads accounts):
+  // threads, and the requests that may wait for one (beyond: busy / 503).
+  int work_threads = 2;
+  int work_queue = 256;
+  // Plain HTTP: requests per second per client address (and the burst);
+  // beyond, 429 with Retry-After. 0: no limit.
+  double http_rate = 30;
+  // Grid-world traces: the most learner steps a caller without a player's
+  // token (Authorization: Bearer TOKEN) may ask for, and with one.
+  std::int64_t trace_anonymous_steps = 50'000;
+  std::int64_t trace_max_steps = 200'000;
+  // Answers kept in memory (static files, traces), least recently used out.
+  std::size_t http_cache_bytes = 64 << 20;
+  std::string endgame_dir;        // endgame databases for the search AI; "": none
+  double disconnect_grace = 5.0;  // seconds a tournament bot may be away before it forfeits
+  double shutdown_grace = 3.0;    // seconds clients get to close
+  bool log = true;                // one line per connection and game on stderr
 };
 
 struct StartInfo {

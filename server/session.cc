@@ -6,6 +6,7 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
+#include <cstdio>
 #include <optional>
 
 #include "server/batching_stream.h"
@@ -29,6 +30,18 @@ namespace {
 // queue grow without bound.
 constexpr std::size_t kMaxPendingBytes = 4 * 1024 * 1024;
 constexpr std::size_t kMaxHttpBody = 8 * 1024;
+
+std::string rate_text(double rate) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", rate);
+  return text;
+}
+
+std::string peer_address(const tcp::socket& socket) {
+  beast::error_code ec;
+  const auto endpoint = socket.remote_endpoint(ec);
+  return ec ? "?" : endpoint.address().to_string();
+}
 
 std::string peer_name(const tcp::socket& socket) {
   beast::error_code ec;
@@ -124,7 +137,7 @@ class WebSocketSession final : public Client,
     stream.begin_turn();
     const bool read_on = take_message();
     stream.end_turn();  // the replies go out before the next read begins
-    if (read_on) read();
+    if (read_on && !deferred_) read();
   }
 
   // Handles what on_read brought; false once the connection is being closed.
@@ -170,9 +183,43 @@ class WebSocketSession final : public Client,
       queue(protocol::error(*error));
       return;
     }
+    auto& request = std::get<protocol::Request>(parsed);
+    if (context_.work && context_.lobby->needs_worker(request)) {
+      defer(std::move(request));
+      return;
+    }
     serving = this;
-    context_.lobby->handle(shared_from_this(), std::get<protocol::Request>(parsed));
+    context_.lobby->handle(shared_from_this(), request);
     serving = nullptr;
+  }
+
+  // A request that may wait (on the database, a model's loading, a search) is
+  // served by the work pool. Until it has been, this connection reads nothing
+  // more, so its requests are still answered in order; its replies reach the
+  // strand as frames from elsewhere do, and the read resumes behind them.
+  void defer(protocol::Request request) {
+    auto shared = std::make_shared<protocol::Request>(std::move(request));
+    deferred_ = true;
+    const bool posted = context_.work->try_post([self = shared_from_this(), shared] {
+      self->context_.lobby->handle(self, *shared);
+      net::post(self->ws_.get_executor(), [self] { self->resume(); });
+    });
+    if (!posted) {
+      deferred_ = false;
+      queue(protocol::error(protocol::ErrorCode::kBusy,
+                            "the server is busy with slow requests; try again shortly",
+                            shared->id));
+    }
+  }
+
+  void resume() {
+    deferred_ = false;
+    if (gone_wanted_) {
+      gone();
+      return;
+    }
+    if (closing_ || closed_) return;
+    read();
   }
 
   void queue_error(protocol::ErrorCode code, const std::string& message) {
@@ -195,6 +242,10 @@ class WebSocketSession final : public Client,
   // the destructor, which may run wherever the last reference is dropped.
   void gone() {
     if (gone_) return;
+    if (deferred_) {  // the lobby is serving this connection's request: after it
+      gone_wanted_ = true;
+      return;
+    }
     gone_ = true;
     context_.lobby->disconnected(shared_from_this());
   }
@@ -225,12 +276,17 @@ class WebSocketSession final : public Client,
   bool closing_ = false;               // a close frame is queued: serve nothing more
   bool closed_ = false;                // the stream is done: queue nothing more
   bool gone_ = false;                  // the lobby has been told the connection ended
+  bool deferred_ = false;              // a request of this connection is with the work pool
+  bool gone_wanted_ = false;           // the connection ended while it was
 };
 
 class HttpSession final : public Closable, public std::enable_shared_from_this<HttpSession> {
  public:
   HttpSession(tcp::socket&& socket, ConnectionSlot slot)
-      : stream_(std::move(socket)), slot_(std::move(slot)), context_(slot_.context()) {}
+      : stream_(std::move(socket)),
+        slot_(std::move(slot)),
+        context_(slot_.context()),
+        address_(peer_address(stream_.socket())) {}
   ~HttpSession() override { context_.remove_session(this); }
 
   void run() {
@@ -286,7 +342,35 @@ class HttpSession final : public Closable, public std::enable_shared_from_this<H
           ->run(std::move(request));
       return;
     }
-    write(answer_http(context_, std::move(request)));
+    const bool health = request.target() == "/healthz";
+    if (!health) {  // a load balancer's health checks are never refused
+      const AddressLimiter::Decision limit = context_.http_limits.check(address_);
+      if (limit.action != RateDecision::kServe) {
+        // A flood (as many again refused within the burst) loses its connection.
+        if (limit.action == RateDecision::kClose) request.keep_alive(false);
+        write(retry_later(request, http::status::too_many_requests, limit.retry_after,
+                          "more than " + rate_text(context_.options.http_rate) +
+                              " requests per second from " + address_ + "; retry later"));
+        return;
+      }
+    }
+    if (auto answer = answer_at_once(context_, request)) {
+      write(std::move(*answer));
+      return;
+    }
+    // Files, the database and traces are answered by the work pool, then
+    // written here; this session reads nothing more meanwhile.
+    auto shared = std::make_shared<HttpRequest>(std::move(request));
+    const bool posted = context_.work && context_.work->try_post([self = shared_from_this(),
+                                                                  shared] {
+      auto answer = std::make_shared<http::message_generator>(
+          answer_http(self->context_, std::move(*shared)));
+      net::post(self->stream_.get_executor(), [self, answer] { self->write(std::move(*answer)); });
+    });
+    if (!posted) {
+      write(retry_later(*shared, http::status::service_unavailable, 1,
+                        "the server is busy; retry later"));
+    }
   }
 
   void write(http::message_generator message) {
@@ -306,6 +390,7 @@ class HttpSession final : public Closable, public std::enable_shared_from_this<H
   beast::tcp_stream stream_;
   ConnectionSlot slot_;
   ServerContext& context_;
+  std::string address_;  // the client's, for its rate limit
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::string_body>> parser_;
 };

@@ -11,8 +11,8 @@
 
 namespace tabula::server {
 
-// Options for a test's server: any free port, two I/O threads, a rate limit
-// no test reaches, logging only with TABULA_TEST_LOG set.
+// Options for a test's server: any free port, two I/O threads, rate limits
+// no test reaches (none for HTTP), logging only with TABULA_TEST_LOG set.
 inline ServerOptions loopback_options(const std::string& db) {
   ServerOptions options;
   options.port = 0;
@@ -20,6 +20,7 @@ inline ServerOptions loopback_options(const std::string& db) {
   options.threads = 2;
   options.log = std::getenv("TABULA_TEST_LOG") != nullptr;
   options.max_messages_per_second = 100000;
+  options.http_rate = 0;
   options.shutdown_grace = 2;
   return options;
 }

@@ -1,5 +1,7 @@
 #include "server/ws_client.h"
 
+#include <cctype>
+
 #include <sys/socket.h>
 #include <boost/asio/connect.hpp>
 #include <boost/asio/ip/tcp.hpp>
@@ -181,7 +183,8 @@ void WsClient::close() {
   impl_->run([&](auto handler) { impl_->ws.async_close(websocket::close_code::normal, handler); });
 }
 
-HttpReply http_get(unsigned short port, const std::string& target) {
+HttpReply http_get(unsigned short port, const std::string& target,
+                   const std::vector<std::pair<std::string, std::string>>& headers) {
   net::io_context io;
   beast::tcp_stream stream(io);
   const auto timeout = to_duration(10);
@@ -191,6 +194,7 @@ HttpReply http_get(unsigned short port, const std::string& target) {
   if (ec) throw std::runtime_error("GET " + target + ": connect: " + ec.message());
   http::request<http::empty_body> request{http::verb::get, target, 11};
   request.set(http::field::host, "127.0.0.1");
+  for (const auto& [name, value] : headers) request.set(name, value);
   request.keep_alive(false);
   ec = run_with_deadline(io, stream, timeout,
                          [&](auto handler) { http::async_write(stream, request, handler); });
@@ -201,8 +205,16 @@ HttpReply http_get(unsigned short port, const std::string& target) {
     http::async_read(stream, buffer, response, handler);
   });
   if (ec) throw std::runtime_error("GET " + target + ": " + ec.message());
-  return {static_cast<int>(response.result_int()), std::string(response[http::field::content_type]),
-          response.body()};
+  HttpReply reply{static_cast<int>(response.result_int()),
+                  std::string(response[http::field::content_type]),
+                  response.body(),
+                  {}};
+  for (const auto& field : response) {
+    std::string name(field.name_string());
+    for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    reply.headers[name] = std::string(field.value());
+  }
+  return reply;
 }
 
 }  // namespace tabula::server

@@ -5,9 +5,12 @@
 // saying why.
 #pragma once
 
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace tabula::server {
 
@@ -59,12 +62,15 @@ class WsClient {
   int next_id_ = 1;
 };
 
-// GET `target` from 127.0.0.1:port: status, content type and body.
+// GET `target` from 127.0.0.1:port with `headers`: status, content type,
+// body and every header (names in lower case).
 struct HttpReply {
   int status = 0;
   std::string content_type;
   std::string body;
+  std::map<std::string, std::string> headers;
 };
-HttpReply http_get(unsigned short port, const std::string& target);
+HttpReply http_get(unsigned short port, const std::string& target,
+                   const std::vector<std::pair<std::string, std::string>>& headers = {});
 
 }  // namespace tabula::server

@@ -120,6 +120,51 @@ void add_serve_command(CLI::App& app) {
       ->check(CLI::Range(0.001, 60.0))
       ->capture_default_str();
   command
+      ->add_option("--ai-threads", options->ai_threads,
+                   "Threads for the AI's searches (0: one fewer than the cores, at least 1)")
+      ->check(CLI::Range(0, 1024))
+      ->capture_default_str();
+  command
+      ->add_option("--ai-nice", options->ai_nice,
+                   "How much lower the search threads' OS priority is (nice), so that the I/O "
+                   "threads win the CPU")
+      ->check(CLI::Range(0, 19))
+      ->capture_default_str();
+  command
+      ->add_option("--work-threads", options->work_threads,
+                   "Threads for slow requests (HTTP answers, a hello that reads accounts)")
+      ->check(CLI::Range(1, 1024))
+      ->capture_default_str();
+  command
+      ->add_option("--work-queue", options->work_queue,
+                   "Slow requests that may wait for a thread (beyond: busy, HTTP 503)")
+      ->check(CLI::Range(1, 1'000'000))
+      ->capture_default_str();
+  command
+      ->add_option("--http-rate", options->http_rate,
+                   "HTTP requests per second per client address, and the burst (beyond: 429 "
+                   "with Retry-After; 0: no limit)")
+      ->check(CLI::Range(0.0, 1e6))
+      ->capture_default_str();
+  command
+      ->add_option("--trace-anonymous-steps", options->trace_anonymous_steps,
+                   "Most learner steps of a grid-world trace for a caller without a player's "
+                   "token")
+      ->check(CLI::Range(std::int64_t{1}, std::int64_t{200'000}))
+      ->capture_default_str();
+  command
+      ->add_option("--trace-max-steps", options->trace_max_steps,
+                   "Most learner steps of a grid-world trace for a caller with a player's token "
+                   "(Authorization: Bearer TOKEN)")
+      ->check(CLI::Range(std::int64_t{1}, std::int64_t{200'000}))
+      ->capture_default_str();
+  command
+      ->add_option("--http-cache-bytes", options->http_cache_bytes,
+                   "Memory for cached HTTP answers (static files, traces), least recently used "
+                   "out")
+      ->check(CLI::Range(std::size_t{0}, std::size_t{1} << 40))
+      ->capture_default_str();
+  command
       ->add_option("--disconnect-grace", options->disconnect_grace,
                    "Seconds a tournament bot may be disconnected before it forfeits its games")
       ->check(CLI::Range(0.0, 3600.0))

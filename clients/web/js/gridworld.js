@@ -76,7 +76,11 @@ async function train(event) {
   $("train").disabled = true;
   $("status").textContent = "Training…";
   try {
-    const response = await fetch(`/api/gridworld/trace?${query()}`);
+    // A player's token (the lobby's, kept by protocol.js) lets a longer run through
+    // (docs/protocol.md, "Transport").
+    const token = localStorage.getItem("tabula.token");
+    const response = await fetch(`/api/gridworld/trace?${query()}`,
+      token ? { headers: { Authorization: `Bearer ${token}` } } : {});
     const text = await response.text();
     if (!response.ok) throw new Error(text.trim());
     trace = JSON.parse(text);
