@@ -13,7 +13,11 @@ if(TARGET tabula_server)
   add_executable(server_load server_load.cc load_client.cc soak.cc)
   target_include_directories(server_load PRIVATE ${PROJECT_SOURCE_DIR})
   target_link_libraries(server_load PRIVATE tabula_server)
-  add_dependencies(server_load tabula)
+  add_dependencies(server_load tabula ws_echo)
+  # The bare Beast echo server of the same shape, to compare against (bench/ws_echo.cc).
+  add_executable(ws_echo ws_echo.cc)
+  target_link_libraries(ws_echo PRIVATE Boost::headers Threads::Threads)
+  target_compile_definitions(ws_echo PRIVATE BOOST_ASIO_NO_DEPRECATED)
   # A short soak, so that `ctest -L slow` runs its code path (the real one is
   # `scripts/test --soak`: 1,000 connections for 10 minutes).
   add_test(NAME Soak.ShortSoakKeepsEveryGameAndAnswersEveryError

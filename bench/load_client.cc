@@ -53,6 +53,7 @@ std::pair<pid_t, unsigned short> spawn_server(const ServerChild& child) {
                                    "--max-rate",
                                    "100000"};
   args.insert(args.end(), child.extra_args.begin(), child.extra_args.end());
+  if (!child.command.empty()) args = child.command;
   std::vector<char*> argv;
   for (auto& arg : args) argv.push_back(arg.data());
   argv.push_back(nullptr);

@@ -64,11 +64,14 @@ struct ServerChild {
   int threads = 1;
   int max_connections = 2000;
   std::vector<std::string> extra_args;  // more `tabula serve` flags
+  // When set, this command runs instead of `tabula serve ...` (the bare Beast
+  // echo, bench/ws_echo.cc); it must print "http://127.0.0.1:PORT/" first.
+  std::vector<std::string> command;
 };
 
 // Starts `tabula serve` (its log to /dev/null: a line per connection and per
-// game is not what is measured) and returns its pid and port, read from its
-// first line. Exits the program if the server does not start.
+// game is not what is measured) and returns its pid and port, read from the
+// line that names its URL. Exits the program if the server does not start.
 std::pair<pid_t, unsigned short> spawn_server(const ServerChild& child);
 
 // The resident memory of process `pid` (VmRSS in /proc/PID/status), -1 if gone.

@@ -1,16 +1,35 @@
-// Load generator for the game server (issue 5): starts `tabula serve` as a child
-// process on a free loopback port (a fresh database, so the first start trains
-// the tic-tac-toe model), opens N WebSocket connections (Beast, one client
-// thread), measures the server's memory per idle connection, then has every
-// connection play tic-tac-toe against the AI for a while and reports moves/s and
-// the move -> state round trip (p50/p99). By default each connection moves as
-// soon as it is answered (a closed loop: the round trip is then connections /
-// throughput); --rate R paces each connection to R moves per second, so the
-// latency is measured at a given offered load. --trace FILE writes each
-// measured move's send time and round trip, to see the latency over time.
+// Load generator for the game server (issues 5 and 24): starts `tabula serve` as
+// a child process on a free loopback port (a fresh database, so the first start
+// trains the tic-tac-toe model), opens N WebSocket connections (Beast, one
+// client thread), measures the server's memory per idle connection, then has
+// every connection play tic-tac-toe against the AI for a while and reports
+// moves/s and the move -> state round trip (p50/p99). By default each
+// connection moves as soon as it is answered (a closed loop: the round trip is
+// then connections / throughput); --rate R paces each connection to R moves
+// per second, so the latency is measured at a given offered load. --trace FILE
+// writes each measured move's send time and round trip, to see the latency
+// over time.
 //
 //   build/bench/server_load --tabula build/tabula --connections 1000 --seconds 10
 //   build/bench/server_load --tabula build/tabula --connections 1000 --seconds 10 --rate 10
+//
+// Slow work beside the players, in the same run (issue 24):
+//   --trace-fetchers N    N HTTP clients (a thread of their own) fetching
+//                         GET /api/gridworld/trace?QUERY back to back
+//                         (--trace-query, --trace-vary-seed: a new seed each
+//                         fetch, so the server's cache cannot answer);
+//   --checkers-games N    N more connections each playing checkers against the
+//                         AI (first legal move, as soon as the AI has
+//                         answered); the AI's reply time (from sending the move
+//                         to the AI's state) is reported against
+//                         --ai-movetime, which is passed to the server.
+// Against a bare Beast echo server of the same shape (bench/ws_echo.cc):
+//   --echo PATH           measures the echo server instead: each connection
+//                         sends a move-shaped frame and waits for two frames;
+//   --compare-echo PATH   measures tabula and the echo alternately, --rounds
+//                         times each (default 3), in one run, and prints the
+//                         ratio; the echo's replies are as long as the frames
+//                         tabula sent in the round before.
 //
 // With --soak as its first argument it runs the soak test instead
 // (bench/soak.h: reconnects, malformed frames, records checked in SQLite).
@@ -26,8 +45,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
 #include <charconv>
 #include <chrono>
@@ -36,7 +58,9 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <random>
 #include <string>
 #include <thread>
@@ -46,6 +70,7 @@
 #include "bench/soak.h"
 
 namespace beast = boost::beast;
+namespace http = beast::http;
 namespace websocket = beast::websocket;
 namespace net = boost::asio;
 using tcp = net::ip::tcp;
@@ -61,23 +86,42 @@ struct Options {
   double rate = 0;      // moves per second per connection; 0: as fast as answered
   bool persist = true;  // --no-db: the server keeps nothing (to see what SQLite costs)
   std::string trace;    // --trace FILE: each measured move's send time and round trip
+  std::vector<std::string> serve_args;  // --serve-arg: more `tabula serve` flags
+  // Slow work in the same run.
+  int trace_fetchers = 0;
+  std::string trace_query = "episodes=1000";
+  bool trace_vary_seed = false;
+  int checkers_games = 0;
+  double ai_movetime = 0;  // passed to the server when > 0
+  // The echo.
+  std::string echo;          // --echo PATH: measure the echo instead of tabula
+  std::string compare_echo;  // --compare-echo PATH: both, alternately
+  int rounds = 3;
+  std::size_t reply_bytes = 420;
 };
 
+enum class Kind { kTicTacToe, kCheckers, kEcho };
+
 struct Totals {
-  std::int64_t moves = 0;  // the clients' moves answered
+  std::int64_t moves = 0;  // the clients' moves answered (tic-tac-toe or echo)
   std::int64_t games = 0;
   std::int64_t errors = 0;
+  std::int64_t frames = 0, frame_bytes = 0;  // tic-tac-toe frames received while measuring
   std::vector<double> latencies_us;
   std::vector<Clock::time_point> sent_at;
+  // Checkers against the AI: from sending the move to the AI's reply.
+  std::int64_t checkers_games = 0;
+  std::vector<double> ai_reply_ms;
   int connected = 0, idle_ready = 0;
   bool playing = false, stop = false;
 };
 
 class Player : public std::enable_shared_from_this<Player> {
  public:
-  Player(net::io_context& io, Pacer& pacer, Totals& totals, unsigned short port, double rate)
-      : ws_(io), pacer_(pacer), totals_(totals), port_(port) {
-    if (rate > 0) {
+  Player(net::io_context& io, Pacer& pacer, Totals& totals, unsigned short port, double rate,
+         Kind kind)
+      : ws_(io), pacer_(pacer), totals_(totals), port_(port), kind_(kind) {
+    if (rate > 0 && kind != Kind::kCheckers) {
       interval_ =
           std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1 / rate));
     }
@@ -92,7 +136,11 @@ class Player : public std::enable_shared_from_this<Player> {
           self->ws_.async_handshake("127.0.0.1", "/ws", [self](beast::error_code ec) {
             if (ec) return self->fail("handshake", ec);
             ++self->totals_.connected;
-            self->send(R"({"type":"hello","protocol":1,"name":"load"})");
+            if (self->kind_ == Kind::kEcho) {
+              ++self->totals_.idle_ready;  // an echo has no hello
+            } else {
+              self->send(R"({"type":"hello","protocol":1,"name":"load"})");
+            }
             self->read();
           });
         });
@@ -105,8 +153,10 @@ class Player : public std::enable_shared_from_this<Player> {
   // one stall of this client shift every delayed connection to the same
   // moment, so that they stay bunched from then on.
   void play(double phase) {
-    if (interval_.count() == 0) return new_game();
-    next_slot_ = Clock::now() + std::chrono::duration_cast<Clock::duration>(interval_ * phase);
+    if (interval_.count() > 0) {
+      next_slot_ = Clock::now() + std::chrono::duration_cast<Clock::duration>(interval_ * phase);
+    }
+    if (kind_ == Kind::kEcho) return echo_next();
     new_game();
   }
 
@@ -143,12 +193,46 @@ class Player : public std::enable_shared_from_this<Player> {
 
   void new_game() {
     if (totals_.stop) return;
-    send(R"({"type":"new_game","game":"tictactoe","opponent":"ai","side":"first"})");
+    send(kind_ == Kind::kCheckers
+             ? R"({"type":"new_game","game":"checkers","opponent":"ai","side":"first"})"
+             : R"({"type":"new_game","game":"tictactoe","opponent":"ai","side":"first"})");
+  }
+
+  // The echo: a frame shaped like a move request, answered by two frames.
+  void echo_next() {
+    if (totals_.stop) return;
+    move_id_ = ++next_id_;
+    std::string move = R"({"type":"move","game_id":"g0000018f3a2b4c5d","move":"4","id":)" +
+                       std::to_string(move_id_) + "}";
+    frames_seen_ = 0;
+    waiting_ = true;
+    schedule(std::move(move));
+  }
+
+  void sample() {
+    ++totals_.moves;
+    if (totals_.playing) {
+      totals_.latencies_us.push_back(
+          std::chrono::duration<double, std::micro>(Clock::now() - sent_).count());
+      totals_.sent_at.push_back(sent_);
+    }
   }
 
   // Keys are searched without their opening quote: a frame is mostly quotes,
   // and a search stops to compare at every occurrence of the key's first byte.
   void on_frame(std::string_view text) {
+    if (kind_ == Kind::kEcho) {
+      if (totals_.playing) {
+        ++totals_.frames;
+        totals_.frame_bytes += static_cast<std::int64_t>(text.size());
+      }
+      if (waiting_ && ++frames_seen_ == 2) {
+        waiting_ = false;
+        sample();
+        echo_next();
+      }
+      return;
+    }
     const auto type = after(text, R"(type":")");
     if (type.starts_with("welcome")) {
       ++totals_.idle_ready;
@@ -157,6 +241,10 @@ class Player : public std::enable_shared_from_this<Player> {
     if (type.starts_with("error")) {
       if (totals_.errors++ < 5) std::cerr << "server_load: " << text << "\n";
       return;
+    }
+    if (kind_ == Kind::kTicTacToe && totals_.playing) {
+      ++totals_.frames;
+      totals_.frame_bytes += static_cast<std::int64_t>(text.size());
     }
     if (type.starts_with("game_started")) {
       const auto id = after(text, R"(game_id":")");
@@ -169,18 +257,21 @@ class Player : public std::enable_shared_from_this<Player> {
       std::from_chars(text.data() + id_at + 5, text.data() + text.size(), reply_id);
       if (reply_id == move_id_) {
         waiting_ = false;
-        ++totals_.moves;
-        if (totals_.playing) {
-          totals_.latencies_us.push_back(
-              std::chrono::duration<double, std::micro>(Clock::now() - sent_).count());
-          totals_.sent_at.push_back(sent_);
-        }
+        if (kind_ == Kind::kTicTacToe) sample();
+        if (kind_ == Kind::kCheckers) ai_pending_ = true;
+      }
+    } else if (id_at == std::string_view::npos && ai_pending_ && type.starts_with("state")) {
+      ai_pending_ = false;  // the AI's move
+      if (totals_.playing) {
+        totals_.ai_reply_ms.push_back(
+            std::chrono::duration<double, std::milli>(Clock::now() - sent_).count());
       }
     }
     const auto status = after(text, R"(status":")");
     if (!status.starts_with("ongoing")) {
       if (!status.empty()) {
-        ++totals_.games;
+        ai_pending_ = false;
+        ++(kind_ == Kind::kCheckers ? totals_.checkers_games : totals_.games);
         new_game();
       }
       return;
@@ -191,9 +282,14 @@ class Player : public std::enable_shared_from_this<Player> {
     move_id_ = ++next_id_;
     waiting_ = true;
     std::string move = R"({"type":"move","game_id":")" + game_id_ + R"(","move":")" +
-                       std::string(1, legal[0]) + R"(","id":)" + std::to_string(move_id_) + "}";
-    // Paced: the move goes in its slot, or at once if its slot has passed
-    // (the round trip is then timed from now, when the move could first go).
+                       std::string(legal.substr(0, legal.find('"'))) + R"(","id":)" +
+                       std::to_string(move_id_) + "}";
+    schedule(std::move(move));
+  }
+
+  // Paced: the move goes in its slot, or at once if its slot has passed
+  // (the round trip is then timed from now, when the move could first go).
+  void schedule(std::string move) {
     if (interval_.count() > 0) {
       const auto slot = next_slot_;
       next_slot_ += interval_;
@@ -208,6 +304,7 @@ class Player : public std::enable_shared_from_this<Player> {
   }
 
   void send_move(std::string move) {
+    if (totals_.stop) return;
     sent_ = Clock::now();
     send(std::move(move));
   }
@@ -218,12 +315,131 @@ class Player : public std::enable_shared_from_this<Player> {
   Clock::time_point next_slot_{};
   Totals& totals_;
   unsigned short port_;
+  Kind kind_;
   beast::flat_buffer buffer_;
   std::vector<std::string> outgoing_;
   std::string game_id_;
-  int next_id_ = 0, move_id_ = -1;
-  bool waiting_ = false;
+  int next_id_ = 0, move_id_ = -1, frames_seen_ = 0;
+  bool waiting_ = false, ai_pending_ = false;
   Clock::time_point sent_;
+};
+
+// HTTP clients fetching the grid-world trace back to back on a thread of
+// their own (keep-alive; a refused or failed fetch is retried at once, as a
+// client that ignores Retry-After would).
+class TraceFetchers {
+ public:
+  TraceFetchers(unsigned short port, int count, std::string query, bool vary_seed)
+      : port_(port), query_(std::move(query)), vary_seed_(vary_seed) {
+    for (int i = 0; i < count; ++i) fetchers_.push_back(std::make_shared<Fetcher>(*this, i));
+    for (auto& fetcher : fetchers_) fetcher->connect();
+    thread_ = std::thread([this] { io_.run(); });
+  }
+  ~TraceFetchers() { stop(); }
+
+  void measure(bool on) {
+    std::lock_guard lock(mutex_);
+    measuring_ = on;
+  }
+  void stop() {
+    if (!thread_.joinable()) return;
+    stopping_ = true;
+    io_.stop();
+    thread_.join();
+  }
+  void report(double elapsed) {
+    std::lock_guard lock(mutex_);
+    std::string statuses;
+    for (const auto& [status, count] : statuses_) {
+      statuses +=
+          (statuses.empty() ? "" : ", ") + std::to_string(count) + " x " + std::to_string(status);
+    }
+    std::printf(
+        "trace fetchers: %zu, GET /api/gridworld/trace?%s%s: %.1f answers/s (%s), %.1f MB/s, "
+        "200 body %.0f KB; answer time p50 %.1f ms, p99 %.1f ms\n",
+        fetchers_.size(), query_.c_str(), vary_seed_ ? " (a new seed each fetch)" : "",
+        static_cast<double>(answers_) / elapsed, statuses.empty() ? "none" : statuses.c_str(),
+        static_cast<double>(bytes_) / elapsed / 1e6,
+        ok_ > 0 ? static_cast<double>(ok_bytes_) / static_cast<double>(ok_) / 1e3 : 0.0,
+        percentile(times_ms_, 0.5), percentile(times_ms_, 0.99));
+  }
+
+ private:
+  struct Fetcher : std::enable_shared_from_this<Fetcher> {
+    Fetcher(TraceFetchers& owner, int index) : owner(owner), stream(owner.io_), index(index) {}
+    void connect() {
+      stream.async_connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), owner.port_),
+                           [self = shared_from_this()](beast::error_code ec) {
+                             if (ec) return self->retry();
+                             self->fetch();
+                           });
+    }
+    void retry() {
+      if (owner.stopping_) return;
+      beast::error_code ignored;
+      stream.socket().close(ignored);
+      connect();
+    }
+    void fetch() {
+      if (owner.stopping_) return;
+      std::string target = "/api/gridworld/trace?" + owner.query_;
+      if (owner.vary_seed_) {
+        target += "&seed=" + std::to_string(owner.next_seed_.fetch_add(1) * 64 + index + 1);
+      }
+      request = {http::verb::get, target, 11};
+      request.set(http::field::host, "127.0.0.1");
+      response.emplace();
+      response->body_limit(64 * 1024 * 1024);
+      started = Clock::now();
+      http::async_write(stream, request,
+                        [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                          if (ec) return self->retry();
+                          http::async_read(self->stream, self->buffer, *self->response,
+                                           [self](beast::error_code ec, std::size_t bytes) {
+                                             if (ec) return self->retry();
+                                             self->owner.record(self->response->get().result_int(),
+                                                                bytes, self->started);
+                                             if (!self->response->get().keep_alive())
+                                               return self->retry();
+                                             self->fetch();
+                                           });
+                        });
+    }
+    TraceFetchers& owner;
+    beast::tcp_stream stream;
+    int index;
+    beast::flat_buffer buffer;
+    http::request<http::empty_body> request;
+    std::optional<http::response_parser<http::string_body>> response;
+    Clock::time_point started;
+  };
+
+  void record(unsigned status, std::size_t bytes, Clock::time_point started) {
+    std::lock_guard lock(mutex_);
+    if (!measuring_) return;
+    ++answers_;
+    ++statuses_[status];
+    bytes_ += static_cast<std::int64_t>(bytes);
+    if (status == 200) {
+      ++ok_;
+      ok_bytes_ += static_cast<std::int64_t>(bytes);
+    }
+    times_ms_.push_back(std::chrono::duration<double, std::milli>(Clock::now() - started).count());
+  }
+
+  net::io_context io_;
+  unsigned short port_;
+  std::string query_;
+  bool vary_seed_;
+  std::atomic<bool> stopping_{false};
+  std::atomic<std::uint64_t> next_seed_{0};
+  std::vector<std::shared_ptr<Fetcher>> fetchers_;
+  std::thread thread_;
+  std::mutex mutex_;
+  bool measuring_ = false;
+  std::int64_t answers_ = 0, bytes_ = 0, ok_ = 0, ok_bytes_ = 0;
+  std::map<unsigned, std::int64_t> statuses_;
+  std::vector<double> times_ms_;
 };
 
 // One line per measured move: when it was sent (ms into the measurement) and
@@ -235,6 +451,164 @@ void write_trace(const std::string& path, const Totals& totals, Clock::time_poin
         << totals.latencies_us[i] << '\n';
   }
   if (!out) std::cerr << "server_load: cannot write " << path << "\n";
+}
+
+struct RunResult {
+  double moves_per_second = 0;
+  double mean_frame_bytes = 0;
+};
+
+// One measurement: a server (tabula, or the echo at `echo`), the connections,
+// the warm-up and the measured window; prints its figures.
+RunResult run_once(const Options& options, const std::string& echo) {
+  const bool is_echo = !echo.empty();
+  const std::string db =
+      (std::filesystem::temp_directory_path() / ("tabula_load_" + std::to_string(getpid()) + ".db"))
+          .string();
+  ServerChild child{options.tabula,
+                    options.persist ? db : "",
+                    options.server_threads,
+                    options.connections + options.checkers_games + 100,
+                    options.serve_args,
+                    {}};
+  if (options.ai_movetime > 0) {
+    child.extra_args.push_back("--ai-movetime");
+    child.extra_args.push_back(std::to_string(options.ai_movetime));
+  }
+  if (is_echo) {
+    child.command = {echo,
+                     "--port",
+                     "0",
+                     "--threads",
+                     std::to_string(options.server_threads),
+                     "--reply-bytes",
+                     std::to_string(options.reply_bytes)};
+  }
+  const auto [pid, port] = spawn_server(child);
+  net::io_context io;
+  Pacer pacer(io);
+  Totals totals;
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const long rss_before = rss_kib(pid);
+  std::vector<std::shared_ptr<Player>> players;
+  const Kind kind = is_echo ? Kind::kEcho : Kind::kTicTacToe;
+  for (int i = 0; i < options.connections; ++i) {
+    players.push_back(std::make_shared<Player>(io, pacer, totals, port, options.rate, kind));
+    players.back()->start();
+  }
+  const int checkers = is_echo ? 0 : options.checkers_games;
+  for (int i = 0; i < checkers; ++i) {
+    players.push_back(
+        std::make_shared<Player>(io, pacer, totals, port, options.rate, Kind::kCheckers));
+    players.back()->start();
+  }
+  const int total = static_cast<int>(players.size());
+  // Open and greet every connection, then measure the idle server.
+  const auto deadline = Clock::now() + std::chrono::seconds(30);
+  while (totals.idle_ready + totals.errors < total && Clock::now() < deadline) {
+    io.run_for(std::chrono::milliseconds(50));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  const long rss_idle = rss_kib(pid);
+  std::printf("%s: connections: %d open, %lld errors\n", is_echo ? "echo" : "tabula",
+              totals.idle_ready, static_cast<long long>(totals.errors));
+  std::printf("server memory: %ld KiB before, %ld KiB with %d idle connections: %.1f KiB each\n",
+              rss_before, rss_idle, totals.idle_ready,
+              static_cast<double>(rss_idle - rss_before) / std::max(1, totals.idle_ready));
+  std::optional<TraceFetchers> fetchers;
+  if (options.trace_fetchers > 0 && !is_echo) {
+    fetchers.emplace(port, options.trace_fetchers, options.trace_query, options.trace_vary_seed);
+  }
+  // Warm up for a second, then measure.
+  std::mt19937_64 phases(2026);
+  std::uniform_real_distribution<double> phase(0, 1);
+  for (auto& player : players) player->play(phase(phases));
+  io.run_for(std::chrono::seconds(1));
+  totals.playing = true;
+  if (fetchers) fetchers->measure(true);
+  const std::int64_t moves_before = totals.moves, games_before = totals.games;
+  const std::int64_t checkers_before = totals.checkers_games;
+  const auto start = Clock::now();
+  const double load_before = load_average();
+  const double server_cpu_before = cpu_seconds(pid), client_cpu_before = cpu_seconds(getpid());
+  const double server_sleeps_before = voluntary_switches(pid);
+  const double server_waits_before = run_queue_seconds(pid);
+  io.run_for(std::chrono::milliseconds(static_cast<long>(options.seconds * 1000)));
+  const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+  totals.playing = false;
+  if (fetchers) fetchers->measure(false);
+  const double server_cpu = cpu_seconds(pid) - server_cpu_before;
+  const double server_sleeps = voluntary_switches(pid) - server_sleeps_before;
+  const double server_waits = run_queue_seconds(pid) - server_waits_before;
+  const double client_cpu = cpu_seconds(getpid()) - client_cpu_before;
+  totals.stop = true;
+  if (!options.trace.empty()) write_trace(options.trace, totals, start);
+  const double moves = static_cast<double>(totals.moves - moves_before);
+  if (is_echo) {
+    std::printf("load: %.0f echo requests/s (two frames back each) over %.1f s\n", moves / elapsed,
+                elapsed);
+  } else {
+    std::printf(
+        "load: %.0f client moves/s (%.0f with the AI's replies), %.0f games/s over %.1f s\n",
+        moves / elapsed, 2 * moves / elapsed,
+        static_cast<double>(totals.games - games_before) / elapsed, elapsed);
+  }
+  std::printf(
+      "move -> state round trip: p50 %.2f ms, p90 %.2f ms, p99 %.2f ms, p99.9 %.2f ms, max %.2f "
+      "ms (%zu samples)\n",
+      percentile(totals.latencies_us, 0.50) / 1000, percentile(totals.latencies_us, 0.90) / 1000,
+      percentile(totals.latencies_us, 0.99) / 1000, percentile(totals.latencies_us, 0.999) / 1000,
+      percentile(totals.latencies_us, 1.0) / 1000, totals.latencies_us.size());
+  if (checkers > 0) {
+    const double limit_ms = options.ai_movetime * 1000;
+    const auto late = std::count_if(totals.ai_reply_ms.begin(), totals.ai_reply_ms.end(),
+                                    [&](double ms) { return ms > 1.5 * limit_ms; });
+    std::printf(
+        "checkers against the AI: %d games at once, %lld finished; %zu AI replies: p50 %.1f ms, "
+        "p99 %.1f ms, max %.1f ms; %lld over 1.5 x the %.0f ms limit\n",
+        checkers, static_cast<long long>(totals.checkers_games - checkers_before),
+        totals.ai_reply_ms.size(), percentile(totals.ai_reply_ms, 0.5),
+        percentile(totals.ai_reply_ms, 0.99), percentile(totals.ai_reply_ms, 1.0),
+        static_cast<long long>(late), limit_ms);
+  }
+  if (fetchers) {
+    fetchers->stop();
+    fetchers->report(elapsed);
+  }
+  std::printf(
+      "cpu: server %.2f cores, this client %.2f cores (of %ld); server threads slept %.0f "
+      "times/s, waited %.2f s for a CPU; load average %.2f -> %.2f\n",
+      server_cpu / elapsed, client_cpu / elapsed, sysconf(_SC_NPROCESSORS_ONLN),
+      server_sleeps / elapsed, server_waits, load_before, load_average());
+  kill(pid, SIGTERM);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
+  std::printf("server exit status after SIGTERM: %d\n",
+              WIFEXITED(status) ? WEXITSTATUS(status) : -1);
+  std::fflush(stdout);
+  RunResult result;
+  result.moves_per_second = moves / elapsed;
+  if (totals.frames > 0) {
+    result.mean_frame_bytes =
+        static_cast<double>(totals.frame_bytes) / static_cast<double>(totals.frames);
+  }
+  return result;
+}
+
+double median(std::vector<double> values) {
+  return percentile(values, 0.5);
+}
+
+int usage() {
+  std::cerr << "usage: server_load [--tabula PATH] [--connections N] [--seconds S] "
+               "[--server-threads N] [--rate MOVES_PER_S_PER_CONNECTION] [--no-db] "
+               "[--trace FILE] [--serve-arg FLAG]...\n"
+               "         [--trace-fetchers N [--trace-query Q] [--trace-vary-seed]]\n"
+               "         [--checkers-games N] [--ai-movetime S]\n"
+               "         [--echo PATH | --compare-echo PATH [--rounds N]] [--reply-bytes B]\n"
+               "       server_load --soak ... (server_load --soak --help)\n";
+  return 2;
 }
 
 }  // namespace
@@ -249,95 +623,67 @@ int main(int argc, char** argv) {
       --i;
       continue;
     }
-    if (i + 1 >= argc) flag.clear();
-    if (flag == "--tabula")
-      options.tabula = argv[i + 1];
-    else if (flag == "--connections")
-      options.connections = std::atoi(argv[i + 1]);
-    else if (flag == "--seconds")
-      options.seconds = std::atof(argv[i + 1]);
-    else if (flag == "--rate")
-      options.rate = std::atof(argv[i + 1]);
-    else if (flag == "--trace")
-      options.trace = argv[i + 1];
-    else if (flag == "--server-threads")
-      options.server_threads = std::atoi(argv[i + 1]);
-    else {
-      std::cerr
-          << "usage: server_load [--tabula PATH] [--connections N] [--seconds S] "
-             "[--server-threads N] [--rate MOVES_PER_S_PER_CONNECTION] [--no-db] [--trace FILE]\n"
-             "       server_load --soak ... (server_load --soak --help)\n";
-      return 2;
+    if (flag == "--trace-vary-seed") {
+      options.trace_vary_seed = true;
+      --i;
+      continue;
     }
+    if (i + 1 >= argc) return usage();
+    const std::string value = argv[i + 1];
+    if (flag == "--tabula")
+      options.tabula = value;
+    else if (flag == "--connections")
+      options.connections = std::atoi(value.c_str());
+    else if (flag == "--seconds")
+      options.seconds = std::atof(value.c_str());
+    else if (flag == "--rate")
+      options.rate = std::atof(value.c_str());
+    else if (flag == "--trace")
+      options.trace = value;
+    else if (flag == "--server-threads")
+      options.server_threads = std::atoi(value.c_str());
+    else if (flag == "--serve-arg")
+      options.serve_args.push_back(value);
+    else if (flag == "--trace-fetchers")
+      options.trace_fetchers = std::atoi(value.c_str());
+    else if (flag == "--trace-query")
+      options.trace_query = value;
+    else if (flag == "--checkers-games")
+      options.checkers_games = std::atoi(value.c_str());
+    else if (flag == "--ai-movetime")
+      options.ai_movetime = std::atof(value.c_str());
+    else if (flag == "--echo")
+      options.echo = value;
+    else if (flag == "--compare-echo")
+      options.compare_echo = value;
+    else if (flag == "--rounds")
+      options.rounds = std::max(1, std::atoi(value.c_str()));
+    else if (flag == "--reply-bytes")
+      options.reply_bytes = static_cast<std::size_t>(std::atol(value.c_str()));
+    else
+      return usage();
   }
-  const std::string db =
-      (std::filesystem::temp_directory_path() / ("tabula_load_" + std::to_string(getpid()) + ".db"))
-          .string();
-  const auto [pid, port] = spawn_server({options.tabula,
-                                         options.persist ? db : "",
-                                         options.server_threads,
-                                         options.connections + 100,
-                                         {}});
-  net::io_context io;
-  Pacer pacer(io);
-  Totals totals;
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  const long rss_before = rss_kib(pid);
-  std::vector<std::shared_ptr<Player>> players;
-  for (int i = 0; i < options.connections; ++i) {
-    players.push_back(std::make_shared<Player>(io, pacer, totals, port, options.rate));
-    players.back()->start();
+  if (options.compare_echo.empty()) {
+    run_once(options, options.echo);
+    return 0;
   }
-  // Open and greet every connection, then measure the idle server.
-  const auto deadline = Clock::now() + std::chrono::seconds(30);
-  while (totals.idle_ready + totals.errors < options.connections && Clock::now() < deadline) {
-    io.run_for(std::chrono::milliseconds(50));
+  // Tabula and the echo alternately, so that both see the same phases of a
+  // shared machine; the echo's replies as long as tabula's frames were.
+  std::vector<double> tabula, echo;
+  for (int round = 1; round <= options.rounds; ++round) {
+    std::printf("--- round %d of %d: tabula\n", round, options.rounds);
+    const RunResult t = run_once(options, "");
+    if (t.mean_frame_bytes > 0) options.reply_bytes = static_cast<std::size_t>(t.mean_frame_bytes);
+    std::printf("--- round %d of %d: echo (%zu-byte replies)\n", round, options.rounds,
+                options.reply_bytes);
+    const RunResult e = run_once(options, options.compare_echo);
+    tabula.push_back(t.moves_per_second);
+    echo.push_back(e.moves_per_second);
+    std::printf("round %d: tabula %.0f client moves/s, echo %.0f requests/s: %.2fx\n", round,
+                t.moves_per_second, e.moves_per_second,
+                e.moves_per_second > 0 ? t.moves_per_second / e.moves_per_second : 0.0);
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  const long rss_idle = rss_kib(pid);
-  std::printf("connections: %d open, %lld errors\n", totals.idle_ready,
-              static_cast<long long>(totals.errors));
-  std::printf("server memory: %ld KiB before, %ld KiB with %d idle connections: %.1f KiB each\n",
-              rss_before, rss_idle, totals.idle_ready,
-              static_cast<double>(rss_idle - rss_before) / std::max(1, totals.idle_ready));
-  // Warm up for a second, then measure.
-  std::mt19937_64 phases(2026);
-  std::uniform_real_distribution<double> phase(0, 1);
-  for (auto& player : players) player->play(phase(phases));
-  io.run_for(std::chrono::seconds(1));
-  totals.playing = true;
-  const std::int64_t moves_before = totals.moves, games_before = totals.games;
-  const auto start = Clock::now();
-  const double server_cpu_before = cpu_seconds(pid), client_cpu_before = cpu_seconds(getpid());
-  const double server_sleeps_before = voluntary_switches(pid);
-  io.run_for(std::chrono::milliseconds(static_cast<long>(options.seconds * 1000)));
-  const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
-  totals.playing = false;
-  totals.stop = true;
-  const double server_cpu = cpu_seconds(pid) - server_cpu_before;
-  const double server_sleeps = voluntary_switches(pid) - server_sleeps_before;
-  if (!options.trace.empty()) write_trace(options.trace, totals, start);
-  const double client_cpu = cpu_seconds(getpid()) - client_cpu_before;
-  const double moves = static_cast<double>(totals.moves - moves_before);
-  std::printf("load: %.0f client moves/s (%.0f with the AI's replies), %.0f games/s over %.1f s\n",
-              moves / elapsed, 2 * moves / elapsed,
-              static_cast<double>(totals.games - games_before) / elapsed, elapsed);
-  std::printf(
-      "move -> state round trip: p50 %.2f ms, p90 %.2f ms, p99 %.2f ms, p99.9 %.2f ms (%zu "
-      "samples)\n",
-      percentile(totals.latencies_us, 0.50) / 1000, percentile(totals.latencies_us, 0.90) / 1000,
-      percentile(totals.latencies_us, 0.99) / 1000, percentile(totals.latencies_us, 0.999) / 1000,
-      totals.latencies_us.size());
-  std::printf(
-      "cpu: server %.2f cores, this client %.2f cores (of %ld); server threads slept %.0f "
-      "times/s\n",
-      server_cpu / elapsed, client_cpu / elapsed, sysconf(_SC_NPROCESSORS_ONLN),
-      server_sleeps / elapsed);
-  kill(pid, SIGTERM);
-  int status = 0;
-  waitpid(pid, &status, 0);
-  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
-  std::printf("server exit status after SIGTERM: %d\n",
-              WIFEXITED(status) ? WEXITSTATUS(status) : -1);
+  std::printf("median: tabula %.0f, echo %.0f: %.2fx\n", median(tabula), median(echo),
+              median(echo) > 0 ? median(tabula) / median(echo) : 0.0);
   return 0;
 }

@@ -722,7 +722,8 @@ int run_soak(int argc, char** argv) {
                                          db,
                                          options.server_threads,
                                          options.connections + 100,
-                                         {"--ai-movetime", movetime}});
+                                         {"--ai-movetime", movetime},
+                                         {}});
   net::io_context io;
   Pacer pacer(io);
   Stats stats;
