@@ -20,7 +20,8 @@ namespace tabula::server::protocol {
 // so there is still one authority on JSON text.
 class Writer {
  public:
-  Writer() { out_.reserve(256); }
+  // A tic-tac-toe state is 250-300 bytes: one allocation for most messages.
+  Writer() { out_.reserve(512); }
 
   Writer& begin_object() { return open('{'); }
   Writer& end_object() { return close('}'); }

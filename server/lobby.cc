@@ -248,6 +248,12 @@ Result<int> Lobby::restore() {
   return restored;
 }
 
+void Lobby::load_default_ais() {
+  for (const std::string& name : playable_) {
+    if (auto ai = ai_for(*rules(name), ""); !ai) log_line("AI for " + name + ": " + ai.error());
+  }
+}
+
 void Lobby::handle(const std::shared_ptr<Client>& client, const protocol::Request& request) {
   std::visit(
       [&](const auto& body) {

@@ -116,6 +116,10 @@ class Lobby {
 
   // Loads players and unfinished games from the store; returns how many games.
   Result<int> restore();
+  // Loads each hosted game's default AI (its model, or its search), so that
+  // no first game waits for a model to load. A game whose AI cannot be made
+  // is logged and left to fail when asked for.
+  void load_default_ais();
 
   // Answers one request of `client`.
   void handle(const std::shared_ptr<Client>& client, const protocol::Request& request);

@@ -104,6 +104,7 @@ Result<StartInfo> Server::start() {
   if (!running) return make_error(running.error());
   auto restored = s.lobby->restore();
   if (!restored) return make_error(restored.error());
+  s.lobby->load_default_ais();
   s.tournaments->resume();
 
   s.context = std::make_shared<ServerContext>(s.options);

@@ -35,9 +35,11 @@ struct ServerOptions {
   int ai_threads = 0;
   int ai_nice = 10;
   // The pool for slow requests (HTTP answers, a hello that reads accounts):
-  // threads, and the requests that may wait for one (beyond: busy / 503).
+  // threads, and the requests that may wait for one (beyond: busy / 503). A
+  // connection has at most one request waiting, so with the default the
+  // queue is bounded by max_connections before this bound is reached.
   int work_threads = 2;
-  int work_queue = 256;
+  int work_queue = 4096;
   // Plain HTTP: requests per second per client address (and the burst);
   // beyond, 429 with Retry-After. 0: no limit.
   double http_rate = 30;
@@ -50,7 +52,10 @@ struct ServerOptions {
   std::string endgame_dir;        // endgame databases for the search AI; "": none
   double disconnect_grace = 5.0;  // seconds a tournament bot may be away before it forfeits
   double shutdown_grace = 3.0;    // seconds clients get to close
-  bool log = true;                // one line per connection and game on stderr
+  // A WebSocket from which nothing comes (no message, no answer to the ping
+  // sent half way) for this long is closed: Beast's suggested server timeout.
+  double idle_timeout = 300.0;
+  bool log = true;  // one line per connection and game on stderr
 };
 
 struct StartInfo {

@@ -260,5 +260,30 @@ TEST(ServerIo, SearchesQueuedBehindOthersStillAnswerWithinTheirLimit) {
   EXPECT_LT(waited, 1.2) << "the searches ran one after another, each for its whole limit";
 }
 
+TEST(ServerIo, ASilentConnectionIsPingedThenClosedButOneThatAnswersPingsStays) {
+  ServerOptions options = loopback_options("");
+  options.idle_timeout = 1.0;  // a ping after 0.5 s of silence, the close 0.5 s later
+  auto server = start(options);
+  WsClient listening(server->port());
+  hello(listening, "spectator");
+  WsClient deaf(server->port());
+  hello(deaf, "vanished");
+  EXPECT_EQ(health(server->port())["connections"], 3);  // the two and this request
+  // The spectator reads (so its client answers the server's pings) but sends
+  // nothing; the other neither reads nor sends.
+  listening.set_timeout(0);
+  auto reader = std::async(std::launch::async, [&] {
+    try {
+      listening.receive();
+    } catch (const std::runtime_error&) {
+    }
+  });
+  std::this_thread::sleep_for(2600ms);
+  EXPECT_EQ(health(server->port())["connections"], 2) << "the silent one is closed, not the other";
+  EXPECT_THROW(deaf.receive(), std::runtime_error);
+  listening.abort();
+  reader.get();
+}
+
 }  // namespace
 }  // namespace tabula::server

@@ -3,6 +3,7 @@
 #include <atomic>
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/post.hpp>
+#include <boost/asio/steady_timer.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
@@ -31,7 +32,7 @@ namespace {
 constexpr std::size_t kMaxPendingBytes = 4 * 1024 * 1024;
 constexpr std::size_t kMaxHttpBody = 8 * 1024;
 
-std::string rate_text(double rate) {
+std::string number_text(double rate) {
   char text[32];
   std::snprintf(text, sizeof text, "%g", rate);
   return text;
@@ -60,6 +61,7 @@ class WebSocketSession final : public Client,
  public:
   WebSocketSession(tcp::socket&& socket, ConnectionSlot slot)
       : ws_(std::move(socket)),
+        idle_timer_(ws_.get_executor()),
         slot_(std::move(slot)),
         context_(slot_.context()),
         limiter_(context_.options.max_messages_per_second),
@@ -74,7 +76,15 @@ class WebSocketSession final : public Client,
   void run(HttpRequest request) {
     context_.add_session(this, weak_from_this());
     beast::get_lowest_layer(ws_).expires_never();  // the websocket has its own timeouts
-    ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
+    // Beast's handshake and close timeouts, but not its idle timeout: that one
+    // re-arms a timer at every message read (a cancel, the aborted wait's
+    // handler through the strand, a new wait: about a twentieth of the
+    // server's CPU under load). watch_idle() does its work with one timer
+    // firing twice per idle period.
+    auto timeouts = websocket::stream_base::timeout::suggested(beast::role_type::server);
+    timeouts.idle_timeout = websocket::stream_base::none();
+    ws_.set_option(timeouts);
+    ws_.control_callback([this](websocket::frame_type, beast::string_view) { ++activity_; });
     ws_.set_option(websocket::stream_base::decorator(
         [](websocket::response_type& response) { response.set(http::field::server, "tabula"); }));
     // Beast's own limit is a backstop far above ours: ours is checked as the
@@ -115,7 +125,35 @@ class WebSocketSession final : public Client,
       close(websocket::close_code::service_restart, "service restart");
       return;
     }
+    watch_idle();
     read();
+  }
+
+  // A connection from which nothing has come (no message, no pong) for half
+  // of the idle timeout is pinged, and closed when nothing comes for the
+  // other half either: a silent spectator stays (browsers answer pings), a
+  // peer that vanished without a FIN does not hold its slot for ever.
+  void watch_idle() {
+    idle_timer_.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(context_.options.idle_timeout / 2)));
+    idle_timer_.async_wait([weak = weak_from_this()](beast::error_code ec) {
+      auto self = weak.lock();
+      if (ec || !self || self->closing_ || self->closed_) return;
+      if (self->activity_ != self->activity_seen_ || self->deferred_) {  // or we are busy
+        self->activity_seen_ = self->activity_;
+        self->pinged_ = false;
+      } else if (!self->pinged_) {
+        self->pinged_ = true;
+        self->ws_.async_ping({}, [](beast::error_code) {});
+      } else {
+        log_line("connection " + self->peer_ + ": silent for " +
+                 number_text(self->context_.options.idle_timeout) + " s, closing");
+        beast::error_code ignored;
+        beast::get_lowest_layer(self->ws_).socket().close(ignored);  // the read ends, then gone()
+        return;
+      }
+      self->watch_idle();
+    });
   }
 
   void read() {
@@ -132,6 +170,7 @@ class WebSocketSession final : public Client,
       gone();
       return;
     }
+    ++activity_;
     if (closing_) return;
     auto& stream = ws_.next_layer();
     stream.begin_turn();
@@ -267,6 +306,9 @@ class WebSocketSession final : public Client,
   }
 
   websocket::stream<BatchingStream<beast::tcp_stream>> ws_;
+  net::steady_timer idle_timer_;
+  std::uint64_t activity_ = 0, activity_seen_ = 0;  // messages and control frames read
+  bool pinged_ = false;
   ConnectionSlot slot_;
   ServerContext& context_;
   RateLimiter limiter_;
@@ -349,7 +391,7 @@ class HttpSession final : public Closable, public std::enable_shared_from_this<H
         // A flood (as many again refused within the burst) loses its connection.
         if (limit.action == RateDecision::kClose) request.keep_alive(false);
         write(retry_later(request, http::status::too_many_requests, limit.retry_after,
-                          "more than " + rate_text(context_.options.http_rate) +
+                          "more than " + number_text(context_.options.http_rate) +
                               " requests per second from " + address_ + "; retry later"));
         return;
       }
