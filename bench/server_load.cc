@@ -29,7 +29,8 @@
 //   --compare-echo PATH   measures tabula and the echo alternately, --rounds
 //                         times each (default 3), in one run, and prints the
 //                         ratio; the echo's replies are as long as the frames
-//                         tabula sent in the round before.
+//                         tabula sent in the round before;
+//   --echo-no-idle-timeout  the echo without Beast's idle timeout.
 //
 // With --soak as its first argument it runs the soak test instead
 // (bench/soak.h: reconnects, malformed frames, records checked in SQLite).
@@ -98,6 +99,7 @@ struct Options {
   std::string compare_echo;  // --compare-echo PATH: both, alternately
   int rounds = 3;
   std::size_t reply_bytes = 420;
+  bool echo_idle_timeout = true;  // --echo-no-idle-timeout: the echo without Beast's idle timer
 };
 
 enum class Kind { kTicTacToe, kCheckers, kEcho };
@@ -465,12 +467,9 @@ RunResult run_once(const Options& options, const std::string& echo) {
   const std::string db =
       (std::filesystem::temp_directory_path() / ("tabula_load_" + std::to_string(getpid()) + ".db"))
           .string();
-  ServerChild child{options.tabula,
-                    options.persist ? db : "",
-                    options.server_threads,
-                    options.connections + options.checkers_games + 100,
-                    options.serve_args,
-                    {}};
+  ServerChild child{options.tabula,         options.persist ? db : "",
+                    options.server_threads, options.connections + options.checkers_games + 100,
+                    options.serve_args,     {}};
   if (options.ai_movetime > 0) {
     child.extra_args.push_back("--ai-movetime");
     child.extra_args.push_back(std::to_string(options.ai_movetime));
@@ -607,6 +606,7 @@ int usage() {
                "         [--trace-fetchers N [--trace-query Q] [--trace-vary-seed]]\n"
                "         [--checkers-games N] [--ai-movetime S]\n"
                "         [--echo PATH | --compare-echo PATH [--rounds N]] [--reply-bytes B]\n"
+               "         [--echo-no-idle-timeout]\n"
                "       server_load --soak ... (server_load --soak --help)\n";
   return 2;
 }
@@ -620,6 +620,11 @@ int main(int argc, char** argv) {
     std::string flag = argv[i];
     if (flag == "--no-db") {
       options.persist = false;
+      --i;
+      continue;
+    }
+    if (flag == "--echo-no-idle-timeout") {
+      options.echo_idle_timeout = false;
       --i;
       continue;
     }

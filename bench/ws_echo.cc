@@ -8,9 +8,12 @@
 // the request followed by spaces up to --reply-bytes (default 420, about a
 // tic-tac-toe `state` frame), written with Beast's own async_write, one frame
 // after the other; then the next read. Nothing else: no parsing, no game, no
-// lock, no allocation per message once the buffers have grown.
+// lock, no allocation per message once the buffers have grown. Its timeouts
+// are Beast's suggested ones for a server, as in Beast's examples; with
+// --no-idle-timeout the idle timeout is off (Beast then re-arms no timer per
+// message read, which tabula serve avoids by a timer of its own).
 //
-//   build/bench/ws_echo [--port 0] [--threads 1] [--reply-bytes 420]
+//   build/bench/ws_echo [--port 0] [--threads 1] [--reply-bytes 420] [--no-idle-timeout]
 //
 // It prints "serving on http://127.0.0.1:PORT/" (the line the load generator
 // waits for, as `tabula serve` prints it) and runs until SIGINT or SIGTERM.
@@ -37,6 +40,7 @@ using tcp = net::ip::tcp;
 namespace {
 
 std::size_t reply_bytes = 420;
+bool idle_timeout = true;
 
 class EchoSession : public std::enable_shared_from_this<EchoSession> {
  public:
@@ -110,8 +114,19 @@ class Listener : public std::enable_shared_from_this<Listener> {
 int main(int argc, char** argv) {
   unsigned short port = 0;
   int threads = 1;
-  for (int i = 1; i + 1 < argc; i += 2) {
+  const auto usage = [] {
+    std::fprintf(stderr,
+                 "usage: ws_echo [--port P] [--threads N] [--reply-bytes B] [--no-idle-timeout]\n");
+    return 2;
+  };
+  for (int i = 1; i < argc; i += 2) {
     const std::string_view flag = argv[i];
+    if (flag == "--no-idle-timeout") {
+      idle_timeout = false;
+      --i;
+      continue;
+    }
+    if (i + 1 >= argc) return usage();
     if (flag == "--port") {
       port = static_cast<unsigned short>(std::atoi(argv[i + 1]));
     } else if (flag == "--threads") {
@@ -119,13 +134,8 @@ int main(int argc, char** argv) {
     } else if (flag == "--reply-bytes") {
       reply_bytes = static_cast<std::size_t>(std::atol(argv[i + 1]));
     } else {
-      std::fprintf(stderr, "usage: ws_echo [--port P] [--threads N] [--reply-bytes B]\n");
-      return 2;
+      return usage();
     }
-  }
-  if (argc % 2 == 0) {
-    std::fprintf(stderr, "usage: ws_echo [--port P] [--threads N] [--reply-bytes B]\n");
-    return 2;
   }
   net::io_context io(threads);
   auto listener =

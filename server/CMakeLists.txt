@@ -21,7 +21,7 @@ add_library(tabula_server_core STATIC
   tournaments.cc
 )
 target_link_libraries(tabula_server_core PUBLIC tabula_games SQLite::SQLite3
-  nlohmann_json::nlohmann_json PRIVATE OpenSSL::Crypto)
+  nlohmann_json::nlohmann_json PRIVATE OpenSSL::Crypto Boost::headers)
 # The checkers three-move ballots (data/three-move-openings.txt), embedded like
 # the schema: tournaments draw their openings from them by default.
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS

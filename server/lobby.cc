@@ -8,6 +8,8 @@
 #include <chrono>
 #include <cstdio>
 
+#include <boost/container/small_vector.hpp>
+
 #include "engine/registry.h"
 #include "server/game_store.h"
 #include "server/log.h"
@@ -716,10 +718,11 @@ protocol::StateView Lobby::view(const Game& game) {
   view.reason = game.reason;
   if (!game.over()) {
     view.to_move = rules.current_player(*game.state);
-    for (Move move : rules.legal_moves(*game.state)) {
-      view.legal_moves.push_back(rules.move_to_text(*game.state, move));
-    }
+    const std::vector<Move> legal = rules.legal_moves(*game.state);
+    view.legal_moves.reserve(legal.size());  // one allocation, not one per doubling
+    for (Move move : legal) view.legal_moves.push_back(rules.move_to_text(*game.state, move));
   }
+  view.players.reserve(2);
   for (int seat = 0; seat < 2; ++seat) {
     view.players.push_back(game.seats[seat].empty() ? protocol::SeatView{} : game.seat_name(seat));
   }
@@ -828,7 +831,8 @@ void Lobby::finish(Game& game, const std::string& status, int winner, const std:
 void Lobby::broadcast(Game& game, Client* requester, const protocol::RequestId& id,
                       const Client* skip) {
   const protocol::StateView state = view(game);
-  std::vector<std::shared_ptr<Client>> recipients;
+  // Two players and a spectator or two: no allocation for the list.
+  boost::container::small_vector<std::shared_ptr<Client>, 4> recipients;
   {
     std::lock_guard lock(mutex_);  // a resume may be changing a player's connection
     for (const auto& player : game.players) {

@@ -348,7 +348,172 @@ std::string_view code_name(ErrorCode code) {
   return "unknown";
 }
 
+// The hot path: a `move` request that is one flat object of plain fields is
+// read by a small scanner straight into its MoveRequest, with no DOM (a map
+// node, a key and a value per field, the lexer's buffers: two fifths of the
+// server's allocations per move, and most of the parse's time). It accepts a
+// strict subset of JSON: an object whose values are strings without escapes
+// or bytes outside printable ASCII, integers, true, false and null. Anything
+// else (an escape, a float, a nested value, a field of the wrong type,
+// another type, malformed text) makes it give up, and parse_request reads the
+// frame through the DOM, so every answer, errors included, is the DOM path's
+// (protocol_test compares the two on thousands of frames).
+namespace {
+
+class MoveScanner {
+ public:
+  explicit MoveScanner(std::string_view text) : text_(text) {}
+
+  std::optional<Request> scan() {
+    if (!object() || !is_move_ || !game_id_ || !move_) return std::nullopt;
+    return Request{std::move(id_), MoveRequest{std::move(*game_id_), std::move(*move_), ms_}};
+  }
+
+ private:
+  enum class Field { kOther, kType, kGameId, kMove, kId, kMs };
+
+  void space() {
+    while (at_ < text_.size() &&
+           (text_[at_] == ' ' || text_[at_] == '\t' || text_[at_] == '\n' || text_[at_] == '\r')) {
+      ++at_;
+    }
+  }
+  bool take(char c) {
+    space();
+    if (at_ >= text_.size() || text_[at_] != c) return false;
+    ++at_;
+    return true;
+  }
+  // A string with no escape and nothing outside printable ASCII.
+  std::optional<std::string_view> string() {
+    if (!take('"')) return std::nullopt;
+    const std::size_t start = at_;
+    for (; at_ < text_.size(); ++at_) {
+      const char c = text_[at_];
+      if (c == '"') return text_.substr(start, at_++ - start);
+      if (c == '\\' || c < 0x20 || c > 0x7e) return std::nullopt;
+    }
+    return std::nullopt;
+  }
+  // -?(0|[1-9][0-9]*) within int64, then something that is not part of a number.
+  std::optional<std::int64_t> integer() {
+    const std::size_t start = at_;
+    if (at_ < text_.size() && text_[at_] == '-') ++at_;
+    if (at_ >= text_.size() || text_[at_] < '0' || text_[at_] > '9') return std::nullopt;
+    if (text_[at_] == '0' && at_ + 1 < text_.size() && text_[at_ + 1] >= '0' &&
+        text_[at_ + 1] <= '9') {
+      return std::nullopt;  // a leading zero
+    }
+    while (at_ < text_.size() && text_[at_] >= '0' && text_[at_] <= '9') ++at_;
+    if (at_ < text_.size() && (text_[at_] == '.' || text_[at_] == 'e' || text_[at_] == 'E')) {
+      return std::nullopt;  // a float
+    }
+    std::int64_t value = 0;
+    const auto [end, error] = std::from_chars(text_.data() + start, text_.data() + at_, value);
+    if (error != std::errc() || end != text_.data() + at_) return std::nullopt;  // past int64
+    return value;
+  }
+  bool literal(std::string_view word) {
+    if (text_.substr(at_, word.size()) != word) return false;
+    at_ += word.size();
+    return true;
+  }
+
+  bool object() {
+    if (!take('{')) return false;
+    space();
+    if (at_ < text_.size() && text_[at_] == '}') {
+      ++at_;
+    } else {
+      do {
+        const auto name = string();
+        if (!name || !take(':') || !value(field_of(*name))) return false;
+      } while (take(','));
+      if (!take('}')) return false;
+    }
+    space();
+    return at_ == text_.size();  // nothing after the object
+  }
+
+  static Field field_of(std::string_view name) {
+    return name == "type"      ? Field::kType
+           : name == "game_id" ? Field::kGameId
+           : name == "move"    ? Field::kMove
+           : name == "id"      ? Field::kId
+           : name == "ms"      ? Field::kMs
+                               : Field::kOther;
+  }
+
+  // One value of `field`; false to give up. A later duplicate replaces an
+  // earlier one, as in the DOM.
+  bool value(Field field) {
+    space();
+    if (at_ >= text_.size()) return false;
+    const char c = text_[at_];
+    if (c == '"') {
+      const auto text = string();
+      if (!text) return false;
+      switch (field) {
+        case Field::kOther:
+          return true;
+        case Field::kType:
+          is_move_ = *text == "move";
+          return is_move_;
+        case Field::kGameId:
+        case Field::kMove:
+          if (text->size() > kMaxFieldLength) return false;
+          (field == Field::kGameId ? game_id_ : move_).emplace(*text);
+          return true;
+        case Field::kId:  // dump() of a string that needs no escape: the string in quotes
+          if (text->size() + 2 > kMaxIdLength) return false;
+          id_.assign(1, '"').append(*text).push_back('"');
+          return true;
+        case Field::kMs:
+          return false;
+      }
+      return false;
+    }
+    if (c == '-' || (c >= '0' && c <= '9')) {
+      const auto number = integer();
+      if (!number) return false;
+      if (field == Field::kId) {  // dump() of an integer is its decimal text ("-0" is "0")
+        char digits[24];
+        id_.assign(digits, std::to_chars(digits, digits + sizeof digits, *number).ptr);
+        return true;
+      }
+      if (field == Field::kMs) {  // integer_field's range for "ms"
+        if (*number < 0 || *number > 86'400'000) return false;
+        ms_ = *number;
+        return true;
+      }
+      return field == Field::kOther;
+    }
+    if (literal("null")) {
+      // A null id or ms is an absent one; a null type, game_id or move is an error.
+      if (field == Field::kId) id_.clear();
+      if (field == Field::kMs) ms_.reset();
+      return field == Field::kOther || field == Field::kId || field == Field::kMs;
+    }
+    if (literal("true") || literal("false")) return field == Field::kOther;
+    return false;  // a nested value, or not JSON
+  }
+
+  std::string_view text_;
+  std::size_t at_ = 0;
+  bool is_move_ = false;
+  std::optional<std::string> game_id_, move_;
+  std::optional<std::int64_t> ms_;
+  RequestId id_;
+};
+
+}  // namespace
+
 std::variant<Request, ErrorReply> parse_request(std::string_view frame) {
+  if (auto request = MoveScanner(frame).scan()) return std::move(*request);
+  return parse_request_through_dom(frame);
+}
+
+std::variant<Request, ErrorReply> parse_request_through_dom(std::string_view frame) {
   const json object = json::parse(frame, nullptr, /*allow_exceptions=*/false);
   if (object.is_discarded()) {
     return ErrorReply{ErrorCode::kBadJson, "the frame is not valid JSON", ""};

@@ -136,6 +136,9 @@ struct ErrorReply {
 
 // One frame's text to a request, or the error to send back.
 std::variant<Request, ErrorReply> parse_request(std::string_view frame);
+// The same without the fast path for `move` requests (protocol.cc): what
+// parse_request must always agree with (protocol_test compares the two).
+std::variant<Request, ErrorReply> parse_request_through_dom(std::string_view frame);
 
 // ---- server -> client ----
 

@@ -89,6 +89,138 @@ TEST(Protocol, BadFramesGetTheirErrorCodes) {
   EXPECT_EQ(reply["id"], 12);
 }
 
+// What a parse gave, as text, to compare the fast path with the DOM path.
+std::string describe(const std::variant<Request, ErrorReply>& parsed) {
+  if (const auto* error = std::get_if<ErrorReply>(&parsed)) {
+    return "error " + std::string(code_name(error->code)) + " [" + error->message +
+           "] id=" + error->id;
+  }
+  const auto& request = std::get<Request>(parsed);
+  std::string text = "request " + std::to_string(request.body.index()) + " id=" + request.id;
+  if (const auto* move = std::get_if<MoveRequest>(&request.body)) {
+    text += " game=" + move->game_id + " move=" + move->move +
+            " ms=" + (move->ms ? std::to_string(*move->ms) : "none");
+  }
+  return text;
+}
+
+TEST(Protocol, TheMoveFastPathAgreesWithTheDomOnEveryFrame) {
+  std::vector<std::string> frames = {
+      R"({"type":"move","game_id":"g0001951d2e3f4a5b","move":"4","id":17})",
+      R"({"type":"move","game_id":"g1","move":"11-15","id":"abc"})",
+      R"({"id":-3,"move":"4","game_id":"g1","type":"move"})",
+      R"({"type":"move","game_id":"g1","move":"4","ms":12})",
+      R"({"type":"move","game_id":"g1","move":"4","ms":null,"id":null})",
+      R"({"type":"move","game_id":"g1","move":"4","ms":-1})",
+      R"({"type":"move","game_id":"g1","move":"4","ms":86400001})",
+      R"({"type":"move","game_id":"g1","move":"4","ms":1.5})",
+      R"({"type":"move","game_id":"g1","move":"4","ms":"5"})",
+      R"({"type":"move","game_id":"g1","move":"4","id":1.5})",
+      R"({"type":"move","game_id":"g1","move":"4","id":true})",
+      R"({"type":"move","game_id":"g1","move":"4","id":18446744073709551615})",
+      R"({"type":"move","game_id":"g1","move":"4","id":"a"b"})",
+      R"({"type":"move","game_id":"g1","move":"4","id":"é"})",
+      R"({"type":"move","game_id":"g1","move":"4","id":"0123456789012345678901234567890123456789012345678901234567890123"})",
+      R"({"type":"move","game_id":"g1","move":4})",
+      R"({"type":"move","game_id":null,"move":"4"})",
+      R"({"type":"move","move":"4"})",
+      R"({"type":"move","game_id":"g1"})",
+      R"({"type":"move","game_id":"g1","move":"4","extra":{"nested":[1,2]}})",
+      R"({"type":"move","game_id":"g1","move":"4","extra":[1],"flag":true,"x":null})",
+      R"({"type":"move","type":"hello","game_id":"g1","move":"4"})",
+      R"({"type":"hello","type":"move","game_id":"g1","move":"4"})",
+      R"({"type":"move","game_id":"g1","game_id":"g2","move":"4"})",
+      R"({"type":"move","game_id":"g1","move":"4"} )",
+      R"({"type":"move","game_id":"g1","move":"4"} x)",
+      R"({"type":"move","game_id":"g1","move":"4")",
+      R"([{"type":"move","game_id":"g1","move":"4"}])",
+      R"("move")",
+      R"({"type":"mover","game_id":"g1","move":"4"})",
+      R"({"type":"resign","game_id":"g1","move":"4"})",
+      R"({"type":"move","game_id":"g1","move":"4"})",
+  };
+  // Frames put together from random fields, values and spacing.
+  std::mt19937 rng(24);
+  const std::vector<std::string> keys = {"type", "game_id", "move", "id", "ms", "x", "", "typ"};
+  const std::vector<std::string> values = {"\"move\"",
+                                           "\"g1\"",
+                                           "\"4\"",
+                                           "\"\"",
+                                           "0",
+                                           "-0",
+                                           "7",
+                                           "-12",
+                                           "86400000",
+                                           "86400001",
+                                           "9223372036854775807",
+                                           "9223372036854775808",
+                                           "18446744073709551616",
+                                           "1e2",
+                                           "1.0",
+                                           "true",
+                                           "false",
+                                           "null",
+                                           "[]",
+                                           "{}",
+                                           "{\"a\":1}",
+                                           "\"a\\nb\"",
+                                           "\"\\u0034\"",
+                                           "01",
+                                           "-",
+                                           "\"\x7f\"",
+                                           "\"\xc3\xa9\"",
+                                           "\"\x01\""};
+  const std::vector<std::string> spaces = {"", " ", "\n", "\t", "\r\n  "};
+  for (int i = 0; i < 20000; ++i) {
+    std::string frame = spaces[rng() % spaces.size()] + "{";
+    const int fields = static_cast<int>(rng() % 6);
+    std::vector<int> order = {0, 1, 2};  // most frames are moves
+    for (int f = 0; f < fields; ++f) order.push_back(static_cast<int>(rng() % keys.size()));
+    std::shuffle(order.begin(), order.end(), rng);
+    for (std::size_t f = 0; f < order.size(); ++f) {
+      if (f > 0) frame += spaces[rng() % spaces.size()] + ",";
+      const std::string& key = keys[order[f]];
+      std::string value = values[rng() % values.size()];
+      if (rng() % 2 == 0)
+        value = key == "type" ? "\"move\"" : key == "ms" || key == "id" ? "5" : "\"v\"";
+      frame += spaces[rng() % spaces.size()] + "\"" + key + "\"" + spaces[rng() % spaces.size()] +
+               ":" + spaces[rng() % spaces.size()] + value;
+    }
+    frame += spaces[rng() % spaces.size()] + "}" + spaces[rng() % spaces.size()];
+    frames.push_back(frame);
+  }
+  // And seeded mutations of them all: bytes dropped, doubled or changed.
+  const std::string alphabet = "{}[]\":,0123456789-.e\\ntuflsa \x01\xc3\xa9";
+  const std::size_t base = frames.size();
+  for (int i = 0; i < 40000; ++i) {
+    std::string frame = frames[rng() % base];
+    const int edits = 1 + static_cast<int>(rng() % 3);
+    for (int e = 0; e < edits && !frame.empty(); ++e) {
+      const std::size_t at = rng() % frame.size();
+      switch (rng() % 3) {
+        case 0:
+          frame.erase(at, 1);
+          break;
+        case 1:
+          frame.insert(at, 1, frame[at]);
+          break;
+        default:
+          frame[at] = alphabet[rng() % alphabet.size()];
+      }
+    }
+    frames.push_back(frame);
+  }
+  int moves = 0;
+  for (const std::string& frame : frames) {
+    const auto parsed = parse_request(frame);
+    ASSERT_EQ(describe(parsed), describe(parse_request_through_dom(frame))) << frame;
+    if (const auto* request = std::get_if<Request>(&parsed)) {
+      moves += std::holds_alternative<MoveRequest>(request->body);
+    }
+  }
+  EXPECT_GT(moves, 3000);  // plenty of the frames are moves, the fast path's case
+}
+
 TEST(Protocol, StateCarriesEveryDocumentedField) {
   StateView view;
   view.game_id = "g1";

@@ -60,6 +60,24 @@ struct Server {
   Tournaments tournaments;
 };
 
+// Whether two parses of a frame agree (the move fast path against the DOM).
+bool same(const std::variant<protocol::Request, protocol::ErrorReply>& a,
+          const std::variant<protocol::Request, protocol::ErrorReply>& b) {
+  if (a.index() != b.index()) return false;
+  if (const auto* error = std::get_if<protocol::ErrorReply>(&a)) {
+    const auto& other = std::get<protocol::ErrorReply>(b);
+    return error->code == other.code && error->message == other.message && error->id == other.id;
+  }
+  const auto& request = std::get<protocol::Request>(a);
+  const auto& other = std::get<protocol::Request>(b);
+  if (request.id != other.id || request.body.index() != other.body.index()) return false;
+  const auto* move = std::get_if<protocol::MoveRequest>(&request.body);
+  if (!move) return true;
+  const auto& other_move = std::get<protocol::MoveRequest>(other.body);
+  return move->game_id == other_move.game_id && move->move == other_move.move &&
+         move->ms == other_move.ms;
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -74,6 +92,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       frame.replace(at, 5, client->game_id());
     }
     auto parsed = protocol::parse_request(frame);
+    check(same(parsed, protocol::parse_request_through_dom(frame)),
+          "the move fast path and the DOM read a frame differently");
     if (const auto* error = std::get_if<protocol::ErrorReply>(&parsed)) {
       check(!error->message.empty(), "a parse error without a message");
       continue;
