@@ -1,5 +1,6 @@
 #include "server/protocol.h"
 
+#include "engine/version.h"
 #include "server/json_writer.h"
 
 #include <algorithm>
@@ -644,6 +645,7 @@ std::string health(const Health& health) {
   Writer out;
   out.begin_object();
   out.key("status").value("ok");
+  out.key("version").value(kTabulaVersion);
   out.key("connections").value(health.connections);
   out.key("ongoing_games").value(health.ongoing_games);
   out.key("sqlite_memory_bytes").value(health.sqlite_memory_bytes);
