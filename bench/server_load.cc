@@ -17,7 +17,10 @@
 //   --trace-fetchers N    N HTTP clients (a thread of their own) fetching
 //                         GET /api/gridworld/trace?QUERY back to back
 //                         (--trace-query, --trace-vary-seed: a new seed each
-//                         fetch, so the server's cache cannot answer);
+//                         fetch, so the server's cache cannot answer;
+//                         Accept-Encoding: gzip as a browser sends it, but with
+//                         --trace-identity); a refused fetch is sent again at
+//                         once, whatever Retry-After says;
 //   --checkers-games N    N more connections each playing checkers against the
 //                         AI (first legal move, as soon as the AI has
 //                         answered); the AI's reply time (from sending the move
@@ -92,6 +95,7 @@ struct Options {
   int trace_fetchers = 0;
   std::string trace_query = "episodes=1000";
   bool trace_vary_seed = false;
+  bool trace_gzip = true;  // --trace-identity: no Accept-Encoding
   int checkers_games = 0;
   double ai_movetime = 0;  // passed to the server when > 0
   // The echo.
@@ -331,8 +335,8 @@ class Player : public std::enable_shared_from_this<Player> {
 // client that ignores Retry-After would).
 class TraceFetchers {
  public:
-  TraceFetchers(unsigned short port, int count, std::string query, bool vary_seed)
-      : port_(port), query_(std::move(query)), vary_seed_(vary_seed) {
+  TraceFetchers(unsigned short port, int count, std::string query, bool vary_seed, bool gzip)
+      : port_(port), query_(std::move(query)), vary_seed_(vary_seed), gzip_(gzip) {
     for (int i = 0; i < count; ++i) fetchers_.push_back(std::make_shared<Fetcher>(*this, i));
     for (auto& fetcher : fetchers_) fetcher->connect();
     thread_ = std::thread([this] { io_.run(); });
@@ -357,11 +361,11 @@ class TraceFetchers {
           (statuses.empty() ? "" : ", ") + std::to_string(count) + " x " + std::to_string(status);
     }
     std::printf(
-        "trace fetchers: %zu, GET /api/gridworld/trace?%s%s: %.1f answers/s (%s), %.1f MB/s, "
+        "trace fetchers: %zu, GET /api/gridworld/trace?%s%s%s: %.1f answers/s (%s), %.1f MB/s, "
         "200 body %.0f KB; answer time p50 %.1f ms, p99 %.1f ms\n",
         fetchers_.size(), query_.c_str(), vary_seed_ ? " (a new seed each fetch)" : "",
-        static_cast<double>(answers_) / elapsed, statuses.empty() ? "none" : statuses.c_str(),
-        static_cast<double>(bytes_) / elapsed / 1e6,
+        gzip_ ? " (gzip)" : " (identity)", static_cast<double>(answers_) / elapsed,
+        statuses.empty() ? "none" : statuses.c_str(), static_cast<double>(bytes_) / elapsed / 1e6,
         ok_ > 0 ? static_cast<double>(ok_bytes_) / static_cast<double>(ok_) / 1e3 : 0.0,
         percentile(times_ms_, 0.5), percentile(times_ms_, 0.99));
   }
@@ -390,6 +394,7 @@ class TraceFetchers {
       }
       request = {http::verb::get, target, 11};
       request.set(http::field::host, "127.0.0.1");
+      if (owner.gzip_) request.set(http::field::accept_encoding, "gzip, deflate");
       response.emplace();
       response->body_limit(64 * 1024 * 1024);
       started = Clock::now();
@@ -433,6 +438,7 @@ class TraceFetchers {
   unsigned short port_;
   std::string query_;
   bool vary_seed_;
+  bool gzip_;  // Accept-Encoding: gzip, as a browser sends it
   std::atomic<bool> stopping_{false};
   std::atomic<std::uint64_t> next_seed_{0};
   std::vector<std::shared_ptr<Fetcher>> fetchers_;
@@ -516,7 +522,8 @@ RunResult run_once(const Options& options, const std::string& echo) {
               static_cast<double>(rss_idle - rss_before) / std::max(1, totals.idle_ready));
   std::optional<TraceFetchers> fetchers;
   if (options.trace_fetchers > 0 && !is_echo) {
-    fetchers.emplace(port, options.trace_fetchers, options.trace_query, options.trace_vary_seed);
+    fetchers.emplace(port, options.trace_fetchers, options.trace_query, options.trace_vary_seed,
+                     options.trace_gzip);
   }
   // Warm up for a second, then measure.
   std::mt19937_64 phases(2026);
@@ -600,14 +607,15 @@ double median(std::vector<double> values) {
 }
 
 int usage() {
-  std::cerr << "usage: server_load [--tabula PATH] [--connections N] [--seconds S] "
-               "[--server-threads N] [--rate MOVES_PER_S_PER_CONNECTION] [--no-db] "
-               "[--trace FILE] [--serve-arg FLAG]...\n"
-               "         [--trace-fetchers N [--trace-query Q] [--trace-vary-seed]]\n"
-               "         [--checkers-games N] [--ai-movetime S]\n"
-               "         [--echo PATH | --compare-echo PATH [--rounds N]] [--reply-bytes B]\n"
-               "         [--echo-no-idle-timeout]\n"
-               "       server_load --soak ... (server_load --soak --help)\n";
+  std::cerr
+      << "usage: server_load [--tabula PATH] [--connections N] [--seconds S] "
+         "[--server-threads N] [--rate MOVES_PER_S_PER_CONNECTION] [--no-db] "
+         "[--trace FILE] [--serve-arg FLAG]...\n"
+         "         [--trace-fetchers N [--trace-query Q] [--trace-vary-seed] [--trace-identity]]\n"
+         "         [--checkers-games N] [--ai-movetime S]\n"
+         "         [--echo PATH | --compare-echo PATH [--rounds N]] [--reply-bytes B]\n"
+         "         [--echo-no-idle-timeout]\n"
+         "       server_load --soak ... (server_load --soak --help)\n";
   return 2;
 }
 
@@ -625,6 +633,11 @@ int main(int argc, char** argv) {
     }
     if (flag == "--echo-no-idle-timeout") {
       options.echo_idle_timeout = false;
+      --i;
+      continue;
+    }
+    if (flag == "--trace-identity") {
+      options.trace_gzip = false;
       --i;
       continue;
     }

@@ -33,6 +33,7 @@ file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/generated/server/ballots_txt.h
 target_include_directories(tabula_server_core PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 
 add_library(tabula_server STATIC
+  gzip.cc
   http.cc
   listener.cc
   server.cc

@@ -87,8 +87,8 @@ bool Ai::searches(const DynState& state) const {
 AiChoice Ai::choose(const DynState& state, Rng& rng, double seconds) {
   if (model_ && model_->knows(state)) {
     const std::string source = model_->oracle_knows(state) ? kEndgameSource : model_->source();
-    const Move move = seconds > 0 ? model_->greedy_move_within(state, seconds)
-                                  : model_->greedy_move(state);
+    const Move move =
+        seconds > 0 ? model_->greedy_move_within(state, seconds) : model_->greedy_move(state);
     return {move, {source, model_->name()}};
   }
   auto agent = borrow_agent();

@@ -109,6 +109,21 @@ TEST_F(LearnedAiTest, InTheEndgameDatabaseTheModelAndTheSearchSayTheyAnsweredFro
   EXPECT_EQ((*search)->choose(*game_->initial_state(), rng).info.source, "search");
 }
 
+// The server gives a search what is left of its limit (Lobby::play_ai_moves):
+// the learned model's search keeps to that, not to its configured move time.
+TEST_F(LearnedAiTest, ASearchGivenLessThanItsMoveTimeKeepsToIt) {
+  auto ai = Ai::create(*game_, "", {db(), 5.0, ""});
+  ASSERT_TRUE(ai.ok()) << ai.error();
+  auto state = game_->initial_state();
+  Rng rng(1);
+  const auto started = std::chrono::steady_clock::now();
+  const AiChoice choice = (*ai)->choose(*state, rng, kLeastSearchSeconds);
+  const auto moves = game_->legal_moves(*state);
+  EXPECT_NE(std::find(moves.begin(), moves.end(), choice.move), moves.end());
+  EXPECT_EQ(choice.info.source, "learned");
+  EXPECT_LT(std::chrono::steady_clock::now() - started, std::chrono::seconds(2));
+}
+
 TEST(SearchBudget, ASearchGetsWhatIsLeftOfItsLimitAndAlwaysALittle) {
   const auto now = std::chrono::steady_clock::now();
   EXPECT_DOUBLE_EQ(search_budget(now + std::chrono::milliseconds(80), now), 0.08);

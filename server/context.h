@@ -19,12 +19,18 @@
 
 namespace tabula::server {
 
+class IoMailbox;
+
 // An HTTP answer worth keeping (server/http.cc): a static file, a grid-world trace.
 struct CachedAnswer {
   int status = 200;
   std::string content_type;
   std::shared_ptr<const std::string> body;
   std::string etag;  // quoted, strong; "" for none
+  // The body gzipped, for the clients that accept it (text that shrinks), and
+  // its own ETag (a strong ETag names one representation); null if none.
+  std::shared_ptr<const std::string> gzipped;
+  std::string gzipped_etag;
 };
 
 // A connection that shutdown can close (posted to its own strand).
@@ -42,7 +48,8 @@ struct ServerContext {
           // A failure that may pass (a file that could not be read) is not kept.
           return answer.status >= 500 ? ComputedCache<CachedAnswer>::kDoNotKeep
                                       : (answer.body ? answer.body->size() : 0) +
-                                            answer.content_type.size() + answer.etag.size();
+                                            (answer.gzipped ? answer.gzipped->size() : 0) +
+                                            answer.content_type.size() + 2 * answer.etag.size();
         }) {}
 
   ServerOptions options;
@@ -52,6 +59,9 @@ struct ServerContext {
   // stops it before the lobby goes): HTTP answers but /healthz, and the
   // WebSocket requests Lobby::needs_worker names.
   WorkQueue* work = nullptr;
+  // How other threads hand work to the I/O threads (server/io_mailbox.h);
+  // Server::Impl owns it. Beast-free here: only a pointer.
+  IoMailbox* mailbox = nullptr;
   AddressLimiter http_limits;           // per client address, plain HTTP
   ComputedCache<CachedAnswer> answers;  // files and traces, bounded in bytes
 

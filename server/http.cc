@@ -9,6 +9,7 @@
 
 #include "engine/registry.h"
 #include "games/gridworld/trace.h"
+#include "server/gzip.h"
 #include "server/models_api.h"
 #include "server/static_files.h"
 
@@ -20,8 +21,12 @@ namespace http = beast::http;
 namespace {
 
 // A body that is a shared, immutable string: a cached file or trace goes out
-// to every client that asks for it without a copy per answer.
+// to every client that asks for it without a copy per answer. It is handed to
+// the socket a piece at a time: each piece is one write of the I/O thread, and
+// between two the thread serves the other connections (one write of a whole
+// 4 MB trace held it for milliseconds, copying into the socket).
 struct SharedBody {
+  static constexpr std::size_t kPiece = 64 * 1024;
   using value_type = std::shared_ptr<const std::string>;
 
   static std::uint64_t size(const value_type& body) { return body ? body->size() : 0; }
@@ -34,28 +39,39 @@ struct SharedBody {
     void init(beast::error_code& ec) { ec = {}; }
     boost::optional<std::pair<const_buffers_type, bool>> get(beast::error_code& ec) {
       ec = {};
-      if (done_ || !body_ || body_->empty()) return boost::none;
-      done_ = true;
-      return {{const_buffers_type(body_->data(), body_->size()), false}};
+      if (!body_ || sent_ >= body_->size()) return boost::none;
+      const std::size_t piece = std::min(kPiece, body_->size() - sent_);
+      const const_buffers_type buffer(body_->data() + sent_, piece);
+      sent_ += piece;
+      return {{buffer, sent_ < body_->size()}};
     }
 
    private:
     const value_type& body_;
-    bool done_ = false;
+    std::size_t sent_ = 0;
   };
+};
+
+// How a cached answer's representation goes out.
+struct Representation {
+  std::string_view etag;  // "" for none
+  bool gzipped = false;   // Content-Encoding: gzip
+  bool varies = false;    // another encoding exists: Vary: Accept-Encoding
 };
 
 http::message_generator respond(const HttpRequest& request, http::status status,
                                 std::string_view content_type,
                                 std::shared_ptr<const std::string> body,
-                                std::string_view etag = {}) {
+                                const Representation& representation = {}) {
   http::response<SharedBody> response{status, request.version()};
   response.set(http::field::server, "tabula");
   response.set(http::field::content_type, content_type);
   // Revalidated at every use: the ETag makes that a 304 without a body.
   response.set(http::field::cache_control, "no-cache");
   response.set("X-Content-Type-Options", "nosniff");
-  if (!etag.empty()) response.set(http::field::etag, etag);
+  if (!representation.etag.empty()) response.set(http::field::etag, representation.etag);
+  if (representation.gzipped) response.set(http::field::content_encoding, "gzip");
+  if (representation.varies) response.set(http::field::vary, "Accept-Encoding");
   response.keep_alive(request.keep_alive());
   const std::size_t size = body ? body->size() : 0;
   if (request.method() != http::verb::head) response.body() = std::move(body);
@@ -69,26 +85,62 @@ http::message_generator respond(const HttpRequest& request, http::status status,
                  std::make_shared<const std::string>(std::move(body)));
 }
 
-http::message_generator not_modified(const HttpRequest& request, std::string_view etag) {
+http::message_generator not_modified(const HttpRequest& request,
+                                     const Representation& representation) {
   http::response<http::empty_body> response{http::status::not_modified, request.version()};
   response.set(http::field::server, "tabula");
   response.set(http::field::cache_control, "no-cache");
-  response.set(http::field::etag, etag);
+  response.set(http::field::etag, representation.etag);
+  if (representation.varies) response.set(http::field::vary, "Accept-Encoding");
   response.keep_alive(request.keep_alive());
   return response;
 }
 
+// The cached answer in the encoding the client accepts, or 304 when the
+// client's copy (If-None-Match) is that one.
 http::message_generator from_cache(const HttpRequest& request, const CachedAnswer& answer) {
-  if (!answer.etag.empty() && etag_matches(request[http::field::if_none_match], answer.etag)) {
-    return not_modified(request, answer.etag);
+  const bool gzipped = answer.gzipped && accepts_gzip(request[http::field::accept_encoding]);
+  const Representation representation{gzipped ? answer.gzipped_etag : answer.etag, gzipped,
+                                      answer.gzipped != nullptr};
+  if (!representation.etag.empty() &&
+      etag_matches(request[http::field::if_none_match], representation.etag)) {
+    return not_modified(request, representation);
   }
   return respond(request, static_cast<http::status>(answer.status), answer.content_type,
-                 answer.body, answer.etag);
+                 gzipped ? answer.gzipped : answer.body, representation);
 }
 
 CachedAnswer text_answer(int status, std::string text) {
-  return {status, "text/plain; charset=utf-8", std::make_shared<const std::string>(text + "\n"),
+  return {status,
+          "text/plain; charset=utf-8",
+          std::make_shared<const std::string>(text + "\n"),
+          "",
+          nullptr,
           ""};
+}
+
+// A 200 worth keeping: its ETag, and for text of 1 KiB or more that gzip
+// shrinks by a tenth at least, the gzipped body too.
+CachedAnswer ok_answer(std::string content_type, std::string body) {
+  CachedAnswer answer{200,
+                      std::move(content_type),
+                      std::make_shared<const std::string>(std::move(body)),
+                      "",
+                      nullptr,
+                      ""};
+  answer.etag = etag_of(*answer.body);
+  const std::string_view type = answer.content_type;
+  const bool text = type.starts_with("text/") || type.starts_with("application/json") ||
+                    type.starts_with("image/svg+xml");
+  if (text && answer.body->size() >= 1024) {
+    std::string packed = gzip(*answer.body);
+    if (packed.size() * 10 <= answer.body->size() * 9) {
+      answer.gzipped = std::make_shared<const std::string>(std::move(packed));
+      // The plain ETag with -gz before its closing quote.
+      answer.gzipped_etag = answer.etag.substr(0, answer.etag.size() - 1) + "-gz\"";
+    }
+  }
+  return answer;
 }
 
 // A caller that shows a player's token (Authorization: Bearer TOKEN, the one
@@ -120,8 +172,7 @@ http::message_generator trace(ServerContext& context, const HttpRequest& request
       }
       return text_answer(400, error);
     }
-    auto body = std::make_shared<const std::string>(run->dump());
-    return CachedAnswer{200, "application/json", body, etag_of(*body)};
+    return ok_answer("application/json", run->dump());
   });
   return from_cache(request, answer);
 }
@@ -147,8 +198,7 @@ http::message_generator static_file(ServerContext& context, const HttpRequest& r
     std::ostringstream body;
     body << in.rdbuf();
     if (!in) return text_answer(500, "cannot read file");
-    auto text = std::make_shared<const std::string>(std::move(body).str());
-    return CachedAnswer{200, std::string(mime_type(*file)), text, etag_of(*text)};
+    return ok_answer(std::string(mime_type(*file)), std::move(body).str());
   });
   return from_cache(request, answer);
 }

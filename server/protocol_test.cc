@@ -328,16 +328,15 @@ TEST(Protocol, AnalysisListsEveryMoveWithItsValueAndVisits) {
   EXPECT_EQ(list["games"][0]["players"], json({nullptr, "bob"}));
   EXPECT_EQ(list["games"][0]["moves"], 2);
   EXPECT_FALSE(list.contains("id"));
-  EXPECT_EQ(json::parse(health({3, 1, 65536, 2, 4096, 7, 5})),
-            json({{"status", "ok"},
-                  {"version", kTabulaVersion},
-                  {"connections", 3},
-                  {"ongoing_games", 1},
-                  {"sqlite_memory_bytes", 65536},
-                  {"http_cache_entries", 2},
-                  {"http_cache_bytes", 4096},
-                  {"http_cache_hits", 7},
-                  {"http_cache_misses", 5}}));
+  EXPECT_EQ(json::parse(health({3, 1, 65536, 2, 4096, 7, 5})), json({{"status", "ok"},
+                                                                     {"version", kTabulaVersion},
+                                                                     {"connections", 3},
+                                                                     {"ongoing_games", 1},
+                                                                     {"sqlite_memory_bytes", 65536},
+                                                                     {"http_cache_entries", 2},
+                                                                     {"http_cache_bytes", 4096},
+                                                                     {"http_cache_hits", 7},
+                                                                     {"http_cache_misses", 5}}));
 }
 
 TEST(Protocol, ErrorCodeNamesAreTheContract) {

@@ -1,5 +1,12 @@
 #include "server/server.h"
 
+#include <sched.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
+#include <cerrno>
+
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/address.hpp>
 #include <boost/asio/signal_set.hpp>
@@ -10,6 +17,7 @@
 
 #include "server/context.h"
 #include "server/game_store.h"
+#include "server/io_mailbox.h"
 #include "server/listener.h"
 #include "server/lobby.h"
 #include "server/log.h"
@@ -23,6 +31,30 @@ namespace net = boost::asio;
 namespace {
 // The work pool's threads yield to the I/O threads, less than the AI's searches do.
 constexpr int kWorkNice = 5;
+
+// An I/O thread runs a few microseconds per wake-up. Linux's EEVDF scheduler
+// (6.6 and later) lets a thread ask for a short slice (sched_attr's
+// sched_runtime, 0.1 ms here against the 3 ms default): its deadlines come
+// sooner, so on waking it preempts a thread that is using its long slice (a
+// search, a trace, another program) instead of waiting for that slice to end.
+// Nothing needs a privilege; an older kernel ignores the field.
+void ask_short_slices() {
+  struct {  // struct sched_attr, its first version (the kernel's ABI; glibc has no wrapper)
+    std::uint32_t size;
+    std::uint32_t sched_policy;
+    std::uint64_t sched_flags;
+    std::int32_t sched_nice;
+    std::uint32_t sched_priority;
+    std::uint64_t sched_runtime, sched_deadline, sched_period;
+  } attr{};
+  static_assert(sizeof attr == 48);
+  attr.size = sizeof attr;
+  attr.sched_policy = SCHED_OTHER;
+  errno = 0;
+  attr.sched_nice = getpriority(PRIO_PROCESS, 0);
+  attr.sched_runtime = 100'000;  // ns
+  syscall(SYS_sched_setattr, 0, &attr, 0);
+}
 }  // namespace
 
 std::string default_web_root() {
@@ -51,6 +83,7 @@ struct Server::Impl {
   // The hint tells Asio how many threads run it (as Beast's examples do): with
   // one, handlers posted from the I/O thread skip the shared queue and waking.
   net::io_context io{options.threads};
+  IoMailbox mailbox{io};  // destroyed before io: what it still holds may own sockets
   std::optional<net::executor_work_guard<net::io_context::executor_type>> work;
   std::optional<ServeLock> serve_lock;  // released after the store has closed
   std::unique_ptr<GameStore> store;
@@ -113,6 +146,8 @@ Result<StartInfo> Server::start() {
       WorkQueue::Options{static_cast<unsigned>(std::max(1, s.options.work_threads)), kWorkNice,
                          static_cast<std::size_t>(std::max(1, s.options.work_queue))});
   s.context->work = s.work_pool.get();
+  s.context->mailbox = &s.mailbox;
+  s.mailbox.start();
   boost::system::error_code ec;
   const auto address = net::ip::make_address(s.options.host, ec);
   if (ec) return make_error("bad --host '" + s.options.host + "': " + ec.message());
@@ -122,7 +157,13 @@ Result<StartInfo> Server::start() {
   s.port = s.listener->port();
   s.listener->run();
   s.work.emplace(s.io.get_executor());
-  for (int i = 0; i < s.options.threads; ++i) s.threads.emplace_back([&s] { s.io.run(); });
+  for (int i = 0; i < s.options.threads; ++i) {
+    s.threads.emplace_back([&s] {
+      on_io_thread = true;
+      ask_short_slices();
+      s.io.run();
+    });
+  }
   s.started = true;
   log_line("serving on http://" + s.options.host + ":" + std::to_string(s.port) + "/ (" +
            std::to_string(*restored) + " unfinished games restored)");
@@ -155,6 +196,7 @@ void Server::stop() {
                                    [&] { return s.context->connections == 0; });
   }
   s.work.reset();
+  s.mailbox.stop();
   s.io.stop();
   for (auto& thread : s.threads) thread.join();
   s.threads.clear();

@@ -40,8 +40,8 @@ struct ServerOptions {
   // queue is bounded by max_connections before this bound is reached.
   int work_threads = 2;
   int work_queue = 4096;
-  // Plain HTTP: requests per second per client address (and the burst);
-  // beyond, 429 with Retry-After. 0: no limit.
+  // Plain HTTP: /api/ requests per second per client address (and the
+  // burst); beyond, 429 with Retry-After. 0: no limit.
   double http_rate = 30;
   // Grid-world traces: the most learner steps a caller without a player's
   // token (Authorization: Bearer TOKEN) may ask for, and with one.

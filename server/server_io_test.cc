@@ -9,14 +9,18 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <future>
+#include <iterator>
 #include <thread>
 
 #include "engine/store.h"
 #include "server/accounts.h"
 #include "server/game_store.h"
+#include "server/gzip.h"
+#include "server/io_mailbox.h"
 #include "server/server.h"
 #include "server/test_server.h"
 #include "server/ws_client.h"
@@ -48,6 +52,20 @@ int play_one_game(WsClient& client) {
     if (state["status"] == "ongoing") state = client.receive_type("state");  // the AI's reply
   }
   return moves;
+}
+
+// `data` decompressed by Python's gzip module: a decoder independent of ours.
+std::string gunzip_with_python(const std::string& data,
+                               const tabula::testing::ScratchDir& scratch) {
+  const std::string in = scratch.file("in.gz"), out = scratch.file("out");
+  std::ofstream(in, std::ios::binary) << data;
+  const std::string command =
+      "/usr/bin/python3 -c \"import gzip,sys; open(sys.argv[2],'wb')"
+      ".write(gzip.decompress(open(sys.argv[1],'rb').read()))\" " +
+      in + " " + out;
+  if (std::system(command.c_str()) != 0) return "(python could not decompress it)";
+  std::ifstream file(out, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(file), {});
 }
 
 json health(unsigned short port) {
@@ -125,6 +143,37 @@ struct WebRoot {
   std::string path;
 };
 
+TEST(Gzip, WhatItWritesIsWhatPythonReadsBack) {
+  const tabula::testing::ScratchDir scratch("tabula_server_io_test_");
+  std::string json_text = "{\"episodes\":[";
+  for (int i = 0; i < 5000; ++i) json_text += "{\"q\":" + std::to_string(i * 0.37) + "},";
+  json_text += "{}]}";
+  std::string noise(100'000, '\0');
+  std::uint64_t x = 88172645463325252ull;
+  for (char& c : noise) {  // xorshift: nothing to compress
+    x ^= x << 13, x ^= x >> 7, x ^= x << 17;
+    c = static_cast<char>(x);
+  }
+  for (const std::string& data : {std::string(), std::string("a"), json_text, noise}) {
+    const std::string packed = gzip(data);
+    EXPECT_EQ(gunzip_with_python(packed, scratch), data) << data.size() << " bytes";
+  }
+  EXPECT_LT(gzip(json_text).size() * 4, json_text.size());
+}
+
+TEST(Gzip, AcceptEncodingIsRead) {
+  EXPECT_TRUE(accepts_gzip("gzip"));
+  EXPECT_TRUE(accepts_gzip("gzip, deflate, br"));
+  EXPECT_TRUE(accepts_gzip("br;q=1.0, gzip;q=0.8, *;q=0.1"));
+  EXPECT_TRUE(accepts_gzip("*"));
+  EXPECT_FALSE(accepts_gzip(""));
+  EXPECT_FALSE(accepts_gzip("identity"));
+  EXPECT_FALSE(accepts_gzip("br, deflate"));
+  EXPECT_FALSE(accepts_gzip("gzip;q=0"));
+  EXPECT_FALSE(accepts_gzip("gzip; q=0.000"));
+  EXPECT_FALSE(accepts_gzip("xgzip, gzipped"));
+}
+
 TEST(ServerIo, StaticFilesCarryAnETagAndAnUnchangedOneIsA304) {
   const tabula::testing::ScratchDir scratch("tabula_server_io_test_");
   const WebRoot web(scratch);
@@ -157,18 +206,24 @@ TEST(ServerIo, StaticFilesCarryAnETagAndAnUnchangedOneIsA304) {
   EXPECT_EQ(http_get(server->port(), "/missing.js").status, 404);
 }
 
-TEST(ServerIo, RequestsBeyondTheRateGet429WithRetryAfterButHealthChecksDoNot) {
+TEST(ServerIo, ApiRequestsBeyondTheRateGet429WithRetryAfterHeldBackASecond) {
   ServerOptions options = loopback_options("");
   options.http_rate = 3;  // 3 a second, burst 3
   auto server = start(options);
   for (int i = 0; i < 3; ++i) EXPECT_EQ(http_get(server->port(), "/api/games").status, 200) << i;
-  const auto refused = http_get(server->port(), "/js/app.js");
+  const auto asked = std::chrono::steady_clock::now();
+  const auto refused = http_get(server->port(), "/api/gridworld/trace?episodes=5");
+  const auto waited = std::chrono::steady_clock::now() - asked;
   EXPECT_EQ(refused.status, 429);
   ASSERT_TRUE(refused.headers.contains("retry-after"));
   EXPECT_GE(std::stoi(refused.headers.at("retry-after")), 1);
   EXPECT_NE(refused.body.find("requests per second"), std::string::npos) << refused.body;
-  EXPECT_EQ(http_get(server->port(), "/healthz").status, 200);  // a load balancer's checks
-  // WebSocket upgrades are not HTTP requests of this kind: games go on.
+  // Held back, so that a client asking again at once cannot make the server
+  // answer refusals as fast as it sends.
+  EXPECT_GE(waited, 500ms);
+  // Files (from memory) and health checks are not counted; WebSocket games go on.
+  EXPECT_EQ(http_get(server->port(), "/js/app.js").status, 200);
+  EXPECT_EQ(http_get(server->port(), "/healthz").status, 200);
   WsClient client(server->port());
   hello(client, "still here");
   std::this_thread::sleep_for(1100ms);  // a token or more again
@@ -213,6 +268,24 @@ TEST(ServerIo, TracesAreCachedWithinTheirBoundAndCappedForCallersWithoutAToken) 
   EXPECT_EQ(after["http_cache_misses"], before["http_cache_misses"]);
   EXPECT_EQ(after["http_cache_hits"].get<int>(), before["http_cache_hits"].get<int>() + 1);
   EXPECT_EQ(http_get(port, light, {{"If-None-Match", first.headers.at("etag")}}).status, 304);
+
+  // A client that accepts gzip gets the same trace gzipped, with its own ETag.
+  const auto packed = http_get(port, light, {{"Accept-Encoding", "gzip, deflate"}});
+  ASSERT_EQ(packed.status, 200);
+  EXPECT_EQ(packed.headers.at("content-encoding"), "gzip");
+  EXPECT_EQ(packed.headers.at("vary"), "Accept-Encoding");
+  EXPECT_EQ(first.headers.at("vary"), "Accept-Encoding");
+  EXPECT_NE(packed.headers.at("etag"), first.headers.at("etag"));
+  EXPECT_LT(packed.body.size() * 3, first.body.size());
+  {
+    const tabula::testing::ScratchDir scratch("tabula_server_io_test_");
+    EXPECT_EQ(gunzip_with_python(packed.body, scratch), first.body);
+  }
+  EXPECT_EQ(http_get(port, light,
+                     {{"Accept-Encoding", "gzip"}, {"If-None-Match", packed.headers.at("etag")}})
+                .status,
+            304);
+  EXPECT_EQ(http_get(port, light, {{"If-None-Match", packed.headers.at("etag")}}).status, 200);
 
   // Many different traces: the cache keeps within its bound, dropping the oldest.
   for (int seed = 2; seed < 30; ++seed) {
@@ -283,6 +356,46 @@ TEST(ServerIo, ASilentConnectionIsPingedThenClosedButOneThatAnswersPingsStays) {
   EXPECT_THROW(deaf.receive(), std::runtime_error);
   listening.abort();
   reader.get();
+}
+
+TEST(IoMailbox, RunsEveryJobOnTheIoThreadInTheOrderEachThreadPostedIt) {
+  boost::asio::io_context io;
+  auto guard = boost::asio::make_work_guard(io);
+  IoMailbox mailbox(io);
+  mailbox.start();
+  std::thread runner([&] {
+    on_io_thread = true;
+    io.run();
+  });
+  constexpr int kPosters = 4, kJobs = 20'000;
+  std::vector<std::vector<int>> seen(kPosters);  // touched by the I/O thread only
+  std::atomic<int> done = 0, elsewhere = 0;
+  std::vector<std::thread> posters;
+  for (int p = 0; p < kPosters; ++p) {
+    posters.emplace_back([&, p] {
+      for (int i = 0; i < kJobs; ++i) {
+        mailbox.post([&, p, i] {
+          if (!on_io_thread) ++elsewhere;
+          seen[p].push_back(i);
+          ++done;
+        });
+      }
+    });
+  }
+  for (auto& poster : posters) poster.join();
+  const auto deadline = std::chrono::steady_clock::now() + 30s;
+  while (done < kPosters * kJobs && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(1ms);
+  }
+  mailbox.stop();
+  guard.reset();
+  io.stop();
+  runner.join();
+  EXPECT_EQ(done, kPosters * kJobs);
+  EXPECT_EQ(elsewhere, 0);
+  std::vector<int> in_order(kJobs);
+  for (int i = 0; i < kJobs; ++i) in_order[i] = i;
+  for (int p = 0; p < kPosters; ++p) EXPECT_EQ(seen[p], in_order) << "poster " << p;
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 
 #include "server/batching_stream.h"
 #include "server/http.h"
+#include "server/io_mailbox.h"
 #include "server/log.h"
 #include "server/protocol.h"
 #include "server/rate_limit.h"
@@ -49,6 +50,20 @@ std::string peer_name(const tcp::socket& socket) {
   const auto endpoint = socket.remote_endpoint(ec);
   if (ec) return "?";
   return endpoint.address().to_string() + ":" + std::to_string(endpoint.port());
+}
+
+// Runs `job` on the strand `executor`, from any thread, through the mailbox
+// (server/io_mailbox.h): a thread that is not an I/O thread then never holds a
+// lock an I/O thread waits for, and jobs reach the strand in the order they
+// were handed in, whichever threads handed them.
+template <class Executor, class Job>
+void through_mailbox(ServerContext& context, const Executor& executor, Job job) {
+  if (!context.mailbox) {
+    net::post(executor, std::move(job));
+    return;
+  }
+  context.mailbox->post(
+      [executor, job = std::move(job)]() mutable { net::dispatch(executor, std::move(job)); });
 }
 
 class WebSocketSession;
@@ -104,11 +119,15 @@ class WebSocketSession final : public Client,
       queue(*frame);
       return;
     }
+    // Every frame that does not go out at once takes the one road, the
+    // mailbox, whichever thread sends it: from an I/O thread too, so that it
+    // never overtakes a frame another thread has put in the mailbox before it.
     posted_frames_.fetch_add(1, std::memory_order_acq_rel);
-    net::post(ws_.get_executor(), [self = shared_from_this(), frame = std::move(frame)] {
-      self->posted_frames_.fetch_sub(1, std::memory_order_acq_rel);
-      self->queue(*frame);
-    });
+    through_mailbox(context_, ws_.get_executor(),
+                    [self = shared_from_this(), frame = std::move(frame)] {
+                      self->posted_frames_.fetch_sub(1, std::memory_order_acq_rel);
+                      self->queue(*frame);
+                    });
   }
 
   void shutdown() override {
@@ -241,7 +260,7 @@ class WebSocketSession final : public Client,
     deferred_ = true;
     const bool posted = context_.work->try_post([self = shared_from_this(), shared] {
       self->context_.lobby->handle(self, *shared);
-      net::post(self->ws_.get_executor(), [self] { self->resume(); });
+      through_mailbox(self->context_, self->ws_.get_executor(), [self] { self->resume(); });
     });
     if (!posted) {
       deferred_ = false;
@@ -328,7 +347,8 @@ class HttpSession final : public Closable, public std::enable_shared_from_this<H
       : stream_(std::move(socket)),
         slot_(std::move(slot)),
         context_(slot_.context()),
-        address_(peer_address(stream_.socket())) {}
+        address_(peer_address(stream_.socket())),
+        held_(stream_.get_executor()) {}
   ~HttpSession() override { context_.remove_session(this); }
 
   void run() {
@@ -339,6 +359,7 @@ class HttpSession final : public Closable, public std::enable_shared_from_this<H
 
   void shutdown() override {
     net::post(stream_.get_executor(), [self = shared_from_this()] {
+      self->held_.cancel();
       beast::error_code ignored;
       self->stream_.socket().shutdown(tcp::socket::shutdown_both, ignored);
       self->stream_.close();
@@ -384,15 +405,14 @@ class HttpSession final : public Closable, public std::enable_shared_from_this<H
           ->run(std::move(request));
       return;
     }
-    const bool health = request.target() == "/healthz";
-    if (!health) {  // a load balancer's health checks are never refused
+    // The answers that cost the server work count against the client's rate:
+    // /api/ (every game visited, the database read, a trace computed). A file
+    // from the cache costs what a refusal would, and a load balancer's
+    // /healthz must never be refused.
+    if (request.target().starts_with("/api/")) {
       const AddressLimiter::Decision limit = context_.http_limits.check(address_);
       if (limit.action != RateDecision::kServe) {
-        // A flood (as many again refused within the burst) loses its connection.
-        if (limit.action == RateDecision::kClose) request.keep_alive(false);
-        write(retry_later(request, http::status::too_many_requests, limit.retry_after,
-                          "more than " + number_text(context_.options.http_rate) +
-                              " requests per second from " + address_ + "; retry later"));
+        refuse(std::move(request), limit);
         return;
       }
     }
@@ -403,16 +423,34 @@ class HttpSession final : public Closable, public std::enable_shared_from_this<H
     // Files, the database and traces are answered by the work pool, then
     // written here; this session reads nothing more meanwhile.
     auto shared = std::make_shared<HttpRequest>(std::move(request));
-    const bool posted = context_.work && context_.work->try_post([self = shared_from_this(),
-                                                                  shared] {
-      auto answer = std::make_shared<http::message_generator>(
-          answer_http(self->context_, std::move(*shared)));
-      net::post(self->stream_.get_executor(), [self, answer] { self->write(std::move(*answer)); });
-    });
+    const bool posted =
+        context_.work && context_.work->try_post([self = shared_from_this(), shared] {
+          auto answer = std::make_shared<http::message_generator>(
+              answer_http(self->context_, std::move(*shared)));
+          through_mailbox(self->context_, self->stream_.get_executor(),
+                    [self, answer] { self->write(std::move(*answer)); });
+        });
     if (!posted) {
       write(retry_later(*shared, http::status::service_unavailable, 1,
                         "the server is busy; retry later"));
     }
+  }
+
+  // 429 with Retry-After, held back for up to a second first: a client that
+  // asks again at once, whatever Retry-After says, is then answered about once
+  // a second per connection instead of as fast as it can send. A flood (as
+  // many again refused within the burst) loses its connection after it.
+  void refuse(HttpRequest request, const AddressLimiter::Decision& limit) {
+    if (limit.action == RateDecision::kClose) request.keep_alive(false);
+    auto answer = std::make_shared<http::message_generator>(
+        retry_later(request, http::status::too_many_requests, limit.retry_after,
+                    "more than " + number_text(context_.options.http_rate) +
+                        " requests per second from " + address_ + "; retry later"));
+    held_.expires_after(std::min<std::chrono::steady_clock::duration>(
+        std::chrono::seconds(limit.retry_after), std::chrono::seconds(1)));
+    held_.async_wait([self = shared_from_this(), answer](beast::error_code) {
+      self->write(std::move(*answer));
+    });
   }
 
   void write(http::message_generator message) {
@@ -432,7 +470,8 @@ class HttpSession final : public Closable, public std::enable_shared_from_this<H
   beast::tcp_stream stream_;
   ConnectionSlot slot_;
   ServerContext& context_;
-  std::string address_;  // the client's, for its rate limit
+  std::string address_;     // the client's, for its rate limit
+  net::steady_timer held_;  // a refusal waiting to be written
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::string_body>> parser_;
 };

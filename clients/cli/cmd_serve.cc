@@ -133,8 +133,8 @@ void add_serve_command(CLI::App& app) {
       ->capture_default_str();
   command
       ->add_option("--http-rate", options->http_rate,
-                   "HTTP requests per second per client address, and the burst (beyond: 429 "
-                   "with Retry-After; 0: no limit)")
+                   "HTTP /api/ requests per second per client address, and the burst (beyond: "
+                   "429 with Retry-After; 0: no limit)")
       ->check(CLI::Range(0.0, 1e6))
       ->capture_default_str();
   command
