@@ -50,6 +50,9 @@ struct ServerOptions {
   // Answers kept in memory (static files, traces), least recently used out.
   std::size_t http_cache_bytes = 64 << 20;
   std::string endgame_dir;        // endgame databases for the search AI; "": none
+  int ai_hash_mb = 0;             // the learned AI's search table, MiB (0: its default)
+  int ai_search_threads = 1;      // threads of one search of the learned AI
+  bool ai_book = true;            // the learned AI plays its model's opening book
   double disconnect_grace = 5.0;  // seconds a tournament bot may be away before it forfeits
   double shutdown_grace = 3.0;    // seconds clients get to close
   // A WebSocket from which nothing comes (no message, no answer to the ping

@@ -64,11 +64,21 @@ class BotPlayer {
   // hello: a search's table or a model loaded during a first move would eat
   // into that move's time. (Not minimax: it solves the game first, which only
   // small games allow.)
+  // Each agent also makes one short search here: its transposition table
+  // (16 MiB for a value model) is allocated and touched now, not in the first
+  // move of the first game, where it once cost that move its time.
   void prepare() {
     if (options_.kind != "alphabeta" && options_.kind != "model") return;
     for (const GameInfo& info : registered_games()) {
-      const GameKit* kit = kit_for(info.name);
-      if (kit && kit->rules->num_players() != 2) kits_.erase(info.name);
+      GameKit* kit = kit_for(info.name);
+      if (!kit) continue;
+      if (kit->rules->num_players() != 2) {
+        kits_.erase(info.name);
+        continue;
+      }
+      Rng warm_up(0);
+      kit->agent->set_movetime(0.001);
+      kit->agent->choose_move(*kit->rules->initial_state(), warm_up);
     }
   }
 
@@ -195,6 +205,9 @@ class BotPlayer {
     agent_options.db_path = options_.db;
     agent_options.movetime = options_.movetime;
     agent_options.oracle_dir = options_.endgame;
+    agent_options.hash_mb = options_.hash_mb;
+    agent_options.search_threads = options_.search_threads;
+    agent_options.book = options_.book;
     const std::string spec = options_.kind == "model" ? "model:" + options_.model : options_.kind;
     ensure_shipped_model(options_.db, game, spec);
     auto agent = make_agent(*kit.rules, spec, agent_options);
@@ -302,6 +315,7 @@ void add_bot_run(CLI::App& bot) {
       ->capture_default_str();
   command->add_option("--seed", options->seed, "Seed of the random choices")->capture_default_str();
   command->add_flag("--quiet", options->quiet, "No line per game on stderr");
+  add_search_options(*command, options->hash_mb, options->search_threads, options->book);
   command->callback([options] {
     if (options->kind == "model" && options->model.empty()) {
       throw UsageError("bot run --kind model needs --model NAME");

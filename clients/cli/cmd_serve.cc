@@ -110,6 +110,10 @@ void add_serve_command(CLI::App& app) {
                    "Seconds per move of the search AI (where there is no learned entry)")
       ->check(CLI::Range(0.001, 60.0))
       ->capture_default_str();
+  // --threads is the I/O threads' here: the threads of one AI search are
+  // --ai-search-threads (--ai-threads: how many searches run at once).
+  add_search_options(*command, options->ai_hash_mb, options->ai_search_threads, options->ai_book,
+                     "--ai-search-threads");
   command
       ->add_option("--ai-threads", options->ai_threads,
                    "Threads for the AI's searches (0: one fewer than the cores, at least 1)")

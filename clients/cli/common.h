@@ -54,6 +54,11 @@ CLI::Option* add_endgame_option(CLI::App& command, std::string& dir, const std::
 
 // Adds the `--game` option (required) and the repeatable `--param NAME=VALUE`.
 void add_game_options(CLI::App& command, std::string& game, std::vector<std::string>& params);
+// A value model's search options: --hash-mb, the threads of one search
+// (`threads_flag`: --threads, or --search-threads where --threads means
+// something else) and --no-book.
+void add_search_options(CLI::App& command, int& hash_mb, int& search_threads, bool& book,
+                        const std::string& threads_flag = "--threads");
 
 // `text` without leading and trailing spaces, tabs and line ends (typed input).
 std::string trim(const std::string& text);
