@@ -1,5 +1,12 @@
 #include "server/server.h"
 
+#include <sched.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
+#include <cerrno>
+
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/address.hpp>
 #include <boost/asio/signal_set.hpp>
@@ -9,6 +16,7 @@
 #include <vector>
 
 #include "server/context.h"
+#include "server/io_mailbox.h"
 #include "server/listener.h"
 #include "server/lobby.h"
 #include "server/log.h"
@@ -21,6 +29,35 @@ namespace tabula::server {
 
 namespace net = boost::asio;
 
+namespace {
+// The work pool's threads yield to the I/O threads, less than the AI's searches do.
+constexpr int kWorkNice = 5;
+
+// An I/O thread runs a few microseconds per wake-up. Linux's EEVDF scheduler
+// (6.6 and later) lets a thread ask for a short slice (sched_attr's
+// sched_runtime, 0.1 ms here against the 3 ms default): its deadlines come
+// sooner, so on waking it preempts a thread that is using its long slice (a
+// search, a trace, another program) instead of waiting for that slice to end.
+// Nothing needs a privilege; an older kernel ignores the field.
+void ask_short_slices() {
+  struct {  // struct sched_attr, its first version (the kernel's ABI; glibc has no wrapper)
+    std::uint32_t size;
+    std::uint32_t sched_policy;
+    std::uint64_t sched_flags;
+    std::int32_t sched_nice;
+    std::uint32_t sched_priority;
+    std::uint64_t sched_runtime, sched_deadline, sched_period;
+  } attr{};
+  static_assert(sizeof attr == 48);
+  attr.size = sizeof attr;
+  attr.sched_policy = SCHED_OTHER;
+  errno = 0;
+  attr.sched_nice = getpriority(PRIO_PROCESS, 0);
+  attr.sched_runtime = 100'000;  // ns
+  syscall(SYS_sched_setattr, 0, &attr, 0);
+}
+}  // namespace
+
 std::string default_web_root() {
   return TABULA_WEB_ROOT;
 }
@@ -28,13 +65,15 @@ std::string default_web_root() {
 struct Server::Impl {
   explicit Impl(ServerOptions opts) : options(std::move(opts)) {
     if (options.web_root.empty()) options.web_root = default_web_root();
-    if (options.threads <= 0) {
-      options.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-    }
+    const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    if (options.threads <= 0) options.threads = cores;
+    // A core's worth of threads left for I/O: on 2 cores one search thread.
+    if (options.ai_threads <= 0) options.ai_threads = std::max(1, cores - 1);
   }
   // The director goes before the lobby: the lobby must not tell it anything
   // from then on (a start that failed half way never ran stop()).
   ~Impl() {
+    work_pool.reset();  // its jobs use the lobby and the store
     if (lobby) {
       lobby->stop();
       lobby->set_tournament_host(nullptr);
@@ -45,6 +84,7 @@ struct Server::Impl {
   // The hint tells Asio how many threads run it (as Beast's examples do): with
   // one, handlers posted from the I/O thread skip the shared queue and waking.
   net::io_context io{options.threads};
+  IoMailbox mailbox{io};  // destroyed before io: what it still holds may own sockets
   std::optional<net::executor_work_guard<net::io_context::executor_type>> work;
   std::optional<store::ServeLock> serve_lock;  // released after the store has closed
   std::unique_ptr<GameStore> store;
@@ -52,6 +92,9 @@ struct Server::Impl {
   std::unique_ptr<Lobby> lobby;
   std::unique_ptr<Tournaments> tournaments;  // destroyed before the lobby it calls
   std::shared_ptr<ServerContext> context;
+  // Slow requests (ServerContext::work), at a slightly lower priority than the
+  // I/O threads: what they compute (a trace, a file read) must not delay moves.
+  std::unique_ptr<WorkQueue> work_pool;
   std::shared_ptr<Listener> listener;
   std::vector<std::thread> threads;
   unsigned short port = 0;
@@ -93,6 +136,8 @@ Result<StartInfo> Server::start() {
   lobby_options.ai.search_threads = s.options.ai_search_threads;
   lobby_options.ai.book = s.options.ai_book;
   lobby_options.disconnect_grace = s.options.disconnect_grace;
+  lobby_options.ai_threads = s.options.ai_threads;
+  lobby_options.ai_nice = s.options.ai_nice;
   s.lobby = std::make_unique<Lobby>(lobby_options, s.store.get());
   s.tournaments = std::make_unique<Tournaments>(*s.lobby, s.store.get());
   s.lobby->set_tournament_host(s.tournaments.get());
@@ -102,12 +147,18 @@ Result<StartInfo> Server::start() {
   if (!running) return make_error(running.error());
   auto restored = s.lobby->restore();
   if (!restored) return make_error(restored.error());
+  s.lobby->load_default_ais();
   s.tournaments->resume();
 
-  s.context = std::make_shared<ServerContext>();
-  s.context->options = s.options;
+  s.context = std::make_shared<ServerContext>(s.options);
   s.context->lobby = s.lobby.get();
   s.context->models = s.models;
+  s.work_pool = std::make_unique<WorkQueue>(
+      WorkQueue::Options{static_cast<unsigned>(std::max(1, s.options.work_threads)), kWorkNice,
+                         static_cast<std::size_t>(std::max(1, s.options.work_queue))});
+  s.context->work = s.work_pool.get();
+  s.context->mailbox = &s.mailbox;
+  s.mailbox.start();
   boost::system::error_code ec;
   const auto address = net::ip::make_address(s.options.host, ec);
   if (ec) return make_error("bad --host '" + s.options.host + "': " + ec.message());
@@ -117,7 +168,13 @@ Result<StartInfo> Server::start() {
   s.port = s.listener->port();
   s.listener->run();
   s.work.emplace(s.io.get_executor());
-  for (int i = 0; i < s.options.threads; ++i) s.threads.emplace_back([&s] { s.io.run(); });
+  for (int i = 0; i < s.options.threads; ++i) {
+    s.threads.emplace_back([&s] {
+      on_io_thread = true;
+      ask_short_slices();
+      s.io.run();
+    });
+  }
   s.started = true;
   log_line("serving on http://" + s.options.host + ":" + std::to_string(s.port) + "/ (" +
            std::to_string(*restored) + " unfinished games restored)");
@@ -150,9 +207,14 @@ void Server::stop() {
                                    [&] { return s.context->connections == 0; });
   }
   s.work.reset();
+  s.mailbox.stop();
   s.io.stop();
   for (auto& thread : s.threads) thread.join();
   s.threads.clear();
+  // No session runs now; a slow request being served ends first (its answer
+  // is posted to an io_context that no longer runs), the waiting ones are dropped.
+  s.context->work = nullptr;
+  s.work_pool.reset();
   if (s.store) {
     s.store->flush();
     if (s.store->write_failures() > 0) log_line("some game records could not be written");

@@ -3,13 +3,16 @@
 #include <atomic>
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/post.hpp>
+#include <boost/asio/steady_timer.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
+#include <cstdio>
 #include <optional>
 
 #include "server/batching_stream.h"
 #include "server/http.h"
+#include "server/io_mailbox.h"
 #include "server/log.h"
 #include "server/protocol.h"
 #include "server/rate_limit.h"
@@ -30,11 +33,37 @@ namespace {
 constexpr std::size_t kMaxPendingBytes = 4 * 1024 * 1024;
 constexpr std::size_t kMaxHttpBody = 8 * 1024;
 
+std::string number_text(double rate) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", rate);
+  return text;
+}
+
+std::string peer_address(const tcp::socket& socket) {
+  beast::error_code ec;
+  const auto endpoint = socket.remote_endpoint(ec);
+  return ec ? "?" : endpoint.address().to_string();
+}
+
 std::string peer_name(const tcp::socket& socket) {
   beast::error_code ec;
   const auto endpoint = socket.remote_endpoint(ec);
   if (ec) return "?";
   return endpoint.address().to_string() + ":" + std::to_string(endpoint.port());
+}
+
+// Runs `job` on the strand `executor`, from any thread, through the mailbox
+// (server/io_mailbox.h): a thread that is not an I/O thread then never holds a
+// lock an I/O thread waits for, and jobs reach the strand in the order they
+// were handed in, whichever threads handed them.
+template <class Executor, class Job>
+void through_mailbox(ServerContext& context, const Executor& executor, Job job) {
+  if (!context.mailbox) {
+    net::post(executor, std::move(job));
+    return;
+  }
+  context.mailbox->post(
+      [executor, job = std::move(job)]() mutable { net::dispatch(executor, std::move(job)); });
 }
 
 class WebSocketSession;
@@ -47,6 +76,7 @@ class WebSocketSession final : public Client,
  public:
   WebSocketSession(tcp::socket&& socket, ConnectionSlot slot)
       : ws_(std::move(socket)),
+        idle_timer_(ws_.get_executor()),
         slot_(std::move(slot)),
         context_(slot_.context()),
         limiter_(context_.options.max_messages_per_second),
@@ -61,7 +91,15 @@ class WebSocketSession final : public Client,
   void run(HttpRequest request) {
     context_.add_session(this, weak_from_this());
     beast::get_lowest_layer(ws_).expires_never();  // the websocket has its own timeouts
-    ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
+    // Beast's handshake and close timeouts, but not its idle timeout: that one
+    // re-arms a timer at every message read (a cancel, the aborted wait's
+    // handler through the strand, a new wait: about a twentieth of the
+    // server's CPU under load). watch_idle() does its work with one timer
+    // firing twice per idle period.
+    auto timeouts = websocket::stream_base::timeout::suggested(beast::role_type::server);
+    timeouts.idle_timeout = websocket::stream_base::none();
+    ws_.set_option(timeouts);
+    ws_.control_callback([this](websocket::frame_type, beast::string_view) { ++activity_; });
     ws_.set_option(websocket::stream_base::decorator(
         [](websocket::response_type& response) { response.set(http::field::server, "tabula"); }));
     // Beast's own limit is a backstop far above ours: ours is checked as the
@@ -81,11 +119,15 @@ class WebSocketSession final : public Client,
       queue(*frame);
       return;
     }
+    // Every frame that does not go out at once takes the one road, the
+    // mailbox, whichever thread sends it: from an I/O thread too, so that it
+    // never overtakes a frame another thread has put in the mailbox before it.
     posted_frames_.fetch_add(1, std::memory_order_acq_rel);
-    net::post(ws_.get_executor(), [self = shared_from_this(), frame = std::move(frame)] {
-      self->posted_frames_.fetch_sub(1, std::memory_order_acq_rel);
-      self->queue(*frame);
-    });
+    through_mailbox(context_, ws_.get_executor(),
+                    [self = shared_from_this(), frame = std::move(frame)] {
+                      self->posted_frames_.fetch_sub(1, std::memory_order_acq_rel);
+                      self->queue(*frame);
+                    });
   }
 
   void shutdown() override {
@@ -102,7 +144,35 @@ class WebSocketSession final : public Client,
       close(websocket::close_code::service_restart, "service restart");
       return;
     }
+    watch_idle();
     read();
+  }
+
+  // A connection from which nothing has come (no message, no pong) for half
+  // of the idle timeout is pinged, and closed when nothing comes for the
+  // other half either: a silent spectator stays (browsers answer pings), a
+  // peer that vanished without a FIN does not hold its slot for ever.
+  void watch_idle() {
+    idle_timer_.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(context_.options.idle_timeout / 2)));
+    idle_timer_.async_wait([weak = weak_from_this()](beast::error_code ec) {
+      auto self = weak.lock();
+      if (ec || !self || self->closing_ || self->closed_) return;
+      if (self->activity_ != self->activity_seen_ || self->deferred_) {  // or we are busy
+        self->activity_seen_ = self->activity_;
+        self->pinged_ = false;
+      } else if (!self->pinged_) {
+        self->pinged_ = true;
+        self->ws_.async_ping({}, [](beast::error_code) {});
+      } else {
+        log_line("connection " + self->peer_ + ": silent for " +
+                 number_text(self->context_.options.idle_timeout) + " s, closing");
+        beast::error_code ignored;
+        beast::get_lowest_layer(self->ws_).socket().close(ignored);  // the read ends, then gone()
+        return;
+      }
+      self->watch_idle();
+    });
   }
 
   void read() {
@@ -119,12 +189,13 @@ class WebSocketSession final : public Client,
       gone();
       return;
     }
+    ++activity_;
     if (closing_) return;
     auto& stream = ws_.next_layer();
     stream.begin_turn();
     const bool read_on = take_message();
     stream.end_turn();  // the replies go out before the next read begins
-    if (read_on) read();
+    if (read_on && !deferred_) read();
   }
 
   // Handles what on_read brought; false once the connection is being closed.
@@ -170,9 +241,43 @@ class WebSocketSession final : public Client,
       queue(protocol::error(*error));
       return;
     }
+    auto& request = std::get<protocol::Request>(parsed);
+    if (context_.work && context_.lobby->needs_worker(request)) {
+      defer(std::move(request));
+      return;
+    }
     serving = this;
-    context_.lobby->handle(shared_from_this(), std::get<protocol::Request>(parsed));
+    context_.lobby->handle(shared_from_this(), request);
     serving = nullptr;
+  }
+
+  // A request that may wait (on the database, a model's loading, a search) is
+  // served by the work pool. Until it has been, this connection reads nothing
+  // more, so its requests are still answered in order; its replies reach the
+  // strand as frames from elsewhere do, and the read resumes behind them.
+  void defer(protocol::Request request) {
+    auto shared = std::make_shared<protocol::Request>(std::move(request));
+    deferred_ = true;
+    const bool posted = context_.work->try_post([self = shared_from_this(), shared] {
+      self->context_.lobby->handle(self, *shared);
+      through_mailbox(self->context_, self->ws_.get_executor(), [self] { self->resume(); });
+    });
+    if (!posted) {
+      deferred_ = false;
+      queue(protocol::error(protocol::ErrorCode::kBusy,
+                            "the server is busy with slow requests; try again shortly",
+                            shared->id));
+    }
+  }
+
+  void resume() {
+    deferred_ = false;
+    if (gone_wanted_) {
+      gone();
+      return;
+    }
+    if (closing_ || closed_) return;
+    read();
   }
 
   void queue_error(protocol::ErrorCode code, const std::string& message) {
@@ -195,6 +300,10 @@ class WebSocketSession final : public Client,
   // the destructor, which may run wherever the last reference is dropped.
   void gone() {
     if (gone_) return;
+    if (deferred_) {  // the lobby is serving this connection's request: after it
+      gone_wanted_ = true;
+      return;
+    }
     gone_ = true;
     context_.lobby->disconnected(shared_from_this());
   }
@@ -216,6 +325,9 @@ class WebSocketSession final : public Client,
   }
 
   websocket::stream<BatchingStream<beast::tcp_stream>> ws_;
+  net::steady_timer idle_timer_;
+  std::uint64_t activity_ = 0, activity_seen_ = 0;  // messages and control frames read
+  bool pinged_ = false;
   ConnectionSlot slot_;
   ServerContext& context_;
   RateLimiter limiter_;
@@ -225,12 +337,18 @@ class WebSocketSession final : public Client,
   bool closing_ = false;               // a close frame is queued: serve nothing more
   bool closed_ = false;                // the stream is done: queue nothing more
   bool gone_ = false;                  // the lobby has been told the connection ended
+  bool deferred_ = false;              // a request of this connection is with the work pool
+  bool gone_wanted_ = false;           // the connection ended while it was
 };
 
 class HttpSession final : public Closable, public std::enable_shared_from_this<HttpSession> {
  public:
   HttpSession(tcp::socket&& socket, ConnectionSlot slot)
-      : stream_(std::move(socket)), slot_(std::move(slot)), context_(slot_.context()) {}
+      : stream_(std::move(socket)),
+        slot_(std::move(slot)),
+        context_(slot_.context()),
+        address_(peer_address(stream_.socket())),
+        held_(stream_.get_executor()) {}
   ~HttpSession() override { context_.remove_session(this); }
 
   void run() {
@@ -241,6 +359,7 @@ class HttpSession final : public Closable, public std::enable_shared_from_this<H
 
   void shutdown() override {
     net::post(stream_.get_executor(), [self = shared_from_this()] {
+      self->held_.cancel();
       beast::error_code ignored;
       self->stream_.socket().shutdown(tcp::socket::shutdown_both, ignored);
       self->stream_.close();
@@ -286,7 +405,52 @@ class HttpSession final : public Closable, public std::enable_shared_from_this<H
           ->run(std::move(request));
       return;
     }
-    write(answer_http(context_, std::move(request)));
+    // The answers that cost the server work count against the client's rate:
+    // /api/ (every game visited, the database read, a trace computed). A file
+    // from the cache costs what a refusal would, and a load balancer's
+    // /healthz must never be refused.
+    if (request.target().starts_with("/api/")) {
+      const AddressLimiter::Decision limit = context_.http_limits.check(address_);
+      if (limit.action != RateDecision::kServe) {
+        refuse(std::move(request), limit);
+        return;
+      }
+    }
+    if (auto answer = answer_at_once(context_, request)) {
+      write(std::move(*answer));
+      return;
+    }
+    // Files, the database and traces are answered by the work pool, then
+    // written here; this session reads nothing more meanwhile.
+    auto shared = std::make_shared<HttpRequest>(std::move(request));
+    const bool posted =
+        context_.work && context_.work->try_post([self = shared_from_this(), shared] {
+          auto answer = std::make_shared<http::message_generator>(
+              answer_http(self->context_, std::move(*shared)));
+          through_mailbox(self->context_, self->stream_.get_executor(),
+                    [self, answer] { self->write(std::move(*answer)); });
+        });
+    if (!posted) {
+      write(retry_later(*shared, http::status::service_unavailable, 1,
+                        "the server is busy; retry later"));
+    }
+  }
+
+  // 429 with Retry-After, held back for up to a second first: a client that
+  // asks again at once, whatever Retry-After says, is then answered about once
+  // a second per connection instead of as fast as it can send. A flood (as
+  // many again refused within the burst) loses its connection after it.
+  void refuse(HttpRequest request, const AddressLimiter::Decision& limit) {
+    if (limit.action == RateDecision::kClose) request.keep_alive(false);
+    auto answer = std::make_shared<http::message_generator>(
+        retry_later(request, http::status::too_many_requests, limit.retry_after,
+                    "more than " + number_text(context_.options.http_rate) +
+                        " requests per second from " + address_ + "; retry later"));
+    held_.expires_after(std::min<std::chrono::steady_clock::duration>(
+        std::chrono::seconds(limit.retry_after), std::chrono::seconds(1)));
+    held_.async_wait([self = shared_from_this(), answer](beast::error_code) {
+      self->write(std::move(*answer));
+    });
   }
 
   void write(http::message_generator message) {
@@ -306,6 +470,8 @@ class HttpSession final : public Closable, public std::enable_shared_from_this<H
   beast::tcp_stream stream_;
   ConnectionSlot slot_;
   ServerContext& context_;
+  std::string address_;     // the client's, for its rate limit
+  net::steady_timer held_;  // a refusal waiting to be written
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::string_body>> parser_;
 };
