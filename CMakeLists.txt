@@ -39,6 +39,7 @@ option(TABULA_FUZZ "Build tests/fuzz as libFuzzer programs (clang; scripts/fuzz)
 
 find_package(Threads REQUIRED)
 find_package(SQLite3 REQUIRED)
+find_package(PostgreSQL REQUIRED)  # libpq (Debian libpq-dev): the store's PostgreSQL backend
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(GTest REQUIRED)
@@ -52,12 +53,14 @@ endif()
 include(GoogleTest)
 enable_testing()
 
-# tabula_test(NAME SOURCES... LIBS lib...): one GoogleTest binary, its tests
-# registered with ctest. Tests labelled "slow" are left out of the default run.
-# SERIAL: ctest runs each of its tests alone (RUN_SERIAL), for tests of time
-# limits that another test's load on the cores would make fail.
+# tabula_test(NAME SOURCES... LIBS lib... [SERIAL] [POSTGRES]): one GoogleTest
+# binary, its tests registered with ctest. Tests labelled "slow" are left out of
+# the default run. SERIAL: ctest runs each of its tests alone (RUN_SERIAL), for
+# tests of time limits that another test's load on the cores would make fail.
+# POSTGRES: some of its tests run on PostgreSQL too (tests/test_database.h): they
+# share the server the ctest fixture "postgres" starts (tests/postgres_server.h).
 function(tabula_test name)
-  cmake_parse_arguments(ARG "SERIAL" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "SERIAL;POSTGRES" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main)
   # TIMEOUT: a test that hangs (a socket read that never returns) fails in bounded
@@ -69,11 +72,16 @@ function(tabula_test name)
   if(ARG_SERIAL)
     list(APPEND properties RUN_SERIAL TRUE)
   endif()
+  if(ARG_POSTGRES)
+    target_link_libraries(${name} PRIVATE tabula_test_database)
+    list(APPEND properties FIXTURES_REQUIRED postgres)
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${properties})
 endfunction()
 
 add_subdirectory(engine)
 add_subdirectory(games)
+add_subdirectory(store)
 if(TABULA_BUILD_SERVER)
   add_subdirectory(server)
 endif()

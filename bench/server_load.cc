@@ -72,6 +72,7 @@
 
 #include "bench/load_client.h"
 #include "bench/soak.h"
+#include "server/ws_client.h"
 
 namespace beast = boost::beast;
 namespace http = beast::http;
@@ -88,7 +89,8 @@ struct Options {
   double seconds = 10;
   int server_threads = 1;
   double rate = 0;      // moves per second per connection; 0: as fast as answered
-  bool persist = true;  // --no-db: the server keeps nothing (to see what SQLite costs)
+  bool persist = true;  // --no-db: the server keeps nothing (to see what the records cost)
+  std::string db;       // --db URL: this (empty) database instead of a new SQLite file
   std::string trace;    // --trace FILE: each measured move's send time and round trip
   std::vector<std::string> serve_args;  // --serve-arg: more `tabula serve` flags
   // Slow work in the same run.
@@ -470,9 +472,10 @@ struct RunResult {
 // the warm-up and the measured window; prints its figures.
 RunResult run_once(const Options& options, const std::string& echo) {
   const bool is_echo = !echo.empty();
-  const std::string db =
+  const std::string file =
       (std::filesystem::temp_directory_path() / ("tabula_load_" + std::to_string(getpid()) + ".db"))
           .string();
+  const std::string db = options.db.empty() ? file : options.db;
   ServerChild child{options.tabula,         options.persist ? db : "",
                     options.server_threads, options.connections + options.checkers_games + 100,
                     options.serve_args,     {}};
@@ -586,10 +589,20 @@ RunResult run_once(const Options& options, const std::string& echo) {
       "times/s, waited %.2f s for a CPU; load average %.2f -> %.2f\n",
       server_cpu / elapsed, client_cpu / elapsed, sysconf(_SC_NPROCESSORS_ONLN),
       server_sleeps / elapsed, server_waits, load_before, load_average());
+  // Whether the store kept up: what it still had queued when the load stopped.
+  const auto health = is_echo ? nlohmann::json()
+                              : nlohmann::json::parse(
+                                    tabula::server::http_get(port, "/healthz").body, nullptr, false);
+  if (health.is_object() && health["database"].is_object()) {
+    std::printf("store: %s, %lld writes queued at the end, %lld failed batches\n",
+                health["database"].value("backend", "?").c_str(),
+                static_cast<long long>(health["database"].value("queued_writes", 0)),
+                static_cast<long long>(health["database"].value("write_failures", 0)));
+  }
   kill(pid, SIGTERM);
   int status = 0;
   waitpid(pid, &status, 0);
-  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(file + suffix);
   std::printf("server exit status after SIGTERM: %d\n",
               WIFEXITED(status) ? WEXITSTATUS(status) : -1);
   std::fflush(stdout);
@@ -609,7 +622,7 @@ double median(std::vector<double> values) {
 int usage() {
   std::cerr
       << "usage: server_load [--tabula PATH] [--connections N] [--seconds S] "
-         "[--server-threads N] [--rate MOVES_PER_S_PER_CONNECTION] [--no-db] "
+         "[--server-threads N] [--rate MOVES_PER_S_PER_CONNECTION] [--no-db | --db URL] "
          "[--trace FILE] [--serve-arg FLAG]...\n"
          "         [--trace-fetchers N [--trace-query Q] [--trace-vary-seed] [--trace-identity]]\n"
          "         [--checkers-games N] [--ai-movetime S]\n"
@@ -660,6 +673,8 @@ int main(int argc, char** argv) {
       options.trace = value;
     else if (flag == "--server-threads")
       options.server_threads = std::atoi(value.c_str());
+    else if (flag == "--db")
+      options.db = value;
     else if (flag == "--serve-arg")
       options.serve_args.push_back(value);
     else if (flag == "--trace-fetchers")

@@ -1,7 +1,7 @@
 // An opening book that Tabula builds itself: positions (by the game's Zobrist
 // hash) with the move a deep search chose there and its score. Pure code, no
 // SQL: the store keeps serialize()'s bytes beside the model's weights
-// (engine/value_store.h).
+// (value_books: store/models.h, ModelSource::load_value_book).
 //
 // Building (build_opening_book): a best-first expansion in the manner of
 // drop-out expansion (T. Lincke, "Strategies for the automatic construction of

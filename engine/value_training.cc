@@ -13,16 +13,13 @@
 #include "engine/agent.h"
 #include "engine/opening_book.h"
 #include "engine/opening_match.h"
-#include "engine/store.h"
 #include "engine/trainer.h"
 #include "engine/training.h"
-#include "engine/value_store.h"
 
 namespace tabula {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-using Access = sql::Database::Access;
 
 double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
@@ -93,7 +90,8 @@ std::optional<std::string> check_value_train_options(const ValueTrainOptions& o)
   return std::nullopt;
 }
 
-Result<std::string> evaluate_checkpoint(const DynGame& game, const std::string& db_path,
+Result<std::string> evaluate_checkpoint(const DynGame& game,
+                                        const std::shared_ptr<const ModelSource>& models,
                                         const std::string& model_spec,
                                         const ValueTrainOptions& options) {
   std::vector<std::unique_ptr<DynState>> openings;
@@ -103,7 +101,7 @@ Result<std::string> evaluate_checkpoint(const DynGame& game, const std::string& 
     openings = std::move(loaded).value();
   }
   AgentOptions learned;
-  learned.db_path = db_path;
+  learned.models = models;
   learned.depth = options.eval_depth;
   learned.oracle_dir = options.oracle_dir;
   const AgentFactory player = [&] { return make_agent(game, "model:" + model_spec, learned); };
@@ -135,11 +133,11 @@ Result<std::string> evaluate_checkpoint(const DynGame& game, const std::string& 
 }
 
 Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrainOptions& options,
+                                           CheckpointSink& sink,
                                            const ValueTrainProgressFn& progress) {
   if (auto problem = check_value_train_options(options)) return make_error(*problem);
-  auto store_or = Store::open(options.db_path, Access::kWrite);
-  if (!store_or) return make_error(store_or.error());
-  Store& store = **store_or;
+  const std::shared_ptr<const ModelSource> models = sink.models();
+  const std::string db = sink.where();
 
   ValueTrainerConfig config;
   config.params = options.learner;
@@ -152,31 +150,29 @@ Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrain
 
   ValueTrainReport report;
   report.model = options.model;
-  report.db_path = options.db_path;
-  auto found = store.find_model(options.model);
-  if (!found) return make_error(found.error());
+  report.db_path = db;
+  auto found = models->find_model(options.model);
+  if (!found) return found.failure();
   ModelInfo model;
   std::optional<NTupleNetwork> net;
   if (*found) {
     model = **found;
-    if (auto same = check_model_game(model, game, options.db_path); !same)
-      return make_error(same.error());
+    if (auto same = check_model_game(model, game, db); !same) return same.failure();
     if (!is_value_model(model)) {
-      return make_error(options.db_path + ": model '" + model.name +
+      return make_error(db + ": model '" + model.name +
                         "' is a Q-table (train it with --learner table)");
     }
     if (auto changed = changed_parameter(model, options)) {
-      return make_error(options.db_path + ": model '" + model.name + "' was trained with " +
-                        *changed + "; resume it with the same settings or train a new model");
+      return make_error(db + ": model '" + model.name + "' was trained with " + *changed +
+                        "; resume it with the same settings or train a new model");
     }
-    auto checkpoint = load_value_checkpoint(store, model.id, std::nullopt);
-    if (!checkpoint) return make_error(checkpoint.error());
+    auto checkpoint = models->load_value_checkpoint(model.id, std::nullopt);
+    if (!checkpoint) return checkpoint.failure();
     if (*checkpoint) {
       auto loaded = NTupleNetwork::deserialize((*checkpoint)->weights);
-      if (!loaded)
-        return make_error(options.db_path + ": model '" + model.name + "': " + loaded.error());
+      if (!loaded) return make_error(db + ": model '" + model.name + "': " + loaded.error());
       if (!(loaded->layout() == trainer.layout())) {
-        return make_error(options.db_path + ": model '" + model.name +
+        return make_error(db + ": model '" + model.name +
                           "': its n-tuple layout is not this game's");
       }
       net.emplace(std::move(loaded).value());
@@ -185,9 +181,9 @@ Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrain
     }
     report.resumed = true;
   } else {
-    auto made = store.create_model(options.model, std::string(game.name()),
-                                   game_params_json(game.params()), hyperparams(options));
-    if (!made) return make_error(made.error());
+    auto made = sink.create_model(options.model, std::string(game.name()),
+                                  game_params_json(game.params()), hyperparams(options));
+    if (!made) return made.failure();
     model = *made;
   }
   if (!net) {
@@ -197,8 +193,8 @@ Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrain
   }
 
   auto run_id =
-      store.begin_run(model.id, report.games_before, options.seed, options.threads, "self");
-  if (!run_id) return make_error(run_id.error());
+      sink.begin_run({model.id, report.games_before, options.seed, options.threads, "self"});
+  if (!run_id) return run_id.failure();
   Checkpoint progress_row;
   progress_row.model_id = model.id;
   progress_row.run_id = *run_id;
@@ -226,7 +222,7 @@ Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrain
   };
   send(false, "");
 
-  const auto save = [&](const char* status) -> Result<sql::Unit> {
+  const auto save = [&](RunStatus status) -> Result<Unit> {
     metrics.push_back({{"games", games},
                        {"seconds", learning_seconds()},
                        {"mean_plies", window_games ? double(window_plies) / window_games : 0.0}});
@@ -239,28 +235,28 @@ Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrain
     checkpoint.games = games;
     checkpoint.seconds = report.total_seconds + learning_seconds();
     checkpoint.weights = net->serialize();
-    auto saved = save_value_checkpoint(store, progress_row, checkpoint,
-                                       static_cast<std::int64_t>(net->num_weights()));
+    auto saved = sink.save_value_checkpoint(progress_row, checkpoint,
+                                            static_cast<std::int64_t>(net->num_weights()));
     if (!saved) return make_error(checkpoint_not_saved(games, saved_games, "games", saved.error()));
     saved_games = games;
     return saved;
   };
-  const auto measure = [&]() -> Result<sql::Unit> {
-    if (options.eval_pairs == 0) return sql::Unit{};
+  const auto measure = [&]() -> Result<Unit> {
+    if (options.eval_pairs == 0) return Unit{};
     const auto eval_start = Clock::now();
-    auto evaluation = evaluate_checkpoint(game, options.db_path,
-                                          options.model + "@" + std::to_string(games), options);
+    auto evaluation =
+        evaluate_checkpoint(game, models, options.model + "@" + std::to_string(games), options);
     eval_seconds += seconds_since(eval_start);
-    if (!evaluation) return make_error(evaluation.error());
-    if (auto set = set_checkpoint_evaluation(store, model.id, games, *evaluation); !set) return set;
+    if (!evaluation) return evaluation.failure();
+    if (auto set = sink.set_checkpoint_evaluation(model.id, games, *evaluation); !set) return set;
     send(true, *evaluation);
-    return sql::Unit{};
+    return Unit{};
   };
 
   const std::int64_t round_size = DynValueTrainer::kRoundGamesPerThread * options.threads;
   bool interrupted = false;
   if (games == 0 && options.games > 0) {  // the empty network is the curve's first point
-    if (auto saved = save("running"); !saved) return make_error(saved.error());
+    if (auto saved = save(RunStatus::kRunning); !saved) return saved.failure();
     if (auto measured = measure(); !measured) return make_error(measured.error());
   }
   while (games < options.games) {
@@ -278,14 +274,15 @@ Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrain
     send(false, "");
     if (games % options.checkpoint_every == 0 || games == options.games) {
       const bool last = games == options.games;
-      if (auto saved = save(last ? "finished" : "running"); !saved)
-        return make_error(saved.error());
+      if (auto saved = save(last ? RunStatus::kFinished : RunStatus::kRunning); !saved) {
+        return saved.failure();
+      }
       send(true, "");
       if (auto measured = measure(); !measured) return make_error(measured.error());
     }
   }
   if (interrupted) {
-    if (auto saved = save("interrupted"); !saved) return make_error(saved.error());
+    if (auto saved = save(RunStatus::kInterrupted); !saved) return saved.failure();
     send(true, "");
   }
   report.interrupted = interrupted;
@@ -303,19 +300,20 @@ namespace tabula {
 
 namespace {
 
-// What an install of `shipped` still has to write in `store`: nullopt when the
-// model there was made otherwise (nothing to write), else the checkpoints it
-// lacks, oldest first (all of them when the model is not there).
+// What an install of `shipped` still has to write in `models`: nullopt when
+// the model there was made otherwise (nothing to write), else the checkpoints
+// it lacks, oldest first (all of them when the model is not there).
 Result<std::optional<std::vector<ShippedCheckpoint>>> missing_checkpoints(
-    Store& store, const ShippedValueModel& shipped, ModelInfo* model) {
-  auto found = store.find_model(shipped.name);
-  if (!found) return make_error(found.error());
+    const ModelSource& models, const ShippedValueModel& shipped, ModelInfo* model) {
+  auto found = models.find_model(shipped.name);
+  if (!found) return found.failure();
   if (!*found) return std::optional(shipped.checkpoints);
-  if ((*found)->hyperparams != shipped.hyperparams)
+  if ((*found)->hyperparams != shipped.hyperparams) {
     return std::optional<std::vector<ShippedCheckpoint>>();
+  }
   if (model) *model = **found;
-  auto kept = list_value_checkpoints(store, (*found)->id);
-  if (!kept) return make_error(kept.error());
+  auto kept = models.list_value_checkpoints((*found)->id);
+  if (!kept) return kept.failure();
   std::vector<ShippedCheckpoint> missing;
   for (const ShippedCheckpoint& checkpoint : shipped.checkpoints) {
     if (std::none_of(kept->begin(), kept->end(),
@@ -326,36 +324,50 @@ Result<std::optional<std::vector<ShippedCheckpoint>>> missing_checkpoints(
   return std::optional(std::move(missing));
 }
 
+// Whether the shipped opening book is still to be written for `model` (the
+// one found by missing_checkpoints; id 0: not there yet): an install cut short
+// before its last step.
+Result<bool> book_missing(const ModelSource& models, const ShippedValueModel& shipped,
+                          const ModelInfo& model) {
+  if (shipped.book_path.empty()) return false;
+  if (model.id == 0) return true;
+  auto book = models.load_value_book(model.id, shipped.checkpoints.back().games);
+  if (!book) return book.failure();
+  return !book->has_value();
+}
+
 }  // namespace
 
-Result<bool> install_value_model(const DynGame& game, const std::string& db_path,
+Result<bool> value_model_to_install(const ModelSource& models, const ShippedValueModel& shipped) {
+  if (shipped.checkpoints.empty()) return false;
+  ModelInfo model;
+  auto missing = missing_checkpoints(models, shipped, &model);
+  if (!missing) return missing.failure();
+  if (!*missing) return false;
+  if (!(*missing)->empty()) return true;
+  return book_missing(models, shipped, model);
+}
+
+Result<bool> install_value_model(const DynGame& game, CheckpointSink& sink,
                                  const ShippedValueModel& shipped) {
   if (shipped.checkpoints.empty()) return make_error(shipped.name + ": no checkpoint to install");
-  // Most calls find the model whole: that is read without write access (a bot
-  // may be given a read-only database).
-  if (std::error_code error; std::filesystem::exists(db_path, error)) {
-    auto reader = Store::open(db_path, Access::kRead);
-    if (!reader) return make_error(reader.error());
-    auto missing = missing_checkpoints(**reader, shipped, nullptr);
-    if (!missing) return make_error(missing.error());
-    if (!*missing || (*missing)->empty()) return false;
-  }
-  auto store = Store::open(db_path, Access::kWrite);
-  if (!store) return make_error(store.error());
   ModelInfo model;
-  auto missing = missing_checkpoints(**store, shipped, &model);
-  if (!missing) return make_error(missing.error());
-  if (!*missing || (*missing)->empty()) return false;
+  auto missing = missing_checkpoints(*sink.models(), shipped, &model);
+  if (!missing) return missing.failure();
+  if (!*missing) return false;
+  auto book_needed = book_missing(*sink.models(), shipped, model);
+  if (!book_needed) return book_needed.failure();
+  if ((*missing)->empty() && !*book_needed) return false;
   if (model.id == 0) {
-    auto created = (*store)->create_model(shipped.name, std::string(game.name()),
-                                          game_params_json(game.params()), shipped.hyperparams);
-    if (!created) return make_error(created.error());
+    auto created = sink.create_model(shipped.name, std::string(game.name()),
+                                     game_params_json(game.params()), shipped.hyperparams);
+    if (!created) return created.failure();
     model = *created;
   }
   Checkpoint progress;
   progress.model_id = model.id;
   progress.hyperparams = shipped.hyperparams;
-  const auto save = [&](const ShippedCheckpoint& shipped_checkpoint) -> Result<sql::Unit> {
+  const auto save = [&](const ShippedCheckpoint& shipped_checkpoint) -> Result<Unit> {
     const std::string& path = shipped_checkpoint.weights_path;
     std::ifstream in(path, std::ios::binary);
     if (!in) return make_error(path + ": cannot read the model's weights");
@@ -367,49 +379,48 @@ Result<bool> install_value_model(const DynGame& game, const std::string& db_path
     checkpoint.seconds = shipped_checkpoint.seconds;
     checkpoint.evaluation = shipped_checkpoint.evaluation;
     checkpoint.weights = std::move(bytes);
-    return save_value_checkpoint(**store, progress, checkpoint,
-                                 static_cast<std::int64_t>(net->num_weights()));
+    return sink.save_value_checkpoint(progress, checkpoint,
+                                      static_cast<std::int64_t>(net->num_weights()));
   };
   for (const ShippedCheckpoint& checkpoint : **missing) {
-    if (auto saved = save(checkpoint); !saved) return make_error(saved.error());
+    if (auto saved = save(checkpoint); !saved) return saved.failure();
   }
-  if (!shipped.run_metrics.empty()) {
+  if (!shipped.run_metrics.empty() && !(*missing)->empty()) {
     // The run that made the checkpoints, so the model's history (its runs'
     // metrics: the training page's game lengths) comes with it: the newest
     // checkpoint saved again, now with the run.
-    auto run = (*store)->begin_run(model.id, 0, shipped.seed, shipped.threads, "self");
-    if (!run) return make_error(run.error());
+    auto run = sink.begin_run({model.id, 0, shipped.seed, shipped.threads, "self"});
+    if (!run) return run.failure();
     progress.run_id = *run;
     progress.run_episodes = shipped.checkpoints.back().games;
     progress.metrics = shipped.run_metrics;
-    progress.status = "finished";
-    if (auto saved = save(shipped.checkpoints.back()); !saved) return make_error(saved.error());
+    progress.status = RunStatus::kFinished;
+    if (auto saved = save(shipped.checkpoints.back()); !saved) return saved.failure();
   }
-  if (!shipped.book_path.empty()) {
+  if (*book_needed) {
     std::ifstream in(shipped.book_path, std::ios::binary);
     if (!in) return make_error(shipped.book_path + ": cannot read the model's opening book");
     const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
     auto book = OpeningBook::deserialize(bytes);
     if (!book) return make_error(shipped.book_path + ": " + book.error());
-    if (auto saved = save_value_book(**store, model.id, shipped.checkpoints.back().games, bytes,
-                                     static_cast<std::int64_t>(book->size()));
+    if (auto saved = sink.save_value_book(model.id, shipped.checkpoints.back().games, bytes,
+                                          static_cast<std::int64_t>(book->size()));
         !saved) {
-      return make_error(saved.error());
+      return saved.failure();
     }
   }
   return true;
 }
 
-Result<bool> install_value_model(const DynGame& game, const std::string& db_path,
-                                 const std::string& name, const std::string& weights_path,
-                                 const std::string& hyperparams, std::int64_t games, double seconds,
-                                 const std::string& book_path) {
+Result<bool> install_value_model(const DynGame& game, CheckpointSink& sink, const std::string& name,
+                                 const std::string& weights_path, const std::string& hyperparams,
+                                 std::int64_t games, double seconds, const std::string& book_path) {
   ShippedValueModel model;
   model.name = name;
   model.hyperparams = hyperparams;
   model.checkpoints.push_back({games, seconds, weights_path, "{}"});
   model.book_path = book_path;
-  return install_value_model(game, db_path, model);
+  return install_value_model(game, sink, model);
 }
 
 }  // namespace tabula

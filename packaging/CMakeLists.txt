@@ -1,8 +1,7 @@
 # Installing Tabula (issue 23): `cmake --install build --prefix P` gives
 #   P/bin/tabula
 #   P/share/tabula/       the web client, the default checkers model, its
-#                         checkpoints and opening book, the three-move openings,
-#                         the schema
+#                         checkpoints and opening book, the three-move openings
 #   P/share/doc/tabula/   README, docs, the example bots
 # The program finds P/share/tabula from its own path (clients/cli/data_paths.h),
 # so a prefix moved elsewhere still works. `cpack -G DEB` (scripts/package) makes
@@ -18,7 +17,6 @@ install(FILES
   ${PROJECT_SOURCE_DIR}/data/checkers-ntuple.json
   ${PROJECT_SOURCE_DIR}/data/checkers-ntuple.book
   ${PROJECT_SOURCE_DIR}/data/three-move-openings.txt
-  ${PROJECT_SOURCE_DIR}/data/schema.sql
   DESTINATION ${shipped})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/data/checkers-ladder DESTINATION ${shipped})
 install(FILES ${PROJECT_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})

@@ -29,12 +29,12 @@
 namespace tabula::server {
 
 struct AiOptions {
-  std::string db_path;           // where learned models live ("" = none)
-  double search_movetime = 0.2;  // seconds per move of the alpha-beta fallback
-  std::string endgame_dir;       // the alpha-beta's endgame databases ("" = none)
-  int hash_mb = 0;               // a value model's search table in MiB (0: its default)
-  int search_threads = 1;        // threads of one value model's search
-  bool book = true;              // a value model plays its opening book
+  std::shared_ptr<const ModelSource> models;  // where learned models live (null: none)
+  double search_movetime = 0.2;               // seconds per move of the alpha-beta fallback
+  std::string endgame_dir;                    // the alpha-beta's endgame databases ("" = none)
+  int hash_mb = 0;         // a value model's search table in MiB (0: its default)
+  int search_threads = 1;  // threads of one value model's search
+  bool book = true;        // a value model plays its opening book
 };
 
 struct AiChoice {

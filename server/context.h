@@ -16,6 +16,7 @@
 #include "server/rate_limit.h"
 #include "server/server.h"
 #include "server/work_queue.h"
+#include "store/models.h"
 
 namespace tabula::server {
 
@@ -54,6 +55,7 @@ struct ServerContext {
 
   ServerOptions options;
   Lobby* lobby = nullptr;
+  std::shared_ptr<const store::ModelLibrary> models;  // null: the server keeps no database
   std::atomic<bool> stopping{false};
   // The pool for requests too slow for an I/O thread (Server::Impl owns it and
   // stops it before the lobby goes): HTTP answers but /healthz, and the

@@ -1,6 +1,5 @@
 #include "server/http.h"
 
-#include <sqlite3.h>
 #include <sys/stat.h>
 
 #include <cstdio>
@@ -263,12 +262,17 @@ std::optional<http::message_generator> answer_at_once(ServerContext& context,
       std::lock_guard lock(context.mutex);
       connections = context.connections;
     }
+    const GameStore* store = context.lobby->store();
     const auto& cache = context.answers.entries();
-    return respond(request, http::status::ok, "application/json",
-                   protocol::health({connections, context.lobby->stats().ongoing,
-                                     sqlite3_memory_used(), static_cast<std::int64_t>(cache.size()),
-                                     static_cast<std::int64_t>(cache.bytes()),
-                                     context.answers.hits(), context.answers.misses()}));
+    protocol::Health health;
+    health.connections = connections;
+    health.ongoing_games = context.lobby->stats().ongoing;
+    if (store) health.database = store->health();
+    health.http_cache_entries = static_cast<std::int64_t>(cache.size());
+    health.http_cache_bytes = static_cast<std::int64_t>(cache.bytes());
+    health.http_cache_hits = context.answers.hits();
+    health.http_cache_misses = context.answers.misses();
+    return respond(request, http::status::ok, "application/json", protocol::health(health));
   }
   if (path == "/ws") {
     return http_text(request, http::status::upgrade_required,
@@ -293,7 +297,7 @@ http::message_generator answer_http(ServerContext& context, HttpRequest&& reques
                    protocol::api_games(games, context.lobby->list_games()));
   }
   if (path == "/api/models") {  // the web client's training page and model choice
-    auto models = models_json(context.options.db_path);
+    auto models = models_json(context.models.get());
     if (!models) return http_text(request, http::status::internal_server_error, models.error());
     return respond(request, http::status::ok, "application/json", std::move(*models));
   }

@@ -1,11 +1,12 @@
 // GET /api/models: the learned models in the server's database with their
 // training runs, for the web client's training page and its choice of AI model
-// (docs/protocol.md, "HTTP"). Pure: reads the SQLite file, no sockets.
+// (docs/protocol.md, "HTTP"). No sockets; the rows come from the store.
 #pragma once
 
 #include <string>
 
 #include "engine/result.h"
+#include "store/models.h"
 
 namespace tabula::server {
 
@@ -16,7 +17,7 @@ namespace tabula::server {
 // "checkpoints":[{"games","seconds","created_at","evaluation"}], oldest first,
 // and the shipped default model its "ladder":{"command","machine","games",
 // "reasons","standings":[{"name","rating","rating_error",...}]}.
-// No database ("" or a file that does not exist): no models.
-Result<std::string> models_json(const std::string& db_path);
+// Times are ISO 8601 UTC. No database (null): no models.
+Result<std::string> models_json(const store::ModelLibrary* models);
 
 }  // namespace tabula::server

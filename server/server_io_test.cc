@@ -16,14 +16,14 @@
 #include <iterator>
 #include <thread>
 
-#include "engine/store.h"
 #include "server/accounts.h"
-#include "server/game_store.h"
 #include "server/gzip.h"
 #include "server/io_mailbox.h"
 #include "server/server.h"
 #include "server/test_server.h"
 #include "server/ws_client.h"
+#include "store/accounts.h"
+#include "store/database.h"
 #include "tests/scratch_dir.h"
 
 namespace tabula::server {
@@ -77,9 +77,10 @@ TEST(ServerIo, MovesOfOtherGamesFlowWhileTheStoreWriterIsHeld) {
   const std::string db = scratch.file("tabula.db");
   std::string bot_token;
   {
-    auto store = open_server_database(db);
-    ASSERT_TRUE(store.ok()) << store.error();
-    auto bot = add_bot((*store)->database(), "waiting");
+    auto connection = store::open_database(db, store::Access::kWrite);
+    ASSERT_TRUE(connection.ok()) << connection.error();
+    store::AccountRepository accounts(**connection);
+    auto bot = add_bot(accounts, "waiting");
     ASSERT_TRUE(bot.ok()) << bot.error();
     bot_token = bot->token;
   }
@@ -93,9 +94,9 @@ TEST(ServerIo, MovesOfOtherGamesFlowWhileTheStoreWriterIsHeld) {
   // Another connection holds SQLite's write lock; the next game record makes
   // the server's writer wait on it (its busy timeout is 5 s), holding the
   // store's connection.
-  auto other = open_server_database(db);
+  auto other = store::open_database(db, store::Access::kWrite);
   ASSERT_TRUE(other.ok()) << other.error();
-  auto held = sql::Transaction::begin((*other)->database());
+  auto held = store::Transaction::begin(**other);
   ASSERT_TRUE(held.ok()) << held.error();
   play_one_game(player);
   std::this_thread::sleep_for(100ms);  // past the writer's 10 ms group commit
@@ -121,13 +122,11 @@ TEST(ServerIo, MovesOfOtherGamesFlowWhileTheStoreWriterIsHeld) {
   EXPECT_EQ(welcome["bot"], true);
   // Nothing was lost: every game is on file once the writer has caught up.
   server->stop();
-  auto store = open_server_database(db);
-  ASSERT_TRUE(store.ok());
-  auto count = sql::Statement::prepare((*store)->database(),
-                                       "SELECT COUNT(*) FROM games WHERE status != 'ongoing'");
-  ASSERT_TRUE(count.ok());
-  ASSERT_TRUE((*count)->step().value());
-  EXPECT_EQ((*count)->column_int(0), 7);
+  auto connection = store::open_database(db, store::Access::kRead);
+  ASSERT_TRUE(connection.ok()) << connection.error();
+  auto count = store::query_int(**connection, "SELECT COUNT(*) FROM games WHERE status != 'ongoing'");
+  ASSERT_TRUE(count.ok()) << count.error();
+  EXPECT_EQ(*count, 7);
 }
 
 // A web root of our own, to change a file under the server.

@@ -47,7 +47,7 @@ TEST(Install, AMovedPrefixServesItsPageModelAndEndgamesFromAnyFolder) {
   const fs::path share = moved / "share" / "tabula";
   for (const fs::path& file :
        {moved / "bin/tabula", share / "web/index.html", share / "checkers-ntuple.weights",
-        share / "checkers-ntuple.json", share / "three-move-openings.txt", share / "schema.sql",
+        share / "checkers-ntuple.json", share / "three-move-openings.txt",
         moved / "share/doc/tabula/README.md", moved / "share/doc/tabula/docs/protocol.md",
         moved / "lib/systemd/system/tabula.service"}) {
     EXPECT_TRUE(fs::exists(file)) << file;

@@ -7,7 +7,7 @@ tabula_test(progress_test SOURCES progress_test.cc LIBS tabula_progress)
 
 add_executable(tabula main.cc common.cc data_paths.cc remote_play.cc shipped_models.cc ws_url.cc
   ${command_sources})
-target_link_libraries(tabula PRIVATE tabula_games tabula_progress CLI11::CLI11)
+target_link_libraries(tabula PRIVATE tabula_games tabula_store tabula_progress CLI11::CLI11)
 # The shipped files when the program runs from its build tree (data_paths.h).
 target_compile_definitions(tabula PRIVATE TABULA_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 if(TARGET tabula_server)

@@ -202,7 +202,7 @@ class BotPlayer {
     }
     kit.rules = std::move(rules).value();
     AgentOptions agent_options;
-    agent_options.db_path = options_.db;
+    agent_options.models = model_library(options_.db);
     agent_options.movetime = options_.movetime;
     agent_options.oracle_dir = options_.endgame;
     agent_options.hash_mb = options_.hash_mb;

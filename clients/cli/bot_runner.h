@@ -12,6 +12,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "clients/cli/common.h"
+
 namespace tabula::cli {
 
 struct BotRunOptions {

@@ -14,8 +14,7 @@
 #include "engine/model.h"
 #include "engine/opening_book.h"
 #include "engine/opening_match.h"
-#include "engine/store.h"
-#include "engine/value_store.h"
+#include "store/models.h"
 
 namespace tabula::cli {
 namespace {
@@ -25,13 +24,14 @@ struct Checkpointed {
   ModelInfo model;
   std::int64_t games = 0;
 };
-Checkpointed find_checkpoint(Store& store, const std::string& spec_text, const std::string& db) {
+Checkpointed find_checkpoint(const ModelSource& models, const std::string& spec_text) {
+  const std::string db = models.where();
   auto spec = parse_model_spec(spec_text);
   if (!spec) throw UsageError(spec.error());
-  auto model = store.require_model(spec->name);
+  auto model = require_model(models, spec->name);
   if (!model) throw RunError(model.error());
   if (!is_value_model(*model)) throw UsageError(db + ": '" + spec->name + "' is not a value model");
-  auto checkpoint = load_value_checkpoint(store, model->id, spec->games);
+  auto checkpoint = models.load_value_checkpoint(model->id, spec->games);
   if (!checkpoint) throw RunError(checkpoint.error());
   if (!*checkpoint) throw RunError(db + ": model '" + spec_text + "' has no such checkpoint");
   return {*model, (*checkpoint)->games};
@@ -47,11 +47,11 @@ void add_book_command(CLI::App& app) {
     std::string openings = "data/three-move-openings.txt";
     BookBuildOptions build;
     AgentOptions agent;
+    std::string db;
     std::string out;
     bool json = false;
   };
   auto options = std::make_shared<Options>();
-  options->agent.db_path = "data/tabula.db";
   options->agent.movetime = 1.0;
   options->build.threads = 2;
   auto* book = app.add_subcommand("book", "A value model's opening book");
@@ -60,7 +60,7 @@ void add_book_command(CLI::App& app) {
   auto* build = book->add_subcommand("build", "Build the book by the model's own deep searches");
   add_game_options(*build, options->game, options->params);
   build->add_option("--model", options->model, "The value model (NAME or NAME@GAMES)")->required();
-  build->add_option("--db", options->agent.db_path, "SQLite database file")->capture_default_str();
+  add_db_option(*build, options->db, "Database with the model (the book is stored there)");
   build->add_option("--openings", options->openings, "The roots (one position a line)")
       ->capture_default_str();
   build->add_option("--searches", options->build.searches, "Positions searched in all")
@@ -90,7 +90,8 @@ void add_book_command(CLI::App& app) {
     auto game = require_game(options->game, options->params);
     auto roots = load_openings(*game, options->openings);
     if (!roots) throw UsageError(roots.error());
-    auto model = load_model(options->agent.db_path, options->model, *game, &options->agent);
+    options->agent.models = model_library(options->db);
+    auto model = load_model(*options->agent.models, options->model, *game, &options->agent);
     if (!model) throw RunError(model.error());
     if (roots->empty()) throw UsageError(options->openings + ": no positions");
     if (!(*model)->searches()) {
@@ -109,12 +110,12 @@ void add_book_command(CLI::App& app) {
         [&](int searched) { progress->update(searched); });
     progress->finish();
     progress.reset();
-    auto store = Store::open(options->agent.db_path, sql::Database::Access::kWrite);
-    if (!store) throw RunError(store.error());
-    const Checkpointed at = find_checkpoint(**store, options->model, options->agent.db_path);
+    auto sink = store::TrainingStore::open(options->db);
+    if (!sink) throw RunError(sink.error());
+    const Checkpointed at = find_checkpoint(*(*sink)->models(), options->model);
     const std::string bytes = book.serialize();
-    if (auto saved = save_value_book(**store, at.model.id, at.games, bytes,
-                                     static_cast<std::int64_t>(book.size()));
+    if (auto saved = (*sink)->save_value_book(at.model.id, at.games, bytes,
+                                              static_cast<std::int64_t>(book.size()));
         !saved) {
       throw RunError(saved.error());
     }
@@ -133,7 +134,7 @@ void add_book_command(CLI::App& app) {
       return;
     }
     std::cout << "Opening book of '" << at.model.name << "@" << at.games << "': " << book.size()
-              << " positions (" << bytes.size() << " bytes) in " << options->agent.db_path << "\n";
+              << " positions (" << bytes.size() << " bytes) in " << (*sink)->where() << "\n";
   });
 }
 

@@ -12,8 +12,9 @@
 #include "clients/cli/common.h"
 #include "engine/model_io.h"
 #include "engine/registry.h"
-#include "engine/store.h"
 #include "engine/value_training.h"
+#include "store/database.h"
+#include "store/models.h"
 
 namespace tabula::cli {
 
@@ -30,16 +31,17 @@ void add_export_command(CLI::App& app) {
   command->add_option("--format", options->format, "json or csv")
       ->check(CLI::IsMember({"json", "csv"}))
       ->capture_default_str();
-  add_db_option(*command, options->db, "SQLite database file");
+  add_db_option(*command, options->db, "Database");
   command->add_option("--output,-o", options->output, "Output file (default: standard output)");
   command->callback([options] {
-    auto store = Store::open(options->db, sql::Database::Access::kRead);
-    if (!store) throw RunError(store.error());
-    auto model = (*store)->require_model(options->model);
+    auto library = store::ModelLibrary::open(options->db);
+    if (!library) throw RunError(library.error());
+    auto model = require_model(**library, options->model);
     if (!model) throw RunError(model.error());
     QTable table;
-    if (auto loaded = (*store)->load_table(model->id, table); !loaded)
+    if (auto loaded = (*library)->load_table(model->id, table); !loaded) {
       throw RunError(loaded.error());
+    }
     const std::string text = export_model(
         *model, table, options->format == "csv" ? ModelFormat::kCsv : ModelFormat::kJson);
     if (options->output.empty()) {
@@ -65,7 +67,7 @@ void add_import_command(CLI::App& app) {
       ->required();
   command->add_option("--model", options->model, "Name for the model (default: its own)");
   command->add_option("--game", options->game, "The game of a weights file")->capture_default_str();
-  add_db_option(*command, options->db, "SQLite database file");
+  add_db_option(*command, options->db, "Database");
   command->callback([options] {
     std::ifstream in(options->file, std::ios::binary);
     if (!in) throw RunError(options->file + ": cannot read the file");
@@ -76,8 +78,10 @@ void add_import_command(CLI::App& app) {
       if (!game) throw RunError(game.error());
       const std::string hyperparams =
           nlohmann::json{{"learner", "ntuple"}, {"imported_from", options->file}}.dump();
-      auto installed = install_value_model(**game, options->db, options->model, options->file,
-                                           hyperparams, 0, 0);
+      auto sink = store::TrainingStore::open(options->db);
+      if (!sink) throw RunError(sink.error());
+      auto installed =
+          install_value_model(**game, **sink, options->model, options->file, hyperparams, 0, 0);
       if (!installed) throw RunError(installed.error());
       if (!*installed)
         throw RunError(options->db + " has a model '" + options->model + "' already");
@@ -97,9 +101,9 @@ void add_import_command(CLI::App& app) {
     if (auto game = make_game(imported->model.game, params); !game) {
       throw RunError(options->file + ": " + game.error());
     }
-    auto store = Store::open(options->db, sql::Database::Access::kWrite);
-    if (!store) throw RunError(store.error());
-    auto model = (*store)->import_model(imported->model, imported->table);
+    auto db = store::open_database(options->db, store::Access::kWrite);
+    if (!db) throw RunError(db.error());
+    auto model = store::ModelRepository(**db).import_model(imported->model, imported->table);
     if (!model) throw RunError(model.error());
     std::cout << "imported model '" << model->name << "' (" << model->game << "): " << model->states
               << " states, " << model->entries << " entries into " << options->db << "\n";

@@ -75,6 +75,7 @@ void add_match_command(CLI::App& app) {
     std::string openings;
     OpeningMatchOptions match;
     AgentOptions agent;
+    std::string db;
     bool json = false;
   };
   auto options = std::make_shared<Options>();
@@ -113,9 +114,10 @@ void add_match_command(CLI::App& app) {
       ->add_option("--endgame-dir,--endgame", options->agent.oracle_dir,
                    "Endgame databases for the searches")
       ->capture_default_str();
-  add_db_option(*command, options->agent.db_path, "SQLite database file");
+  add_db_option(*command, options->db, "Database with the models");
   command->add_flag("--json", options->json, "Print one JSON object");
   command->callback([options] {
+    options->agent.models = model_library(options->db);
     auto game = require_game(options->game, options->params);
     std::vector<std::unique_ptr<DynState>> openings;
     if (!options->openings.empty()) {
@@ -130,7 +132,7 @@ void add_match_command(CLI::App& app) {
       return [&game, spec, o] { return make_agent(*game, spec, o); };
     };
     for (const auto& [spec, o] : {std::pair{options->a, a_agent}, std::pair{options->b, b_agent}}) {
-      ensure_shipped_model(o.db_path, game->name(), spec);
+      ensure_shipped_model(options->db, game->name(), spec);
       if (auto check = make_agent(*game, spec, o); !check) throw UsageError(check.error());
     }
     std::optional<Progress> progress;

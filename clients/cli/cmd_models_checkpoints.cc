@@ -8,22 +8,22 @@
 #include <nlohmann/json.hpp>
 
 #include "clients/cli/common.h"
-#include "engine/store.h"
-#include "engine/value_store.h"
+#include "engine/unix_time.h"
 #include "engine/value_training.h"
+#include "store/models.h"
 
 namespace tabula::cli {
 
 void print_checkpoints(const std::string& db, const std::string& name, bool json) {
-  auto store = Store::open(db, sql::Database::Access::kRead);
-  if (!store) throw RunError(store.error());
-  auto model = (*store)->require_model(name);
+  auto library = store::ModelLibrary::open(db);
+  if (!library) throw RunError(library.error());
+  auto model = require_model(**library, name);
   if (!model) throw RunError(model.error());
   if (!is_value_model(*model)) {
     throw RunError(db + ": model '" + name +
                    "' is a Q-table; only value models (--learner ntuple) keep checkpoints");
   }
-  auto checkpoints = list_value_checkpoints(**store, model->id);
+  auto checkpoints = (*library)->list_value_checkpoints(model->id);
   if (!checkpoints) throw RunError(checkpoints.error());
   if (json) {
     nlohmann::ordered_json out = nlohmann::ordered_json::array();
@@ -31,7 +31,7 @@ void print_checkpoints(const std::string& db, const std::string& name, bool json
       out.push_back({{"model", name + "@" + std::to_string(c.games)},
                      {"games", c.games},
                      {"seconds", c.seconds},
-                     {"created_at", c.created_at},
+                     {"created_at", iso_utc(c.created_at)},
                      {"evaluation", nlohmann::ordered_json::parse(c.evaluation, nullptr, false)}});
     }
     std::cout << out.dump() << "\n";
@@ -67,9 +67,10 @@ void print_checkpoints(const std::string& db, const std::string& name, bool json
 void evaluate_checkpoints(const std::string& db, const std::string& name,
                           const std::vector<std::int64_t>& games, int pairs, int depth,
                           const std::string& openings, int threads) {
-  auto store = Store::open(db, sql::Database::Access::kWrite);
-  if (!store) throw RunError(store.error());
-  auto model = (*store)->require_model(name);
+  auto sink = store::TrainingStore::open(db);
+  if (!sink) throw RunError(sink.error());
+  const auto models = (*sink)->models();
+  auto model = require_model(*models, name);
   if (!model) throw RunError(model.error());
   if (!is_value_model(*model)) throw RunError(db + ": model '" + name + "' is a Q-table");
   const auto game = require_game(model->game, stored_params(db, name));
@@ -80,9 +81,9 @@ void evaluate_checkpoints(const std::string& db, const std::string& name,
   options.threads = threads;
   for (const std::int64_t at : games) {
     const std::string spec = name + "@" + std::to_string(at);
-    auto measured = evaluate_checkpoint(*game, db, spec, options);
+    auto measured = evaluate_checkpoint(*game, models, spec, options);
     if (!measured) throw RunError(measured.error());
-    if (auto stored = set_checkpoint_evaluation(**store, model->id, at, *measured); !stored) {
+    if (auto stored = (*sink)->set_checkpoint_evaluation(model->id, at, *measured); !stored) {
       throw RunError(stored.error());
     }
     std::cerr << spec << ": " << *measured << "\n";

@@ -44,6 +44,7 @@ void add_play_command(CLI::App& app) {
     std::string side = "first";
     std::uint64_t seed = 0;
     AgentOptions agent;
+    std::string db;
     RemotePlayOptions remote;
   };
   auto options = std::make_shared<Options>();
@@ -53,7 +54,7 @@ void add_play_command(CLI::App& app) {
   command->add_option("--side", options->side, "Your seat: first, second or random")
       ->check(CLI::IsMember({"first", "second", "random"}));
   command->add_option("--seed", options->seed, "Seed for the opponent's random choices");
-  add_db_option(*command, options->agent.db_path, "Database with learned models");
+  add_db_option(*command, options->db, "Database with learned models");
   command->add_option("--depth", options->agent.depth, "Search depth limit of a search opponent");
   command->add_option("--movetime", options->agent.movetime, "Search time limit (seconds)");
   add_search_options(*command, options->agent.hash_mb, options->agent.search_threads,
@@ -78,7 +79,8 @@ void add_play_command(CLI::App& app) {
       return;
     }
     if (options->vs == "minimax") require_enumerable(*game);
-    ensure_shipped_model(options->agent.db_path, game->name(), options->vs);
+    options->agent.models = model_library(options->db);
+    ensure_shipped_model(options->db, game->name(), options->vs);
     auto agent = make_agent(*game, options->vs, options->agent);
     if (!agent) throw UsageError(agent.error());
     if (options->vs == "alphabeta")

@@ -5,6 +5,7 @@
 #include <iostream>
 #include <memory>
 
+#include "clients/cli/cmd_train_learned.h"
 #include "clients/cli/commands.h"
 #include "clients/cli/common.h"
 #include "clients/cli/data_paths.h"
@@ -14,6 +15,7 @@
 #include "games/checkers/endgame_db.h"
 #include "server/ai.h"
 #include "server/server.h"
+#include "store/url.h"
 
 namespace tabula::cli {
 namespace {
@@ -22,17 +24,17 @@ namespace {
 // one is trained first (the learner's defaults reach perfect play in seconds).
 void train_default_model(const std::string& db_path) {
   const std::string name = server::default_model_name("tictactoe");
-  auto exists = model_exists(db_path, name);
+  auto exists = store::model_exists(db_path, name, store::Access::kWrite);
   if (!exists) throw RunError(exists.error());
   if (*exists) return;
   auto game = make_game("tictactoe");
   if (!game) throw RunError(game.error());
   TrainOptions options;
-  options.db_path = db_path;
   options.model = name;
   std::cout << "No tic-tac-toe model in " << db_path << ": training '" << name << "' ("
             << options.episodes << " self-play episodes)..." << std::endl;
-  auto report = train_model(**game, options);
+  auto sink = open_training_store(db_path);
+  auto report = train_model(**game, options, *sink);
   if (!report) throw RunError(report.error());
   std::cout << "Trained '" << name << "': " << report->states << " states in " << report->seconds
             << " s." << std::endl;
@@ -81,7 +83,9 @@ void add_serve_command(CLI::App& app) {
       ->capture_default_str();
   command->add_option("--port", options->port, "TCP port (0: any free port)")
       ->capture_default_str();
-  auto* db = add_db_option(*command, options->db_path, "SQLite database: models, games, players");
+  auto* db =
+      add_db_option(*command, options->db_path,
+                    "Database of models, games, players and tournaments (\"\": keep nothing)");
   command->add_option("--threads", options->threads, "I/O threads (0: one per core)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
@@ -173,9 +177,13 @@ void add_serve_command(CLI::App& app) {
   command->callback([options, train, endgame, db] {
     if (db->count() == 0) note_old_default_database(options->db_path);
     if (!options->db_path.empty()) {
-      const auto folder = std::filesystem::path(options->db_path).parent_path();
+      auto url = store::parse_database_url(options->db_path);
+      if (!url) throw UsageError(url.error());
+      const auto folder = std::filesystem::path(url->path).parent_path();
       std::error_code ignored;
-      if (!folder.empty()) std::filesystem::create_directories(folder, ignored);
+      if (url->backend == store::Backend::kSqlite && !folder.empty()) {
+        std::filesystem::create_directories(folder, ignored);
+      }
       if (*train) {
         train_default_model(options->db_path);
         install_shipped_models(options->db_path);

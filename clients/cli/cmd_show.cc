@@ -11,7 +11,6 @@
 #include "clients/cli/commands.h"
 #include "clients/cli/common.h"
 #include "engine/model.h"
-#include "engine/store.h"
 #include "engine/trainer.h"
 #include "games/gridworld/report.h"
 
@@ -58,7 +57,7 @@ void add_show_command(CLI::App& app) {
       grid = gridworld::q_grid_from_solution(*grid_world, *solution);
       std::cout << "Q* by value iteration, gamma " << options->gamma << "\n\n";
     } else {
-      auto model = load_model(options->db_path, options->model, *game);
+      auto model = load_model(*model_library(options->db_path), options->model, *game);
       if (!model) throw RunError(model.error());
       grid = gridworld::q_grid_from_model(*grid_world, *game, **model);
       std::cout << "model " << options->model << "\n\n";

@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include "engine/dyn_game.h"
+#include "store/models.h"
 
 namespace tabula::cli {
 
@@ -32,13 +33,22 @@ std::unique_ptr<DynGame> require_game(const std::string& name,
 // what to use instead.
 void require_enumerable(const DynGame& game);
 
-// The --param assignments model `model` in `db_path` was trained with
-// (RunError if there is no such model).
-std::vector<std::string> stored_params(const std::string& db_path, const std::string& model);
+// Adds `--db URL` (the database: `what` says what for), the one place the
+// option is declared, so that every command takes the same URL (store/url.h:
+// a file, sqlite:FILE, postgresql://user@host:port/dbname; a password in it is
+// a usage error). Its default, the user's database (data_paths.h,
+// default_db_path()), is written into `url` now.
+CLI::Option* add_db_option(CLI::App& command, std::string& url, const std::string& what);
+// The check add_db_option applies, for options that name a database otherwise.
+const CLI::Validator& database_url();
 
-// Adds `--db` (the database: `what` says what for), its default the user's
-// database (data_paths.h, default_db_path()), written into `db` now.
-CLI::Option* add_db_option(CLI::App& command, std::string& db, const std::string& what);
+// The models of database `url` for agents, listings and eval, opened on first
+// use (so that `--vs random` needs no database).
+std::shared_ptr<store::ModelLibrary> model_library(const std::string& url);
+
+// The --param assignments model `model` in `url` was trained with
+// (RunError if there is no such model).
+std::vector<std::string> stored_params(const std::string& url, const std::string& model);
 
 // Makes the user's data folder (data_paths.h) when the subcommand `app` runs
 // (or a subcommand of it) takes its database from there (--db or --models not

@@ -10,8 +10,9 @@
 #include "clients/cli/common.h"
 #include "clients/cli/data_paths.h"
 #include "engine/registry.h"
-#include "engine/value_store.h"
 #include "engine/value_training.h"
+#include "store/models.h"
+#include "store/url.h"
 
 namespace tabula::cli {
 namespace {
@@ -65,12 +66,31 @@ std::optional<ShippedValueModel> read_manifest() {
   return model;
 }
 
+// Whether the database `url` lacks some of `model`, asked without write access
+// (a bot may be given a read-only database): true for a SQLite file that is not
+// there yet, and for a database Tabula has not written to (nothing to read).
+bool to_install(const std::string& url, const ShippedValueModel& model) {
+  auto parsed = store::parse_database_url(url);
+  if (!parsed) throw UsageError(parsed.error());
+  std::error_code error;
+  if (parsed->backend == store::Backend::kSqlite && !std::filesystem::exists(parsed->path, error)) {
+    return true;
+  }
+  if (auto present = store::model_exists(url, model.name); present && !*present) return true;
+  auto missing = value_model_to_install(*store::ModelLibrary::at(url), model);
+  if (!missing) throw RunError(missing.error());
+  return *missing;
+}
+
 bool install(const std::string& db_path, std::ostream& out) {
   const auto model = read_manifest();
   if (!model) return false;
+  if (!to_install(db_path, *model)) return false;
   auto game = make_game(kGame);
   if (!game) throw RunError(game.error());
-  auto installed = install_value_model(**game, db_path, *model);
+  auto sink = store::TrainingStore::open(db_path);
+  if (!sink) throw RunError(sink.error());
+  auto installed = install_value_model(**game, **sink, *model);
   if (!installed) throw RunError(installed.error());
   if (*installed) {
     out << "Installed the default checkers model '" << model->name << "' in " << db_path << " ("

@@ -28,11 +28,11 @@
 #include "engine/model.h"
 #include "engine/registry.h"
 #include "engine/rng.h"
-#include "engine/store.h"
 #include "server/accounts.h"
-#include "server/game_store.h"
 #include "server/server.h"
 #include "server/ws_client.h"
+#include "store/database.h"
+#include "store/models.h"
 
 extern char** environ;
 
@@ -94,11 +94,10 @@ std::vector<Entrant> entrants_of(const RunOptions& o) {
       ensure_shipped_model(o.models, o.game, e.model);
       // Loaded once here so a bad name, checkpoint or game fails before any
       // bot starts, with the store's words.
-      std::error_code missing;
-      if (!std::filesystem::exists(o.models, missing))
-        throw UsageError("--builtin " + spec + ": no model '" + e.model + "' in " + o.models);
-      if (auto loaded = load_model(o.models, e.model, *require_game(o.game)); !loaded)
+      if (auto loaded = load_model(*model_library(o.models), e.model, *require_game(o.game));
+          !loaded) {
         throw UsageError("--builtin " + spec + ": " + loaded.error());
+      }
     } else if (spec == "random" || spec == "minimax" || spec == "alphabeta") {
       e.kind = spec;
     } else {
@@ -326,14 +325,15 @@ void run(RunOptions o) {
   }
   std::string admin_token;
   {
-    auto store = server::open_server_database(o.db);
-    if (!store) throw RunError(store.error());
+    auto db = store::open_database(o.db, store::Access::kWrite);
+    if (!db) throw RunError(db.error());
+    store::AccountRepository accounts(**db);
     for (Entrant& e : entrants) {
-      auto issued = server::issue_bot_token((*store)->database(), e.name);
+      auto issued = server::issue_bot_token(accounts, e.name);
       if (!issued) throw RunError(issued.error());
       e.token = issued->token;
     }
-    auto admin = server::add_admin((*store)->database());
+    auto admin = server::add_admin(accounts);
     if (!admin) throw RunError(admin.error());
     admin_token = admin->token;
   }
@@ -500,11 +500,16 @@ void add_tournament_run(CLI::App& tournament) {
   command->add_option("--openings", o->openings, "ballots, start, or a FEN or PDN file");
   command->add_option("--seed", o->seed, "Openings and Swiss seeding")->capture_default_str();
   command->add_option("--name", o->name, "Tournament name (default run-DATE-TIME)");
-  command->add_option("--db", o->db,
-                      "Keep accounts, games and results in this SQLite file "
-                      "(default: a temporary one)");
+  command
+      ->add_option("--db", o->db,
+                   "Keep accounts, games and results in this database: a SQLite file or "
+                   "postgresql://user@host:port/dbname (default: a temporary SQLite file)")
+      ->check(database_url());
   o->models = default_db_path();
-  command->add_option("--models", o->models, "Database of the models for --builtin model:NAME")
+  command
+      ->add_option("--models", o->models,
+                   "Database of the models for --builtin model:NAME (a --db URL)")
+      ->check(database_url())
       ->capture_default_str();
   add_endgame_option(*command, o->endgame, "Checkers endgames for the built-in bots");
   command
