@@ -3,25 +3,22 @@
 // and Debian's headless Chromium running the web page (tests/browser/, driven by
 // npm's playwright-core). Each plays full tic-tac-toe games against the AI; the
 // AI plays perfectly, so the bot and the page never win.
-#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
-#include <thread>
-
 #include <cstdio>
 #include <filesystem>
-#include <string>
-
 #include <map>
+#include <string>
+#include <thread>
 
 #include "server/server.h"
 #include "server/test_bot.h"
 #include "server/ws_client.h"
 #include "tests/postgres_server.h"
+#include "tests/process.h"
 #include "tests/scratch_dir.h"
 #include "tests/test_database.h"
 
@@ -146,68 +143,21 @@ TEST(TerminalClient, JoinsAHumanGameAndSeesTheSameResult) {
   EXPECT_NE(out.text.find(expected), std::string::npos) << expected << "\n" << out.text;
 }
 
-// `tabula serve` as a user runs it: started, played, stopped with SIGTERM.
-struct ServeProcess {
-  pid_t pid = -1;
-  unsigned short port = 0;
-  std::string first_line;
-};
-
-ServeProcess spawn_serve(const std::string& db, unsigned short port = 0,
-                         std::vector<std::string> extra = {}) {
-  int out[2];
-  if (pipe(out) != 0) return {};
-  ServeProcess process;
-  process.pid = fork();
-  if (process.pid == 0) {
-    dup2(out[1], STDOUT_FILENO);
-    const int null = open("/dev/null", O_WRONLY);
-    dup2(null, STDERR_FILENO);
-    close(out[0]);
-    std::vector<std::string> args = {TABULA_BINARY,        "serve", "--port",
-                                     std::to_string(port), "--db",  db};
-    args.insert(args.end(), extra.begin(), extra.end());
-    std::vector<char*> argv;
-    for (auto& arg : args) argv.push_back(arg.data());
-    argv.push_back(nullptr);
-    execv(TABULA_BINARY, argv.data());
-    _exit(127);
-  }
-  close(out[1]);
-  std::string text;
-  char c;
-  while (read(out[0], &c, 1) == 1) {
-    text += c;
-    const auto at = text.find("open http://127.0.0.1:");
-    if (c == '\n' && at != std::string::npos) {
-      process.port = static_cast<unsigned short>(std::stoi(text.substr(at + 22)));
-      process.first_line = text;
-      break;
-    }
-  }
-  close(out[0]);
-  return process;
+// `tabula serve` on `db` as a user runs it: started, played, stopped with SIGTERM.
+tabula::testing::ServeProcess spawn_serve(const std::string& db, unsigned short port = 0,
+                                          const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> args = {"serve", "--port", std::to_string(port), "--db", db};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return tabula::testing::spawn_server(TABULA_BINARY, args);
 }
-
-// Waits up to `seconds` for `pid`; its exit code, or -1 (then it is killed).
-int wait_exit(pid_t pid, double seconds) {
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-  while (std::chrono::steady_clock::now() < deadline) {
-    int status = 0;
-    if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  kill(pid, SIGKILL);
-  waitpid(pid, nullptr, 0);
-  return -1;
-}
+using tabula::testing::wait_exit;
 
 TEST(ServeCommand, SigtermClosesClientsAndExitsZeroAndTheGameResumes) {
   const tabula::testing::ScratchDir scratch("tabula_external_clients_");
   const std::string db = scratch.file("tabula.db");
-  ServeProcess first = spawn_serve(db);
+  auto first = spawn_serve(db);
   ASSERT_GT(first.port, 0) << "tabula serve printed no URL";
-  EXPECT_NE(first.first_line.find("training"), std::string::npos) << first.first_line;
+  EXPECT_NE(first.output.find("training"), std::string::npos) << first.output;
   std::string token, game_id;
   {
     WsClient client(first.port);
@@ -224,9 +174,9 @@ TEST(ServeCommand, SigtermClosesClientsAndExitsZeroAndTheGameResumes) {
     EXPECT_EQ(wait_exit(first.pid, 5), 0);
     EXPECT_LT(std::chrono::steady_clock::now() - sent, std::chrono::seconds(5));
   }
-  ServeProcess second = spawn_serve(db);  // the model exists now: no training
+  auto second = spawn_serve(db);  // the model exists now: no training
   ASSERT_GT(second.port, 0);
-  EXPECT_EQ(second.first_line.find("training"), std::string::npos) << second.first_line;
+  EXPECT_EQ(second.output.find("training"), std::string::npos) << second.output;
   {
     WsClient client(second.port);
     client.request({{"type", "hello"}, {"protocol", 1}, {"token", token}});
@@ -342,7 +292,7 @@ json wait_over(WsClient& admin, const std::string& name, int seconds) {
 // passes integrity_check, and the player's token resumes the game, which goes on.
 TEST_P(ServeCommandOnBothTest, SigkillMidGameKeepsWhatWasCommittedAndTheGameGoesOn) {
   const std::string db = database_.url();
-  ServeProcess first = spawn_serve(db);
+  auto first = spawn_serve(db);
   ASSERT_GT(first.port, 0) << "tabula serve printed no URL";
   std::string token, game_id;
   {
@@ -361,8 +311,8 @@ TEST_P(ServeCommandOnBothTest, SigkillMidGameKeepsWhatWasCommittedAndTheGameGoes
     waitpid(first.pid, nullptr, 0);
   }
   EXPECT_EQ(database_.integrity(), "ok");
-  ServeProcess second = spawn_serve(db, first.port);
-  ASSERT_EQ(second.port, first.port) << second.first_line;
+  auto second = spawn_serve(db, first.port);
+  ASSERT_EQ(second.port, first.port) << second.output;
   {
     WsClient client(second.port);
     client.request({{"type", "hello"}, {"protocol", 1}, {"token", token}});
@@ -393,7 +343,7 @@ TEST_P(ServeCommandOnBothTest, SigkillMidTournamentThenARestartFinishesItWithEve
   const std::string db = database_.url();
   const CommandLineAccounts accounts = accounts_by_command_line(db);
   const std::vector<std::string> flags = {"--no-train", "--disconnect-grace", "3"};
-  ServeProcess first = spawn_serve(db, 0, flags);
+  auto first = spawn_serve(db, 0, flags);
   ASSERT_GT(first.port, 0) << "tabula serve printed no URL";
   auto bots = connect_bots(first.port, accounts, std::chrono::milliseconds(15));
   {
@@ -409,8 +359,8 @@ TEST_P(ServeCommandOnBothTest, SigkillMidTournamentThenARestartFinishesItWithEve
       std::stoi(query_one("SELECT COUNT(*) FROM tournament_games WHERE status IN ('win', 'draw')"));
   EXPECT_LT(played_before, 24);
 
-  ServeProcess second = spawn_serve(db, first.port, flags);
-  ASSERT_EQ(second.port, first.port) << second.first_line;
+  auto second = spawn_serve(db, first.port, flags);
+  ASSERT_EQ(second.port, first.port) << second.output;
   json t;
   {
     WsClient admin(second.port);
@@ -448,7 +398,7 @@ TEST(ServeCommand, APostgresRestartMidTournamentLosesNothingAndWritesNothingTwic
   ASSERT_TRUE(url.ok()) << url.error();
   const std::string db = *url;
   const CommandLineAccounts accounts = accounts_by_command_line(db);
-  ServeProcess serve = spawn_serve(db, 0, {"--no-train", "--disconnect-grace", "5"});
+  auto serve = spawn_serve(db, 0, {"--no-train", "--disconnect-grace", "5"});
   ASSERT_GT(serve.port, 0) << "tabula serve printed no URL";
   // 30 ms a move: the tournament's 48 games take several seconds, the
   // database's absence a part of them.
