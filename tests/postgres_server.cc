@@ -10,12 +10,15 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
 #include <random>
 #include <sstream>
+#include <string_view>
 #include <vector>
 
 namespace tabula::testing {
@@ -46,6 +49,15 @@ RunAs run_as() {
 // exit code (-1 when it did not exit).
 int run(const std::string& program, const std::vector<std::string>& args, const std::string& log) {
   const RunAs who = run_as();
+  std::vector<char*> argv;
+  argv.push_back(const_cast<char*>(program.c_str()));
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  std::string cannot_become = "cannot become uid ";
+  cannot_become += std::to_string(who.uid);
+  std::string cannot_run = "cannot run ";
+  cannot_run.append(program).append(" as uid ");
+  cannot_run += std::to_string(who.change ? who.uid : getuid());
   const pid_t pid = fork();
   if (pid == 0) {
     const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
@@ -55,12 +67,24 @@ int run(const std::string& program, const std::vector<std::string>& args, const 
     }
     const int null = ::open("/dev/null", O_RDONLY);
     if (null >= 0) dup2(null, STDIN_FILENO);
-    if (who.change && (setgid(who.gid) != 0 || setuid(who.uid) != 0)) _exit(126);
-    std::vector<char*> argv;
-    argv.push_back(const_cast<char*>(program.c_str()));
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
+    // A child that cannot start the program says why in the log, which is
+    // all the error shows (a folder on the way that the user cannot enter,
+    // such as a root directory of mode 700, fails here with EACCES). Only
+    // write(2) after fork: the parent may have other threads.
+    const auto say = [](const std::string& what) {
+      const char* name = strerrorname_np(errno);
+      if (!name) name = "?";
+      for (const std::string_view part : {std::string_view(what), std::string_view(": "),
+                                          std::string_view(name), std::string_view("\n")}) {
+        if (::write(STDERR_FILENO, part.data(), part.size()) < 0) _exit(125);
+      }
+    };
+    if (who.change && (setgid(who.gid) != 0 || setuid(who.uid) != 0)) {
+      say(cannot_become);
+      _exit(126);
+    }
     execv(program.c_str(), argv.data());
+    say(cannot_run);
     _exit(127);
   }
   int status = 0;
@@ -190,8 +214,11 @@ std::string PostgresServer::url(const std::string& database) const {
 Result<std::string> PostgresServer::create_database() {
   static std::atomic<int> counter{0};
   std::random_device random;
-  const std::string name = "t" + std::to_string(getpid()) + "_" + std::to_string(++counter) + "_" +
-                           std::to_string(random() % 1000000);
+  // Appended, not "t" + ...: g++ 12 warns wrongly (-Wrestrict) on a literal
+  // plus a temporary string.
+  std::string name = "t";
+  name.append(std::to_string(getpid())).append("_").append(std::to_string(++counter));
+  name.append("_").append(std::to_string(random() % 1000000));
   const std::string log = "/tmp/tabula-createdb-" + std::to_string(getpid()) + ".log";
   const int code = run(binary("createdb"),
                        {"-h", "127.0.0.1", "-p", std::to_string(port_), "-U", "tabula", name}, log);
