@@ -590,9 +590,10 @@ RunResult run_once(const Options& options, const std::string& echo) {
       server_cpu / elapsed, client_cpu / elapsed, sysconf(_SC_NPROCESSORS_ONLN),
       server_sleeps / elapsed, server_waits, load_before, load_average());
   // Whether the store kept up: what it still had queued when the load stopped.
-  const auto health = is_echo ? nlohmann::json()
-                              : nlohmann::json::parse(
-                                    tabula::server::http_get(port, "/healthz").body, nullptr, false);
+  const auto health =
+      is_echo
+          ? nlohmann::json()
+          : nlohmann::json::parse(tabula::server::http_get(port, "/healthz").body, nullptr, false);
   if (health.is_object() && health["database"].is_object()) {
     std::printf("store: %s, %lld writes queued at the end, %lld failed batches\n",
                 health["database"].value("backend", "?").c_str(),

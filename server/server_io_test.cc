@@ -124,7 +124,8 @@ TEST(ServerIo, MovesOfOtherGamesFlowWhileTheStoreWriterIsHeld) {
   server->stop();
   auto connection = store::open_database(db, store::Access::kRead);
   ASSERT_TRUE(connection.ok()) << connection.error();
-  auto count = store::query_int(**connection, "SELECT COUNT(*) FROM games WHERE status != 'ongoing'");
+  auto count =
+      store::query_int(**connection, "SELECT COUNT(*) FROM games WHERE status != 'ongoing'");
   ASSERT_TRUE(count.ok()) << count.error();
   EXPECT_EQ(*count, 7);
 }

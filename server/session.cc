@@ -428,7 +428,7 @@ class HttpSession final : public Closable, public std::enable_shared_from_this<H
           auto answer = std::make_shared<http::message_generator>(
               answer_http(self->context_, std::move(*shared)));
           through_mailbox(self->context_, self->stream_.get_executor(),
-                    [self, answer] { self->write(std::move(*answer)); });
+                          [self, answer] { self->write(std::move(*answer)); });
         });
     if (!posted) {
       write(retry_later(*shared, http::status::service_unavailable, 1,

@@ -92,19 +92,21 @@ TEST(GridWorldTrace, AStepLimitRefusesALongerRunAndTheKeyTellsRunsApart) {
   auto options = parse_trace_query("episodes=50&seed=3").value();
   const auto run = record_trace(options).value();
   std::int64_t steps = 0;
-  for (const auto& episode : run["episodes"]) steps += static_cast<std::int64_t>(episode["actions"].size());
+  for (const auto& episode : run["episodes"])
+    steps += static_cast<std::int64_t>(episode["actions"].size());
   ASSERT_GT(steps, 50);
   options.max_steps = steps;  // exactly enough
   EXPECT_TRUE(record_trace(options).ok());
   options.max_steps = steps - 1;
   const auto refused = record_trace(options);
   ASSERT_FALSE(refused.ok());
-  EXPECT_NE(refused.error().find("over " + std::to_string(steps - 1) + " steps"),
-            std::string::npos)
+  EXPECT_NE(refused.error().find("over " + std::to_string(steps - 1) + " steps"), std::string::npos)
       << refused.error();
   // The key: equal for the same run however the query was spelt, apart for
   // any difference, and escaped so that no parameter text can fake another's.
-  const auto key = [](std::string_view query) { return trace_key(parse_trace_query(query).value()); };
+  const auto key = [](std::string_view query) {
+    return trace_key(parse_trace_query(query).value());
+  };
   EXPECT_EQ(key("episodes=20&seed=9&slip=0.2"), key("slip=0.2&seed=9&episodes=20"));
   EXPECT_NE(key("episodes=20&seed=9"), key("episodes=20&seed=10"));
   EXPECT_NE(key("episodes=20&gamma=0.8"), key("episodes=20&gamma=0.81"));
