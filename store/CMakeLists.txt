@@ -12,6 +12,7 @@ add_library(tabula_store STATIC
   models.cc
   accounts.cc
   games.cc
+  cluster.cc
   tournaments.cc
   game_store.cc
   serve_lock.cc

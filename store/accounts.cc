@@ -89,7 +89,7 @@ Result<std::vector<Account>> AccountRepository::load_all() {
 Result<std::optional<Account>> AccountRepository::find_by_token(std::string_view token_hash) {
   auto statement = db_.cached(
       "SELECT id, name, token_hash, role, created_at FROM players WHERE token_hash = ? AND role "
-      "IN ('bot', 'admin')");
+      "IN ('player', 'bot', 'admin')");
   if (!statement) return statement.failure();
   (*statement)->bind_text(1, token_hash);
   return find_one(**statement);

@@ -29,8 +29,9 @@ class AccountRepository {
 
   // Every account (a restart's players).
   Result<std::vector<Account>> load_all();
-  // The bot or admin whose token has this SHA-256 (people are not returned:
-  // the server knows them already).
+  // The account whose token has this SHA-256 (a removed bot's is gone): a
+  // bot or admin made by the command line, or a person who said hello to
+  // another instance of a server of several.
   Result<std::optional<Account>> find_by_token(std::string_view token_hash);
   Result<std::optional<Account>> find_bot(std::string_view name);
   // Every bot, by name, with its rating.

@@ -51,6 +51,11 @@ Result<Statement*> Connection::cached(const char* sql) {
   return cache_.back().second.get();
 }
 
+Result<std::vector<Notification>> Connection::wait_notifications(int /*timeout_ms*/) {
+  return make_error(where() + ": " + std::string(backend_name(backend())) +
+                    " has no notifications (LISTEN/NOTIFY is PostgreSQL's)");
+}
+
 Result<std::int64_t> query_int(Connection& connection, std::string_view sql) {
   auto statement = connection.prepare(sql);
   if (!statement) return statement.failure();

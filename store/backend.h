@@ -125,6 +125,12 @@ class BulkWriter {
   virtual Result<Unit> finish() = 0;
 };
 
+// A NOTIFY heard on a channel the connection LISTENs to.
+struct Notification {
+  std::string channel;
+  std::string payload;
+};
+
 // One connection. Used by one thread at a time.
 class Connection {
  public:
@@ -160,6 +166,11 @@ class Connection {
   // After Fault::kConnectionLost: a new session to the same database (what was
   // prepared is gone; repositories prepare again). SQLite never loses one.
   virtual Result<Unit> reconnect() = 0;
+  // PostgreSQL: waits up to `timeout_ms` for NOTIFYs on the channels this
+  // connection has LISTENed to (exec("LISTEN ...")) and returns those that
+  // came (none on a timeout); Fault::kConnectionLost when the server is gone.
+  // SQLite has no other process to hear from: an error.
+  virtual Result<std::vector<Notification>> wait_notifications(int timeout_ms);
   // Bytes the backend's library holds on the heap in this process (SQLite's
   // page caches), for /healthz; 0 when it does not say.
   virtual std::int64_t memory_used() const { return 0; }

@@ -76,7 +76,8 @@ const std::vector<TableInfo>& catalog() {
         {"start", K::kText},
         {"clock_move_ms", K::kInt},
         {"clock_base_ms", K::kInt},
-        {"clock_increment_ms", K::kInt}},
+        {"clock_increment_ms", K::kInt},
+        {"owner", K::kText}},
        1},
       {"game_moves",
        {{"game_id", K::kText},
@@ -119,6 +120,12 @@ const std::vector<TableInfo>& catalog() {
         {"volatility", K::kReal},
         {"tournaments", K::kInt},
         {"updated_at", K::kInt}},
+       1},
+      {"instances",
+       {{"name", K::kText},
+        {"heartbeat_ms", K::kInt},
+        {"started_ms", K::kInt},
+        {"director", K::kInt}},
        1},
   };
   return tables;

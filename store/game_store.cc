@@ -70,6 +70,11 @@ Result<std::vector<StoredGame>> GameStore::load_unfinished_games() {
   return read<std::vector<StoredGame>>([](Repositories& r) { return r.games.load_unfinished(); });
 }
 
+Result<std::optional<StoredGame>> GameStore::load_game(const std::string& game_id) {
+  return read<std::optional<StoredGame>>(
+      [&](Repositories& r) { return r.games.load_game(game_id); });
+}
+
 Result<std::string> GameStore::max_game_id() {
   return read<std::string>([](Repositories& r) { return r.games.max_game_id(); });
 }
@@ -98,6 +103,12 @@ void GameStore::save_game(const StoredGame& game) {
 
 void GameStore::set_seat(const std::string& game_id, int seat, const std::string& player) {
   enqueue(Job([=](Repositories& r) { return r.games.set_seat(game_id, seat, player); }));
+}
+
+void GameStore::notify(std::string channel, std::string payload) {
+  enqueue(Job([channel = std::move(channel), payload = std::move(payload)](Repositories& r) {
+    return r.cluster.notify(channel, payload);
+  }));
 }
 
 void GameStore::add_move(StoredMove move) {

@@ -30,6 +30,7 @@
 
 #include "store/accounts.h"
 #include "store/backend.h"
+#include "store/cluster.h"
 #include "store/games.h"
 #include "store/records.h"
 #include "store/tournaments.h"
@@ -69,6 +70,8 @@ class GameStore {
   // The greatest game id in the database, finished games included ("" if
   // none): new ids must not repeat one, whatever the clock did meanwhile.
   Result<std::string> max_game_id();
+  // One game with its moves (another instance's, taken over); nullopt if none.
+  Result<std::optional<StoredGame>> load_game(const std::string& game_id);
   Result<std::vector<StoredTournament>> load_tournaments();
   Result<std::optional<Account>> find_account(const std::string& token_hash);
   Result<std::optional<Account>> find_bot(const std::string& name);
@@ -80,6 +83,9 @@ class GameStore {
   void save_game(const StoredGame& game);
   void set_seat(const std::string& game_id, int seat, const std::string& player);
   void add_move(StoredMove move);
+  // A NOTIFY (PostgreSQL; nothing on SQLite) in the transaction of the writes
+  // queued before it: the other instances hear of a change once it is written.
+  void notify(std::string channel, std::string payload);
   // The result; a tournament game's slot gets it in the same transaction.
   // `finished_at` in unix seconds (0: when it is written).
   void finish_game(const std::string& game_id, GameStatus status, int winner,
@@ -106,10 +112,11 @@ class GameStore {
 
  private:
   struct Repositories {
-    explicit Repositories(Connection& db) : accounts(db), games(db), tournaments(db) {}
+    explicit Repositories(Connection& db) : accounts(db), games(db), tournaments(db), cluster(db) {}
     AccountRepository accounts;
     GameRepository games;
     TournamentRepository tournaments;
+    ClusterRepository cluster;
   };
   using Job = std::function<Result<Unit>(Repositories&)>;
   // A move or another write; moves go to the batch's one bulk write.

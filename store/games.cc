@@ -5,14 +5,28 @@
 namespace tabula::store {
 
 Result<std::vector<StoredGame>> GameRepository::load_unfinished() {
+  return load_where("g.status = 'ongoing'", "");
+}
+
+Result<std::optional<StoredGame>> GameRepository::load_game(std::string_view game_id) {
+  auto games = load_where("g.id = ?", game_id);
+  if (!games) return games.failure();
+  if (games->empty()) return std::optional<StoredGame>();
+  return std::optional(std::move(games->front()));
+}
+
+Result<std::vector<StoredGame>> GameRepository::load_where(std::string_view condition,
+                                                           std::string_view parameter) {
   auto games = db_.prepare(
       "SELECT g.id, g.game, g.model, g.seat0, g.seat1, g.start, g.clock_move_ms, "
       "g.clock_base_ms, g.clock_increment_ms, t.id, t.name, s.round, s.pairing, s.game_index, "
-      "g.created_at "
+      "g.created_at, g.owner, g.status, g.winner, g.reason "
       "FROM games g LEFT JOIN tournaments t ON t.id = g.tournament AND g.tournament != 0 "
       "LEFT JOIN tournament_games s ON s.tournament = t.id AND s.game = g.id "
-      "WHERE g.status = 'ongoing' ORDER BY g.created_at, g.id");
+      "WHERE " +
+      std::string(condition) + " ORDER BY g.created_at, g.id");
   if (!games) return games.failure();
+  if (!parameter.empty()) (*games)->bind_text(1, parameter);
   std::vector<StoredGame> result;
   while (true) {
     auto row = (*games)->step();
@@ -33,6 +47,10 @@ Result<std::vector<StoredGame>> GameRepository::load_unfinished() {
       game.tournament_name = r.column_text(10);
     }
     game.created_at = r.column_int(14);
+    game.owner = r.column_text(15);
+    game.status = parse_game_status(r.column_text(16)).value_or(GameStatus::kAborted);
+    game.winner = static_cast<int>(r.column_int(17));
+    game.reason = r.column_text(18);
     result.push_back(std::move(game));
   }
   for (StoredGame& game : result) {
@@ -80,8 +98,8 @@ Result<std::string> GameRepository::max_game_id() {
 Result<Unit> GameRepository::insert_game(const StoredGame& game) {
   auto inserted = db_.cached(
       "INSERT INTO games(id, game, model, seat0, seat1, status, winner, reason, created_at, "
-      "tournament, round, start, clock_move_ms, clock_base_ms, clock_increment_ms) "
-      "VALUES(?,?,?,?,?,?,-1,'',?,?,?,?,?,?,?) ON CONFLICT (id) DO NOTHING");
+      "tournament, round, start, clock_move_ms, clock_base_ms, clock_increment_ms, owner) "
+      "VALUES(?,?,?,?,?,?,-1,'',?,?,?,?,?,?,?,?) ON CONFLICT (id) DO NOTHING");
   if (!inserted) return inserted.failure();
   Statement& s = **inserted;
   s.bind_text(1, game.id);
@@ -97,6 +115,7 @@ Result<Unit> GameRepository::insert_game(const StoredGame& game) {
   s.bind(11, game.clock.move_ms);
   s.bind(12, game.clock.base_ms);
   s.bind(13, game.clock.increment_ms);
+  s.bind_text(14, game.owner);
   if (auto ran = s.run(); !ran) return ran;
   if (game.slot) {
     auto marked = db_.cached(

@@ -21,6 +21,9 @@ class GameRepository {
 
   // Games still ongoing, with their moves in order (a restart's games).
   Result<std::vector<StoredGame>> load_unfinished();
+  // One game with its moves, finished or not (another server's game, taken
+  // over or caught up with); nullopt if there is none.
+  Result<std::optional<StoredGame>> load_game(std::string_view game_id);
   // The greatest game id, finished games included ("" if none).
   Result<std::string> max_game_id();
   // Every move of a game, by ply.
@@ -38,6 +41,9 @@ class GameRepository {
   Result<Unit> add_moves(std::span<const StoredMove> moves);
 
  private:
+  // Games matching `condition` (SQL on `g`, at most one `?`: `parameter`).
+  Result<std::vector<StoredGame>> load_where(std::string_view condition,
+                                             std::string_view parameter);
   Connection& db_;
 };
 

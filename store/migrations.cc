@@ -506,12 +506,42 @@ Result<Unit> version4_sqlite(Connection& connection) {
   return Unit{};
 }
 
+// ---------------------------------------------------------------------------
+// 5: several servers over one database (docs/deploy.md). Each ongoing game has
+// one owner, the `tabula serve --instance` that runs it ("": a single
+// server's); each instance keeps its row's heartbeat fresh, and one whose
+// heartbeat is older than the lease has its games taken over. Times are the
+// database's clock in milliseconds, so the instances' clocks need not agree.
+
+constexpr const char* kInstancesSqlite = R"sql(
+ALTER TABLE games ADD COLUMN owner TEXT NOT NULL DEFAULT '';
+CREATE INDEX games_by_owner ON games(owner) WHERE status = 'ongoing';
+CREATE TABLE instances (
+  name TEXT PRIMARY KEY,
+  heartbeat_ms INTEGER NOT NULL,
+  started_ms INTEGER NOT NULL,
+  director INTEGER NOT NULL DEFAULT 0
+) WITHOUT ROWID;
+)sql";
+
+constexpr const char* kInstancesPostgres = R"sql(
+ALTER TABLE games ADD COLUMN owner TEXT NOT NULL DEFAULT '';
+CREATE INDEX games_by_owner ON games(owner) WHERE status = 'ongoing';
+CREATE TABLE instances (
+  name TEXT PRIMARY KEY,
+  heartbeat_ms BIGINT NOT NULL,
+  started_ms BIGINT NOT NULL,
+  director INTEGER NOT NULL DEFAULT 0
+);
+)sql";
+
 const std::vector<Migration>& migrations() {
   static const std::vector<Migration> list = {
       {1, kLearnerSqlite, kLearnerPostgres},
       {2, kValueCheckpointsSqlite, kValueCheckpointsPostgres},
       {3, nullptr, kVersion3Postgres, version3_sqlite},
       {4, nullptr, kValueBooksPostgres, version4_sqlite},
+      {5, kInstancesSqlite, kInstancesPostgres},
   };
   return list;
 }

@@ -21,6 +21,9 @@
 #include "store/postgres.h"
 
 #include <libpq-fe.h>
+#include <poll.h>
+
+#include <cerrno>
 
 #include <charconv>
 #include <cstring>
@@ -355,6 +358,27 @@ class PgConnection final : public Connection {
   }
   Result<Unit> lock_schema() override {
     return exec("SELECT pg_advisory_xact_lock(" + std::to_string(kSchemaLockKey) + ")");
+  }
+
+  Result<std::vector<Notification>> wait_notifications(int timeout_ms) override {
+    std::vector<Notification> heard;
+    const auto take = [&] {
+      while (PGnotify* notify = PQnotifies(conn_)) {
+        heard.push_back({notify->relname, notify->extra ? notify->extra : ""});
+        PQfreemem(notify);
+      }
+    };
+    take();  // some may have come with the answer to a statement
+    if (!heard.empty()) return heard;
+    pollfd socket{PQsocket(conn_), POLLIN, 0};
+    if (socket.fd < 0) return lost("waiting for notifications");
+    const int ready = ::poll(&socket, 1, timeout_ms);
+    if (ready < 0 && errno != EINTR) return lost("waiting for notifications");
+    if (ready > 0) {
+      if (PQconsumeInput(conn_) != 1) return lost("waiting for notifications");
+      take();
+    }
+    return heard;
   }
 
   Result<Unit> reconnect() override {

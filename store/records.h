@@ -92,6 +92,8 @@ struct StoredGame {
   StoredClock clock;
   std::vector<std::int64_t> move_ms;  // each move's time by the server's clock (0: untimed)
   std::int64_t created_at = 0;        // unix seconds; 0: when it is written
+  // The `tabula serve` instance that runs it ("" for a single server's games).
+  std::string owner;
 };
 
 // A move as game_moves keeps it: under (game, ply), written once.

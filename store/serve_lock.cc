@@ -10,12 +10,7 @@
 #include "store/database.h"
 
 namespace tabula::store {
-namespace {
-
-// pg_advisory_lock's key for "the server of this database": "TABLSRVE".
-constexpr std::int64_t kServeLockKey = 0x5441424C53525645;
-
-}  // namespace
+namespace {}  // namespace
 
 ServeLock::ServeLock(int fd, std::unique_ptr<Connection> connection)
     : fd_(fd), connection_(std::move(connection)) {}
@@ -29,23 +24,25 @@ ServeLock::~ServeLock() {
   if (fd_ >= 0) ::close(fd_);
 }
 
-Result<ServeLock> ServeLock::acquire(const std::string& url_text) {
+Result<ServeLock> ServeLock::acquire(const std::string& url_text, const std::string& instance) {
   auto url = parse_database_url(url_text);
   if (!url) return url.failure();
   if (url->backend == Backend::kPostgres) {
     auto connection = connect(*url, Access::kWrite);
     if (!connection) return connection.failure();
-    auto statement = (*connection)->prepare("SELECT pg_try_advisory_lock(?)");
+    // The key of "the server of this database" and the instance's name.
+    auto statement = (*connection)->prepare("SELECT pg_try_advisory_lock(?, hashtext(?))");
     if (!statement) return statement.failure();
-    (*statement)->bind(1, kServeLockKey);
+    (*statement)->bind(1, static_cast<std::int64_t>(kServeLockKey));
+    (*statement)->bind_text(2, instance);
     auto row = (*statement)->step();
     if (!row) return row.failure();
     const bool locked = *row && (*statement)->column_text(0) == "t";
     (*statement)->reset();
     if (!locked) {
       return make_error("database " + url->text +
-                        " is in use by another tabula serve: stop it first, or give this one "
-                        "another --db");
+                        " is in use by another tabula serve as instance '" + instance +
+                        "': stop it first, or give this one another --instance (or another --db)");
     }
     return ServeLock(-1, std::move(connection).value());
   }

@@ -1,0 +1,164 @@
+#include "store/cluster.h"
+
+#include <limits>
+
+#include "store/serve_lock.h"
+
+namespace tabula::store {
+
+Result<std::int64_t> ClusterRepository::now_ms() {
+  auto statement =
+      db_.cached(db_.backend() == Backend::kPostgres
+                     ? "SELECT (extract(epoch FROM clock_timestamp()) * 1000)::bigint"
+                     : "SELECT CAST((julianday('now') - 2440587.5) * 86400000.0 AS INTEGER)");
+  if (!statement) return statement.failure();
+  auto row = (*statement)->step();
+  if (!row) return row.failure();
+  const std::int64_t now = *row ? (*statement)->column_int(0) : 0;
+  (*statement)->reset();
+  return now;
+}
+
+Result<std::int64_t> ClusterRepository::heartbeat(std::string_view name, std::int64_t started_ms,
+                                                  bool director) {
+  auto now = now_ms();
+  if (!now) return now;
+  auto statement = db_.cached(
+      "INSERT INTO instances(name, heartbeat_ms, started_ms, director) VALUES(?, ?, ?, ?) "
+      "ON CONFLICT (name) DO UPDATE SET heartbeat_ms = excluded.heartbeat_ms, "
+      "started_ms = excluded.started_ms, director = excluded.director");
+  if (!statement) return statement.failure();
+  Statement& s = **statement;
+  s.bind_text(1, name);
+  s.bind(2, *now);
+  s.bind(3, started_ms);
+  s.bind(4, director ? 1 : 0);
+  if (auto ran = s.run(); !ran) return ran.failure();
+  return now;
+}
+
+Result<bool> ClusterRepository::try_director_lock() {
+  if (db_.backend() != Backend::kPostgres) return true;
+  // "TBDR": the director of this database's tournaments.
+  auto statement = db_.cached("SELECT pg_try_advisory_lock(1413629010)");
+  if (!statement) return statement.failure();
+  auto row = (*statement)->step();
+  if (!row) return row.failure();
+  const bool locked = *row && (*statement)->column_text(0) == "t";
+  (*statement)->reset();
+  return locked;
+}
+
+Result<std::vector<InstanceRow>> ClusterRepository::instances(std::int64_t* now) {
+  auto clock = now_ms();
+  if (!clock) return clock.failure();
+  *now = *clock;
+  auto statement =
+      db_.cached("SELECT name, heartbeat_ms, started_ms, director FROM instances ORDER BY name");
+  if (!statement) return statement.failure();
+  Statement& s = **statement;
+  std::vector<InstanceRow> rows;
+  while (true) {
+    auto row = s.step();
+    if (!row) return row.failure();
+    if (!*row) break;
+    rows.push_back(
+        {std::string(s.column_text(0)), s.column_int(1), s.column_int(2), s.column_int(3) != 0});
+  }
+  return rows;
+}
+
+Result<std::vector<std::string>> ClusterRepository::take_over(std::string_view from,
+                                                              std::string_view to,
+                                                              std::int64_t stale_before_ms) {
+  auto statement = db_.cached(
+      "UPDATE games SET owner = ? WHERE owner = ? AND status = 'ongoing' AND "
+      "(? = '' OR EXISTS (SELECT 1 FROM instances WHERE name = ? AND heartbeat_ms < ?)) "
+      "RETURNING id");
+  if (!statement) return statement.failure();
+  Statement& s = **statement;
+  s.bind_text(1, to);
+  s.bind_text(2, from);
+  s.bind_text(3, from);
+  s.bind_text(4, from);
+  s.bind(5, stale_before_ms);
+  std::vector<std::string> ids;
+  while (true) {
+    auto row = s.step();
+    if (!row) return row.failure();
+    if (!*row) break;
+    ids.emplace_back(s.column_text(0));
+  }
+  s.reset();
+  if (from.empty()) return ids;
+  auto forgotten = db_.cached("DELETE FROM instances WHERE name = ? AND heartbeat_ms < ?");
+  if (!forgotten) return forgotten.failure();
+  (*forgotten)->bind_text(1, from);
+  (*forgotten)->bind(2, stale_before_ms);
+  if (auto ran = (*forgotten)->run(); !ran) return ran.failure();
+  return ids;
+}
+
+Result<bool> ClusterRepository::instance_has_gone(std::string_view name) {
+  if (db_.backend() != Backend::kPostgres) return false;
+  auto statement = db_.cached("SELECT pg_try_advisory_lock(?, hashtext(?))");
+  if (!statement) return statement.failure();
+  Statement& s = **statement;
+  s.bind(1, static_cast<std::int64_t>(kServeLockKey));
+  s.bind_text(2, name);
+  auto row = s.step();
+  if (!row) return row.failure();
+  const bool free = *row && s.column_text(0) == "t";
+  s.reset();
+  return free;
+}
+
+Result<Unit> ClusterRepository::release_instance(std::string_view name) {
+  auto statement = db_.cached("SELECT pg_advisory_unlock(?, hashtext(?))");
+  if (!statement) return statement.failure();
+  Statement& s = **statement;
+  s.bind(1, static_cast<std::int64_t>(kServeLockKey));
+  s.bind_text(2, name);
+  auto row = s.step();
+  s.reset();
+  if (!row) return row.failure();
+  return Unit{};
+}
+
+Result<std::vector<std::string>> ClusterRepository::owned_games(std::string_view owner) {
+  auto statement =
+      db_.cached("SELECT id FROM games WHERE owner = ? AND status = 'ongoing' ORDER BY id");
+  if (!statement) return statement.failure();
+  Statement& s = **statement;
+  s.bind_text(1, owner);
+  std::vector<std::string> ids;
+  while (true) {
+    auto row = s.step();
+    if (!row) return row.failure();
+    if (!*row) break;
+    ids.emplace_back(s.column_text(0));
+  }
+  return ids;
+}
+
+Result<Unit> ClusterRepository::forget(std::string_view name) {
+  auto statement = db_.cached("DELETE FROM instances WHERE name = ?");
+  if (!statement) return statement.failure();
+  (*statement)->bind_text(1, name);
+  return (*statement)->run();
+}
+
+Result<Unit> ClusterRepository::notify(std::string_view channel, std::string_view payload) {
+  if (db_.backend() != Backend::kPostgres) return Unit{};
+  auto statement = db_.cached("SELECT pg_notify(?, ?)");
+  if (!statement) return statement.failure();
+  Statement& s = **statement;
+  s.bind_text(1, channel);
+  s.bind_text(2, payload);
+  auto row = s.step();
+  s.reset();
+  if (!row) return row.failure();
+  return Unit{};
+}
+
+}  // namespace tabula::store
