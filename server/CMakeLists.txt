@@ -8,6 +8,9 @@ add_library(tabula_server_core STATIC
   ai.cc
   lobby.cc
   lobby_tournament.cc
+  lobby_cluster.cc
+  cluster.cc
+  cluster_events.cc
   log.cc
   models_api.cc
   move_clock.cc

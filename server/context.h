@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <condition_variable>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -21,6 +22,7 @@
 namespace tabula::server {
 
 class IoMailbox;
+class Cluster;
 
 // An HTTP answer worth keeping (server/http.cc): a static file, a grid-world trace.
 struct CachedAnswer {
@@ -55,6 +57,10 @@ struct ServerContext {
 
   ServerOptions options;
   Lobby* lobby = nullptr;
+  // A server of several (server/cluster.h): null when alone. Its name either way.
+  Cluster* cluster = nullptr;
+  std::string instance;
+  std::function<bool()> holds_director = [] { return true; };
   std::shared_ptr<const store::ModelLibrary> models;  // null: the server keeps no database
   std::atomic<bool> stopping{false};
   // The pool for requests too slow for an I/O thread (Server::Impl owns it and

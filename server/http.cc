@@ -8,6 +8,7 @@
 
 #include "engine/registry.h"
 #include "games/gridworld/trace.h"
+#include "server/cluster.h"
 #include "server/gzip.h"
 #include "server/models_api.h"
 #include "server/static_files.h"
@@ -272,6 +273,17 @@ std::optional<http::message_generator> answer_at_once(ServerContext& context,
     health.http_cache_bytes = static_cast<std::int64_t>(cache.bytes());
     health.http_cache_hits = context.answers.hits();
     health.http_cache_misses = context.answers.misses();
+    health.instance = context.instance;
+    health.director = context.holds_director();
+    if (context.cluster) {
+      health.owned_games = context.lobby->owned_games();
+      const ClusterHealth cluster = context.cluster->health();
+      health.cluster =
+          protocol::Health::Cluster{cluster.instances_alive, cluster.connected,
+                                    cluster.events_heard, cluster.forwarded, cluster.adopted};
+    } else {
+      health.owned_games = health.ongoing_games;
+    }
     return respond(request, http::status::ok, "application/json", protocol::health(health));
   }
   if (path == "/ws") {

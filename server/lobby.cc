@@ -174,78 +174,107 @@ Result<int> Lobby::restore() {
   }
   int restored = 0;
   for (const StoredGame& stored : *games) {
-    const DynGame* game_rules = rules(stored.game);
-    if (!game_rules) {
-      log_line("restore: game " + stored.id + ": unknown game '" + stored.game + "', skipped");
-      continue;
-    }
-    auto game = std::make_shared<Game>();
-    game->id = stored.id;
-    game->rules = game_rules;
-    game->state = game_rules->initial_state();
-    if (!stored.start.empty()) {
-      auto start = game_rules->parse_state(stored.start);
-      if (!start) {
-        log_line("restore: game " + stored.id + ": " + start.error() + ", skipped");
-        continue;
-      }
-      game->state = std::move(start).value();
-      game->start = stored.start;
-    }
-    game->seats = stored.seats;
-    game->model = stored.model;
-    game->rng = Rng(rng_seed_ ^ std::hash<std::string>{}(stored.id));
-    game->slot = stored.slot;
-    game->tournament = stored.tournament_name;
-    game->clock = MoveClock(stored.clock);
-    const int first_mover = game_rules->current_player(*game->state);
-    bool replayed = true;
-    for (const std::string& text : stored.moves) {
-      auto parsed = game_rules->parse_move(*game->state, text);
-      if (!parsed) {
-        log_line("restore: game " + stored.id + ": " + parsed.error() + ", skipped");
-        replayed = false;
-        break;
-      }
-      game_rules->apply(*game->state, *parsed, game->rng);
-      game->moves.push_back(text);
-    }
-    if (!replayed) continue;
-    game->move_ms = stored.move_ms;
-    game->bot_ms.assign(stored.move_ms.size(), std::nullopt);
-    game->clock.replay(stored.move_ms, first_mover);
-    if (game->seat_of(kAiSeat) >= 0) {
-      auto ai = ai_for(*game_rules, stored.model);
-      if (!ai) {
-        log_line("restore: game " + stored.id + ": " + ai.error() + ", skipped");
-        continue;
-      }
-      game->ai = *ai;
-    }
+    auto game = rebuild(stored);
+    if (!game) continue;
     {
       std::lock_guard lock(mutex_);
-      for (int seat = 0; seat < 2; ++seat) {
-        if (const auto it = players_.find(game->seats[seat]); it != players_.end()) {
-          game->players[seat] = it->second;
-          ++it->second->active_games;
+      if (!is_mirror(*game)) {
+        for (const auto& player : game->players) {
+          if (player) ++player->active_games;
         }
       }
       games_[game->id] = game;
     }
+    if (is_mirror(*game)) continue;  // its owner runs it
     std::lock_guard game_lock(game->mutex);
-    if (game_rules->is_terminal(*game->state)) {
-      // The last move was written but not the result: finish it now.
-      finish_by_rules(*game);
-    } else if (game->in_tournament()) {
-      // Nobody is connected yet: each seat has the grace period to come back,
-      // and the mover's clock starts when it does.
-      for (int seat = 0; seat < 2; ++seat) arm_grace(game, seat);
-    } else {
-      play_ai_moves(game);  // the server stopped between a move and the AI's reply
-    }
+    resume_game(game);
     ++restored;
   }
   return restored;
+}
+
+std::shared_ptr<Lobby::Game> Lobby::rebuild(const StoredGame& stored) {
+  const DynGame* game_rules = rules(stored.game);
+  if (!game_rules) {
+    log_line("restore: game " + stored.id + ": unknown game '" + stored.game + "', skipped");
+    return nullptr;
+  }
+  auto game = std::make_shared<Game>();
+  game->id = stored.id;
+  game->rules = game_rules;
+  game->owner = stored.owner;
+  game->state = game_rules->initial_state();
+  if (!stored.start.empty()) {
+    auto start = game_rules->parse_state(stored.start);
+    if (!start) {
+      log_line("restore: game " + stored.id + ": " + start.error() + ", skipped");
+      return nullptr;
+    }
+    game->state = std::move(start).value();
+    game->start = stored.start;
+  }
+  game->seats = stored.seats;
+  game->model = stored.model;
+  game->rng = Rng(rng_seed_ ^ std::hash<std::string>{}(stored.id));
+  game->slot = stored.slot;
+  game->tournament = stored.tournament_name;
+  game->clock = MoveClock(stored.clock);
+  game->status = stored.status;
+  game->winner = stored.winner;
+  game->reason = stored.reason;
+  const int first_mover = game_rules->current_player(*game->state);
+  for (const std::string& text : stored.moves) {
+    auto parsed = game_rules->parse_move(*game->state, text);
+    if (!parsed) {
+      log_line("restore: game " + stored.id + ": " + parsed.error() + ", skipped");
+      return nullptr;
+    }
+    game_rules->apply(*game->state, *parsed, game->rng);
+    game->moves.push_back(text);
+  }
+  game->move_ms = stored.move_ms;
+  game->bot_ms.assign(stored.move_ms.size(), std::nullopt);
+  game->clock.replay(stored.move_ms, first_mover);
+  if (game->seat_of(kAiSeat) >= 0 && !is_mirror(*game)) {
+    auto ai = ai_for(*game_rules, stored.model);
+    if (!ai) {
+      log_line("restore: game " + stored.id + ": " + ai.error() + ", skipped");
+      return nullptr;
+    }
+    game->ai = *ai;
+  }
+  std::lock_guard lock(mutex_);
+  for (int seat = 0; seat < 2; ++seat) {
+    if (const auto it = players_.find(game->seats[seat]); it != players_.end()) {
+      game->players[seat] = it->second;
+    }
+  }
+  return game;
+}
+
+void Lobby::resume_game(const std::shared_ptr<Game>& game) {
+  if (game->over()) return;
+  if (game->rules->is_terminal(*game->state)) {
+    // The last move was written but not the result: finish it now.
+    finish_by_rules(*game);
+  } else if (game->in_tournament()) {
+    // A seat whose player is not here has the grace period to come back, and
+    // the mover's clock starts when it does: the time nobody ran the game
+    // (a restart, an instance's loss) is charged to no one.
+    for (int seat = 0; seat < 2; ++seat) arm_grace(game, seat);
+    if (game->clock.timed()) {
+      const int mover = game->rules->current_player(*game->state);
+      bool here;
+      {
+        std::lock_guard lock(mutex_);
+        here = game->players[mover] && !game->players[mover]->away_since;
+      }
+      if (here) start_turn(game);
+    }
+  } else {
+    play_ai_moves(game);  // the server stopped between a move and the AI's reply
+  }
+  broadcast(*game);
 }
 
 void Lobby::load_default_ais() {
@@ -329,10 +358,22 @@ void Lobby::to_tournaments(const std::shared_ptr<Client>& client,
     return;
   }
   bool admin = false;
+  std::string name;
   if (!client->player_id.empty()) {
     std::lock_guard lock(mutex_);
     const auto it = players_.find(client->player_id);
     admin = it != players_.end() && it->second->role == Role::kAdmin;
+    if (it != players_.end()) name = it->second->name;
+  }
+  if (cluster_ && !cluster_->director()) {
+    // The director runs on one instance of several: the request goes there.
+    if (!cluster_->forward_to_director(client, name, admin, request)) {
+      fail(client, ErrorCode::kUnavailable,
+           "no instance runs the tournament director right now (one takes it over within "
+           "seconds): try again shortly",
+           request.id);
+    }
+    return;
   }
   host->handle(client, request, admin);
 }
@@ -387,6 +428,7 @@ void Lobby::hello(const std::shared_ptr<Client>& client, const protocol::Hello& 
     store_->save_player({player->id, player->name, player->token_hash, Role::kPlayer, 0});
   }
   client->player_id = player->id;
+  if (cluster_ && player->role == Role::kBot) cluster_->bot_present(player->id, player->name, true);
   log_line("player " + player->id + " (" + player->name + ") " +
            (hello.token ? "resumed" : "joined"));
   reply(client, protocol::welcome({player->id, player->name, token, playable_,
@@ -397,7 +439,7 @@ void Lobby::hello(const std::shared_ptr<Client>& client, const protocol::Hello& 
     std::lock_guard game_lock(game->mutex);
     const int seat = game->seat_of(player->id);
     if (game->over() || seat < 0) continue;
-    seat_returned(game, seat);
+    if (!is_mirror(*game)) seat_returned(game, seat);
     reply(client, protocol::game_started(view(*game), seat, true, {}));
   }
 }
@@ -509,6 +551,7 @@ void Lobby::new_game(const std::shared_ptr<Client>& client, const protocol::NewG
   }
   game->id = game_id(number);
   game->rules = game_rules;
+  if (cluster_) game->owner = cluster_->instance();
   // A game from another position keeps it (the state's "start", the PDN's FEN).
   if (!request.position.empty()) game->start = game_rules->to_text(*start);
   game->state = std::move(start);
@@ -534,6 +577,7 @@ void Lobby::new_game(const std::shared_ptr<Client>& client, const protocol::NewG
     stored.model = game->model;
     stored.seats = game->seats;
     stored.start = game->start;
+    stored.owner = game->owner;
     store_->save_game(stored);
   }
   log_line("game " + game->id + " " + request.game + " started: " + game->seat_name(0) + " vs " +
@@ -543,6 +587,7 @@ void Lobby::new_game(const std::shared_ptr<Client>& client, const protocol::NewG
   // position to answer; a searching AI's opening follows in a state message.
   play_ai_moves(game);
   reply(client, protocol::game_started(view(*game), you, false, id));
+  announce(*game, nullptr, true);
 }
 
 void Lobby::move(const std::shared_ptr<Client>& client, const protocol::MoveRequest& request,
@@ -552,7 +597,7 @@ void Lobby::move(const std::shared_ptr<Client>& client, const protocol::MoveRequ
     return;
   }
   auto game = require_game(client, request.game_id, "move", id);
-  if (!game) return;
+  if (!game || forwarded(client, *game, request, id)) return;
   std::lock_guard game_lock(game->mutex);
   const int seat = game->seat_of(client->player_id);
   if (seat < 0) {
@@ -600,7 +645,7 @@ void Lobby::move(const std::shared_ptr<Client>& client, const protocol::MoveRequ
 void Lobby::resign(const std::shared_ptr<Client>& client, const protocol::Resign& request,
                    const protocol::RequestId& id) {
   auto game = require_game(client, request.game_id, "resign", id);
-  if (!game) return;
+  if (!game || forwarded(client, *game, request, id)) return;
   std::lock_guard game_lock(game->mutex);
   const int seat = client->player_id.empty() ? -1 : game->seat_of(client->player_id);
   if (seat < 0) {
@@ -637,7 +682,7 @@ void Lobby::join(const std::shared_ptr<Client>& client, const protocol::Join& re
     return;
   }
   auto game = require_game(client, request.game_id, "join", id);
-  if (!game) return;
+  if (!game || forwarded(client, *game, request, id)) return;
   std::lock_guard game_lock(game->mutex);
   if (game->over()) {
     fail(client, ErrorCode::kGameOver, "join: game " + game->id + " is over", id);
@@ -747,7 +792,9 @@ protocol::StateView Lobby::view(const Game& game) {
     view.round = game.slot->round;
   }
   view.start = game.start;
-  if (game.clock.timed()) {
+  if (game.mirrored_clock && is_mirror(game)) {
+    view.clock = game.mirrored_clock;
+  } else if (game.clock.timed()) {
     const auto left =
         game.over() ? std::int64_t{0} : game.clock.remaining_ms(std::chrono::steady_clock::now());
     view.clock = protocol::ClockView{std::max<std::int64_t>(left, 0), game.clock.left_ms()};
@@ -837,7 +884,10 @@ void Lobby::finish(Game& game, GameStatus status, int winner, const std::string&
       finished_.pop_front();
     }
   }
-  if (TournamentHost* host = tournaments_.load(); game.slot && host) {
+  // In a server of several the director may run elsewhere: it hears of the
+  // end from this game's announcement (apply_event there).
+  if (TournamentHost* host = tournaments_.load();
+      game.slot && host && (!cluster_ || cluster_->director())) {
     host->game_over({game.id, *game.slot, status, winner, reason, game.moves, game.move_ms,
                      game.bot_ms, finished_at});
   }
@@ -882,6 +932,7 @@ void Lobby::broadcast(Game& game, Client* requester, const protocol::RequestId& 
   if (requester && !requester_served) {
     requester->send(frame(protocol::state(state, id)));
   }
+  announce(game, requester);
 }
 
 }  // namespace tabula::server

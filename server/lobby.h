@@ -37,6 +37,7 @@
 #include "engine/result.h"
 #include "server/accounts.h"
 #include "server/ai.h"
+#include "server/cluster_events.h"
 #include "server/move_clock.h"
 #include "server/protocol.h"
 #include "server/work_queue.h"
@@ -61,6 +62,38 @@ class Client {
   // The player this connection speaks for ("" before hello). Read and written
   // only by the lobby while it handles this connection's own requests.
   std::string player_id;
+  // A request forwarded from another instance (server/cluster.h) is answered
+  // through a client that stands for the connection there: its origin.
+  virtual const cluster::Origin* origin() const { return nullptr; }
+};
+
+// The other instances of a server of several (server/cluster.h), as the
+// lobby sees them. Every call only queues: it may come under a game's mutex.
+class ClusterLink {
+ public:
+  virtual ~ClusterLink() = default;
+  virtual const std::string& instance() const = 0;
+  // The owner changed a game: every instance hears of it once the writes
+  // queued so far are committed.
+  virtual void publish(const cluster::GameEvent& event) = 0;
+  // Sends `request` of `client` (speaking for `player_id`, `player_name`) to
+  // the game's owner, whose answers come back to `client`; false when the
+  // owner is not alive (the caller answers unavailable).
+  virtual bool forward(const std::string& owner, const std::shared_ptr<Client>& client,
+                       const std::string& player_name, const protocol::Request& request) = 0;
+  // The connection of this instance a forwarded request came from, or null.
+  virtual std::shared_ptr<Client> local_client(std::uint64_t number) = 0;
+  // Whether the tournament director runs on this instance.
+  virtual bool director() const = 0;
+  // Sends a tournament request (request.frame) to the director's instance;
+  // false if no instance holds the director now.
+  virtual bool forward_to_director(const std::shared_ptr<Client>& client,
+                                   const std::string& player_name, bool admin,
+                                   const protocol::Request& request) = 0;
+  // A bot has connected to this instance, or its connection here has gone.
+  virtual void bot_present(const std::string& player_id, const std::string& name, bool on) = 0;
+  // A connection of this instance has closed.
+  virtual void client_gone(const Client& client) = 0;
 };
 
 struct LobbyOptions {
@@ -143,6 +176,29 @@ class Lobby {
   // The server is shutting down: nobody is counted as away from here on, and
   // no clock or grace period runs out.
   void stop() { stopping_ = true; }
+
+  // --- a server of several instances (server/cluster.h, docs/deploy.md) ---
+  // Set before restore(); `cluster` must outlive the lobby's use of it.
+  void set_cluster(ClusterLink* cluster) { cluster_ = cluster; }
+  // Another instance's game changed: the copy kept here (a mirror, which
+  // forwards moves to the owner) follows, and this instance's clients of it
+  // hear of it.
+  void apply_event(const cluster::GameEvent& event);
+  // These games are this instance's now (their owner is gone): read from the
+  // database, they go on here from their last committed move.
+  void adopt(const std::vector<std::string>& game_ids);
+  // A player that said hello to another instance, for its forwarded requests
+  // (an admin's or a bot's role goes with them).
+  void know_player(const std::string& id, const std::string& name, Role role = Role::kPlayer);
+  // Where bots are connected, as the other instances say: a tournament seat
+  // whose bot is connected to any instance is not away.
+  void presence(const cluster::Presence& presence);
+  // The bots connected to this instance (for a new instance's "who").
+  std::vector<std::pair<std::string, std::string>> local_bots();
+  // An instance has gone: the bots it had are away (their grace starts).
+  void instance_gone(const std::string& instance);
+  // Ongoing games this instance runs.
+  int owned_games();
 
   // --- for the tournament director (server/tournaments.h) ---
   void set_tournament_host(TournamentHost* host) { tournaments_ = host; }
@@ -235,6 +291,26 @@ class Lobby {
   // The lobby's game list changed: subscribers get it (coalesced).
   void lobby_changed();
   void publish_lobby();
+  // Another instance owns `game`: this is its copy.
+  bool is_mirror(const Game& game) const;
+  // A request on a mirror goes to the owner; true if it was (or was answered).
+  template <class Body>
+  bool forwarded(const std::shared_ptr<Client>& client, const Game& game, const Body& body,
+                 const protocol::RequestId& id);
+  void forward_request(const std::shared_ptr<Client>& client, const Game& game,
+                       const protocol::Request& request);
+  // Tells the other instances how `game` is now (its owner does, after a change).
+  void announce(const Game& game, const Client* requester, bool created = false);
+  // A game from its stored record, its moves replayed (restore, adopt);
+  // null after logging why it cannot be.
+  std::shared_ptr<Game> rebuild(const StoredGame& stored);
+  // What a restored or adopted game does first (with its mutex held).
+  void resume_game(const std::shared_ptr<Game>& game);
+  // A seat's player is here again, or away now: its owned tournament games'
+  // clocks and grace periods follow (mutex_ not held).
+  void seat_presence_changed(const std::shared_ptr<Player>& player, bool here);
+  // The player `id` (a stub named `name` when it is new here).
+  std::shared_ptr<Player> player_or_stub(const std::string& id, const std::string& name);
   // Sends the game's state to its players and spectators; `requester` (if any)
   // gets the copy with the request's id instead.
   void broadcast(Game& game, Client* requester = nullptr, const protocol::RequestId& id = {},
@@ -260,6 +336,7 @@ class Lobby {
   std::set<std::pair<std::string, std::string>> ais_loaded_;
   std::unordered_map<std::string, std::string> bots_by_name_;  // bot name -> player id
   std::atomic<TournamentHost*> tournaments_{nullptr};
+  ClusterLink* cluster_ = nullptr;
   std::atomic<bool> stopping_{false};
   // Lobby subscribers and the coalescing of their updates (mutex_).
   std::vector<std::weak_ptr<Client>> lobby_watchers_;

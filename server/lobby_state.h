@@ -7,6 +7,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,8 @@ struct Lobby::Player {
   // for one absence does not fire for the next.
   std::optional<std::chrono::steady_clock::time_point> away_since;
   std::uint64_t away_generation = 0;
+  // A server of several: the other instances this bot is connected to.
+  std::set<std::string> elsewhere;
 };
 
 struct Lobby::Game {
@@ -55,6 +58,10 @@ struct Lobby::Game {
   MoveClock clock;
   std::vector<std::int64_t> move_ms;
   std::vector<std::optional<std::int64_t>> bot_ms;
+  // A server of several: the instance that runs the game; where that is
+  // another, this is a mirror that shows the owner's clock as it said.
+  std::string owner;
+  std::optional<protocol::ClockView> mirrored_clock;
 
   bool over() const { return status != GameStatus::kOngoing; }
   bool in_tournament() const { return slot.has_value(); }

@@ -43,6 +43,7 @@ Result<std::string> Lobby::start_tournament_game(const TournamentGameSpec& spec)
   game->slot = spec.slot;
   game->tournament = spec.tournament;
   game->clock = MoveClock(spec.clock);
+  if (cluster_) game->owner = cluster_->instance();
   std::lock_guard game_lock(game->mutex);  // before the game is visible to others
   {
     std::lock_guard lock(mutex_);
@@ -63,6 +64,7 @@ Result<std::string> Lobby::start_tournament_game(const TournamentGameSpec& spec)
     stored.start = spec.start;
     stored.clock = spec.clock;
     stored.created_at = spec.started_at;
+    stored.owner = game->owner;
     store_->save_game(stored);
   }
   log_line("game " + game->id + " " + spec.game + " (" + spec.tournament + " round " +
@@ -93,6 +95,7 @@ Result<std::string> Lobby::start_tournament_game(const TournamentGameSpec& spec)
   } else {
     for (int seat = 0; seat < 2; ++seat) arm_grace(game, seat);
   }
+  announce(*game, nullptr, true);
   lobby_changed();
   return game->id;
 }
@@ -210,6 +213,7 @@ void Lobby::seat_returned(const std::shared_ptr<Game>& game, int seat) {
 
 void Lobby::disconnected(const std::shared_ptr<Client>& client) {
   if (stopping_) return;
+  if (cluster_) cluster_->client_gone(*client);
   std::shared_ptr<Player> player;
   std::vector<std::shared_ptr<Game>> games;
   {
@@ -225,6 +229,10 @@ void Lobby::disconnected(const std::shared_ptr<Client>& client) {
     const auto current = player->client.lock();
     if (current && current != client) return;  // a newer connection speaks for it
     player->client.reset();
+    if (cluster_ && player->role == Role::kBot) {
+      cluster_->bot_present(player->id, player->name, false);
+    }
+    if (!player->elsewhere.empty()) return;  // connected to another instance
     player->away_since = SteadyClock::now();
     ++player->away_generation;
     for (const auto& [game_id, game] : games_) games.push_back(game);
@@ -232,7 +240,7 @@ void Lobby::disconnected(const std::shared_ptr<Client>& client) {
   for (const auto& game : games) {
     std::lock_guard game_lock(game->mutex);
     const int seat = game->seat_of(player->id);
-    if (seat < 0 || game->over() || !game->in_tournament()) continue;
+    if (seat < 0 || game->over() || !game->in_tournament() || is_mirror(*game)) continue;
     if (game->clock.running() && game->clock.seat() == seat) {
       game->clock.pause(SteadyClock::now());
     }

@@ -370,7 +370,7 @@ class MoveScanner {
 
   std::optional<Request> scan() {
     if (!object() || !is_move_ || !game_id_ || !move_) return std::nullopt;
-    return Request{std::move(id_), MoveRequest{std::move(*game_id_), std::move(*move_), ms_}};
+    return Request{std::move(id_), MoveRequest{std::move(*game_id_), std::move(*move_), ms_}, {}};
   }
 
  private:
@@ -543,7 +543,7 @@ std::variant<Request, ErrorReply> parse_request_through_dom(std::string_view fra
   }
   const auto& name = type->get_ref<const std::string&>();
   try {
-    return Request{id, parse_body(name, object)};
+    return Request{id, parse_body(name, object), {}};
   } catch (const FieldError& e) {
     return ErrorReply{ErrorCode::kBadMessage, name + ": " + e.message, id};
   } catch (const std::string&) {
@@ -671,6 +671,21 @@ std::string health(const Health& health) {
   out.key("http_cache_bytes").value(health.http_cache_bytes);
   out.key("http_cache_hits").value(health.http_cache_hits);
   out.key("http_cache_misses").value(health.http_cache_misses);
+  out.key("instance").value(health.instance);
+  out.key("owned_games").value(health.owned_games);
+  out.key("director").value(health.director);
+  out.key("cluster");
+  if (!health.cluster) {
+    out.null();
+  } else {
+    out.begin_object();
+    out.key("instances_alive").value(health.cluster->instances_alive);
+    out.key("connected").value(health.cluster->connected);
+    out.key("events_heard").value(health.cluster->events_heard);
+    out.key("forwarded").value(health.cluster->forwarded);
+    out.key("adopted").value(health.cluster->adopted);
+    out.end_object();
+  }
   return end_message(out, {});
 }
 

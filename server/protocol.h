@@ -131,6 +131,9 @@ using RequestBody =
 struct Request {
   RequestId id;
   RequestBody body;
+  // The frame as it came, kept only by an instance of a server of several
+  // (a tournament request is forwarded to the director as it is).
+  std::string frame;
 };
 
 struct ErrorReply {
@@ -315,6 +318,18 @@ struct Health {
   std::int64_t http_cache_bytes = 0;
   std::int64_t http_cache_hits = 0;    // answers served from the cache
   std::int64_t http_cache_misses = 0;  // answers computed (then kept if they fit)
+  // Which instance answered (a server of several, docs/deploy.md; a single
+  // server is an instance of one), the games it runs, whether it runs the
+  // tournament director; and what it knows of the others (nullopt: alone).
+  std::string instance;
+  std::int64_t owned_games = 0;
+  bool director = true;
+  struct Cluster {
+    std::int64_t instances_alive = 0;
+    bool connected = false;
+    std::int64_t events_heard = 0, forwarded = 0, adopted = 0;
+  };
+  std::optional<Cluster> cluster;
 };
 std::string health(const Health& health);
 inline std::string error(const ErrorReply& reply) {

@@ -328,41 +328,66 @@ TEST(Protocol, AnalysisListsEveryMoveWithItsValueAndVisits) {
   EXPECT_EQ(list["games"][0]["players"], json({nullptr, "bob"}));
   EXPECT_EQ(list["games"][0]["moves"], 2);
   EXPECT_FALSE(list.contains("id"));
-  EXPECT_EQ(json::parse(health({3, 1, std::nullopt, 2, 4096, 7, 5})),
-            json({{"status", "ok"},
-                  {"version", kTabulaVersion},
-                  {"connections", 3},
-                  {"ongoing_games", 1},
-                  {"sqlite_memory_bytes", 0},
-                  {"database", nullptr},
-                  {"http_cache_entries", 2},
-                  {"http_cache_bytes", 4096},
-                  {"http_cache_hits", 7},
-                  {"http_cache_misses", 5}}));
+  Health alone;
+  alone.connections = 3;
+  alone.ongoing_games = 1;
+  alone.http_cache_entries = 2;
+  alone.http_cache_bytes = 4096;
+  alone.http_cache_hits = 7;
+  alone.http_cache_misses = 5;
+  alone.instance = "host:8080";
+  alone.owned_games = 1;
+  EXPECT_EQ(json::parse(health(alone)), json({{"status", "ok"},
+                                              {"version", kTabulaVersion},
+                                              {"connections", 3},
+                                              {"ongoing_games", 1},
+                                              {"sqlite_memory_bytes", 0},
+                                              {"database", nullptr},
+                                              {"http_cache_entries", 2},
+                                              {"http_cache_bytes", 4096},
+                                              {"http_cache_hits", 7},
+                                              {"http_cache_misses", 5},
+                                              {"instance", "host:8080"},
+                                              {"owned_games", 1},
+                                              {"director", true},
+                                              {"cluster", nullptr}}));
   store::StoreHealth sqlite;
   sqlite.memory_bytes = 65536;
   sqlite.queued_writes = 2;
-  EXPECT_EQ(json::parse(health({3, 1, sqlite})), json({{"status", "ok"},
-                                                       {"version", kTabulaVersion},
-                                                       {"connections", 3},
-                                                       {"ongoing_games", 1},
-                                                       {"sqlite_memory_bytes", 65536},
-                                                       {"database",
-                                                        {{"backend", "sqlite"},
-                                                         {"connected", true},
-                                                         {"accepting_new_games", true},
-                                                         {"queued_writes", 2},
-                                                         {"reconnects", 0},
-                                                         {"write_failures", 0}}},
-                                                       {"http_cache_entries", 0},
-                                                       {"http_cache_bytes", 0},
-                                                       {"http_cache_hits", 0},
-                                                       {"http_cache_misses", 0}}));
+  Health with_sqlite;
+  with_sqlite.connections = 3;
+  with_sqlite.ongoing_games = 1;
+  with_sqlite.database = sqlite;
+  const json sqlite_health = json::parse(health(with_sqlite));
+  EXPECT_EQ(sqlite_health["sqlite_memory_bytes"], 65536);
+  EXPECT_EQ(sqlite_health["database"], json({{"backend", "sqlite"},
+                                             {"connected", true},
+                                             {"accepting_new_games", true},
+                                             {"queued_writes", 2},
+                                             {"reconnects", 0},
+                                             {"write_failures", 0}}));
+  // One of several instances: which answered, what it runs, what it hears.
+  Health several;
+  several.instance = "b";
+  several.owned_games = 4;
+  several.director = false;
+  several.cluster = Health::Cluster{3, true, 120, 7, 2};
+  const json instance = json::parse(health(several));
+  EXPECT_EQ(instance["instance"], "b");
+  EXPECT_EQ(instance["owned_games"], 4);
+  EXPECT_EQ(instance["director"], false);
+  EXPECT_EQ(instance["cluster"], json({{"instances_alive", 3},
+                                       {"connected", true},
+                                       {"events_heard", 120},
+                                       {"forwarded", 7},
+                                       {"adopted", 2}}));
   store::StoreHealth away;
   away.backend = store::Backend::kPostgres;
   away.connected = false;
   away.accepting_new_games = false;
-  const json degraded = json::parse(health({3, 1, away}));
+  Health degraded_health;
+  degraded_health.database = away;
+  const json degraded = json::parse(health(degraded_health));
   EXPECT_EQ(degraded["status"], "degraded");
   EXPECT_EQ(degraded["database"]["backend"], "postgresql");
   EXPECT_EQ(degraded["database"]["accepting_new_games"], false);

@@ -5,7 +5,9 @@
 #include <sys/syscall.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <cerrno>
+#include <cstdio>
 
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/address.hpp>
@@ -15,6 +17,7 @@
 #include <thread>
 #include <vector>
 
+#include "server/cluster.h"
 #include "server/context.h"
 #include "server/io_mailbox.h"
 #include "server/listener.h"
@@ -24,6 +27,7 @@
 #include "store/game_store.h"
 #include "store/models.h"
 #include "store/serve_lock.h"
+#include "store/url.h"
 
 namespace tabula::server {
 
@@ -58,6 +62,23 @@ void ask_short_slices() {
 }
 }  // namespace
 
+std::string default_instance_name(unsigned short port) {
+  char host[256] = {};
+  if (gethostname(host, sizeof host - 1) != 0 || host[0] == 0)
+    std::snprintf(host, sizeof host, "tabula");
+  // Only letters, digits and . _ : - (cluster::instance_name_problem).
+  std::string name;
+  for (const char* c = host; *c; ++c) {
+    const bool fine =
+        std::isalnum(static_cast<unsigned char>(*c)) || *c == '.' || *c == '_' || *c == '-';
+    name += fine ? *c : '-';
+  }
+  name = name.substr(0, 30);
+  // The port asked for (0 included), not the one bound: a server restarted
+  // as it was started is the same instance, and goes on with its own games.
+  return name + ":" + std::to_string(port);
+}
+
 std::string default_web_root() {
   return TABULA_WEB_ROOT;
 }
@@ -90,6 +111,7 @@ struct Server::Impl {
   std::unique_ptr<GameStore> store;
   std::shared_ptr<store::ModelLibrary> models;  // the AI's models, /api/models
   std::unique_ptr<Lobby> lobby;
+  std::unique_ptr<Cluster> cluster;          // a server of several; after the lobby it feeds
   std::unique_ptr<Tournaments> tournaments;  // destroyed before the lobby it calls
   std::shared_ptr<ServerContext> context;
   // Slow requests (ServerContext::work), at a slightly lower priority than the
@@ -114,8 +136,13 @@ unsigned short Server::port() const {
 Result<StartInfo> Server::start() {
   Impl& s = *impl_;
   set_logging(s.options.log);
+  if (s.options.instance.empty()) s.options.instance = default_instance_name(s.options.port);
+  bool several = false;
   if (!s.options.db_path.empty()) {
-    auto lock = store::ServeLock::acquire(s.options.db_path);
+    auto url = store::parse_database_url(s.options.db_path);
+    if (!url) return url.failure();
+    several = url->backend == store::Backend::kPostgres;
+    auto lock = store::ServeLock::acquire(s.options.db_path, s.options.instance);
     if (!lock) return lock.failure();
     s.serve_lock.emplace(std::move(lock).value());
     store::GameStoreOptions store_options;
@@ -139,19 +166,50 @@ Result<StartInfo> Server::start() {
   lobby_options.ai_threads = s.options.ai_threads;
   lobby_options.ai_nice = s.options.ai_nice;
   s.lobby = std::make_unique<Lobby>(lobby_options, s.store.get());
+  if (several) {
+    ClusterOptions cluster_options;
+    cluster_options.url = s.options.db_path;
+    cluster_options.instance = s.options.instance;
+    cluster_options.lease = std::chrono::milliseconds(
+        static_cast<std::int64_t>(std::max(0.3, s.options.lease_seconds) * 1000));
+    auto cluster = Cluster::open(cluster_options, *s.store);
+    if (!cluster) return cluster.failure();
+    s.cluster = std::move(cluster).value();
+    s.lobby->set_cluster(s.cluster.get());
+  }
   s.tournaments = std::make_unique<Tournaments>(*s.lobby, s.store.get());
   s.lobby->set_tournament_host(s.tournaments.get());
   // The tournaments first: the games the lobby restores may end at once, and
-  // their results must find their tournament.
-  auto running = s.tournaments->restore();
-  if (!running) return make_error(running.error());
+  // their results must find their tournament. In a server of several the
+  // director runs on the instance that holds its lock; another takes it over
+  // (restores and resumes it then) when that one is gone.
+  const bool director = !s.cluster || s.cluster->director();
+  if (director) {
+    auto running = s.tournaments->restore();
+    if (!running) return make_error(running.error());
+  }
   auto restored = s.lobby->restore();
   if (!restored) return make_error(restored.error());
   s.lobby->load_default_ais();
-  s.tournaments->resume();
+  if (director) s.tournaments->resume();
+  if (s.cluster) {
+    s.cluster->on_director([&s] {
+      if (auto running = s.tournaments->restore(); !running) {
+        log_line("tournament director: " + running.error());
+        return;
+      }
+      s.tournaments->resume();
+    });
+    s.cluster->on_director_lost([&s] { s.tournaments->stop(); });
+    s.cluster->start(*s.lobby);
+  }
 
   s.context = std::make_shared<ServerContext>(s.options);
   s.context->lobby = s.lobby.get();
+  s.context->cluster = s.cluster.get();
+  s.context->instance = s.options.instance;
+  if (s.cluster)
+    s.context->holds_director = [cluster = s.cluster.get()] { return cluster->director(); };
   s.context->models = s.models;
   s.work_pool = std::make_unique<WorkQueue>(
       WorkQueue::Options{static_cast<unsigned>(std::max(1, s.options.work_threads)), kWorkNice,
@@ -219,6 +277,8 @@ void Server::stop() {
     s.store->flush();
     if (s.store->write_failures() > 0) log_line("some game records could not be written");
   }
+  // Every record is written: the other instances may take this one's games.
+  if (s.cluster) s.cluster->stop();
   // Every record is written: another server may have the database now.
   s.serve_lock.reset();
   log_line("stopped");

@@ -59,6 +59,11 @@ struct ServerOptions {
   // sent half way) for this long is closed: Beast's suggested server timeout.
   double idle_timeout = 300.0;
   bool log = true;  // one line per connection and game on stderr
+  // A server of several over one PostgreSQL (docs/deploy.md): this
+  // instance's name ("": the host's name and the port) and the lease after
+  // which an instance that has stopped beating is gone and its games taken.
+  std::string instance;
+  double lease_seconds = 3.0;
 };
 
 struct StartInfo {
@@ -87,6 +92,10 @@ class Server {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// An instance's name when --instance is not given: the host's and the port
+// asked for (0 for any free port: several such on one host need --instance).
+std::string default_instance_name(unsigned short port);
 
 // The checked-in web client's folder (clients/web/ of the source tree).
 std::string default_web_root();

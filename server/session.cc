@@ -242,6 +242,11 @@ class WebSocketSession final : public Client,
       return;
     }
     auto& request = std::get<protocol::Request>(parsed);
+    // A server of several forwards a tournament request to the director's
+    // instance as it came.
+    if (context_.cluster && !std::holds_alternative<protocol::MoveRequest>(request.body)) {
+      request.frame = text;
+    }
     if (context_.work && context_.lobby->needs_worker(request)) {
       defer(std::move(request));
       return;

@@ -14,6 +14,7 @@
 #include "engine/training.h"
 #include "games/checkers/endgame_db.h"
 #include "server/ai.h"
+#include "server/cluster_events.h"
 #include "server/server.h"
 #include "store/url.h"
 
@@ -167,6 +168,17 @@ void add_serve_command(CLI::App& app) {
       ->add_option("--disconnect-grace", options->disconnect_grace,
                    "Seconds a tournament bot may be disconnected before it forfeits its games")
       ->check(CLI::Range(0.0, 3600.0))
+      ->capture_default_str();
+  command
+      ->add_option("--instance", options->instance,
+                   "This instance's name in a server of several over one PostgreSQL "
+                   "(docs/deploy.md; default: the host's name and the port)")
+      ->check([](const std::string& name) { return server::cluster::instance_name_problem(name); });
+  command
+      ->add_option("--lease-seconds", options->lease_seconds,
+                   "A server of several: seconds after which an instance that stopped beating is "
+                   "gone and the others take its games over")
+      ->check(CLI::Range(0.3, 600.0))
       ->capture_default_str();
   auto* endgame =
       add_endgame_option(*command, options->endgame_dir, "Checkers endgame databases for the AI");

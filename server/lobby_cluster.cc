@@ -1,0 +1,332 @@
+// The lobby in a server of several instances (docs/deploy.md): the games it
+// owns are announced to the others after every change; another's games are
+// mirrored here from those announcements, so that watchers, listings and
+// resumes are served locally, and the requests that change one (move,
+// resign, join) go to its owner; a dead owner's games are adopted. The rest
+// of the lobby is lobby.cc and lobby_tournament.cc.
+#include <algorithm>
+
+#include "engine/unix_time.h"
+#include "server/lobby.h"
+#include "server/lobby_state.h"
+#include "server/log.h"
+
+namespace tabula::server {
+
+using protocol::ErrorCode;
+
+bool Lobby::is_mirror(const Game& game) const {
+  return cluster_ && game.owner != cluster_->instance();
+}
+
+template <class Body>
+bool Lobby::forwarded(const std::shared_ptr<Client>& client, const Game& game, const Body& body,
+                      const protocol::RequestId& id) {
+  if (!is_mirror(game)) return false;
+  forward_request(client, game, protocol::Request{id, body, {}});
+  return true;
+}
+template bool Lobby::forwarded(const std::shared_ptr<Client>&, const Game&,
+                               const protocol::MoveRequest&, const protocol::RequestId&);
+template bool Lobby::forwarded(const std::shared_ptr<Client>&, const Game&, const protocol::Resign&,
+                               const protocol::RequestId&);
+template bool Lobby::forwarded(const std::shared_ptr<Client>&, const Game&, const protocol::Join&,
+                               const protocol::RequestId&);
+
+void Lobby::forward_request(const std::shared_ptr<Client>& client, const Game& game,
+                            const protocol::Request& request) {
+  if (client->player_id.empty()) {
+    client->send(std::make_shared<const std::string>(
+        protocol::error(ErrorCode::kUnauthorized, "say hello first", request.id)));
+    return;
+  }
+  const auto player = find_player(client->player_id);
+  if (!cluster_->forward(game.owner, client, player ? player->name : client->player_id, request)) {
+    client->send(std::make_shared<const std::string>(protocol::error(
+        ErrorCode::kUnavailable,
+        "game " + game.id + " is run by instance " + game.owner +
+            ", which does not answer; another takes it over within seconds: try again shortly",
+        request.id)));
+  }
+}
+
+void Lobby::announce(const Game& game, const Client* requester, bool created) {
+  if (!cluster_ || is_mirror(game)) return;
+  cluster::GameEvent event;
+  event.game_id = game.id;
+  event.game = std::string(game.rules->name());
+  event.owner = game.owner;
+  event.seats = game.seats;
+  for (int seat = 0; seat < 2; ++seat) event.names[seat] = game.seat_name(seat);
+  event.model = game.model;
+  event.start = game.start;
+  event.tournament = game.tournament;
+  event.slot = game.slot;
+  event.clock = game.clock.spec();
+  event.moves = game.moves;
+  event.move_ms = game.move_ms;
+  event.bot_ms = game.bot_ms;
+  event.position = game.rules->to_text(*game.state);
+  event.status = game.status;
+  event.winner = game.winner;
+  event.reason = game.reason;
+  if (game.clock.timed()) {
+    const auto left =
+        game.over() ? std::int64_t{0} : game.clock.remaining_ms(std::chrono::steady_clock::now());
+    event.clock_view = protocol::ClockView{std::max<std::int64_t>(left, 0), game.clock.left_ms()};
+  }
+  event.ai = game.last_ai;
+  if (requester && requester->origin()) event.requester = *requester->origin();
+  event.created = created;
+  cluster_->publish(event);
+}
+
+std::shared_ptr<Lobby::Player> Lobby::player_or_stub(const std::string& id,
+                                                     const std::string& name) {
+  std::lock_guard lock(mutex_);
+  auto& player = players_[id];
+  if (!player) {
+    // Known here by its games until it says hello here (then by its token).
+    player = std::make_shared<Player>();
+    player->id = id;
+    player->name = name;
+    player->away_since = std::chrono::steady_clock::now();
+  }
+  return player;
+}
+
+void Lobby::know_player(const std::string& id, const std::string& name, Role role) {
+  auto player = player_or_stub(id, name);
+  std::lock_guard lock(mutex_);
+  if (player->role == Role::kPlayer) player->role = role;
+  if (role == Role::kBot) bots_by_name_[name] = id;
+}
+
+void Lobby::presence(const cluster::Presence& presence) {
+  if (!cluster_ || presence.instance == cluster_->instance()) return;
+  using Kind = cluster::Presence::Kind;
+  if (presence.kind == Kind::kWho) {
+    for (const auto& [id, name] : local_bots()) cluster_->bot_present(id, name, true);
+    return;
+  }
+  know_player(presence.player_id, presence.player_name, Role::kBot);
+  auto player = find_player(presence.player_id);
+  if (!player) return;
+  bool before, after;
+  {
+    std::lock_guard lock(mutex_);
+    before = !player->away_since;
+    if (presence.kind == Kind::kOn) {
+      player->elsewhere.insert(presence.instance);
+    } else {
+      player->elsewhere.erase(presence.instance);
+    }
+    after = !player->client.expired() || !player->elsewhere.empty();
+    if (before == after) return;
+    if (after) {
+      player->away_since.reset();
+    } else {
+      player->away_since = std::chrono::steady_clock::now();
+    }
+    ++player->away_generation;
+  }
+  seat_presence_changed(player, after);
+}
+
+std::vector<std::pair<std::string, std::string>> Lobby::local_bots() {
+  std::vector<std::pair<std::string, std::string>> bots;
+  std::lock_guard lock(mutex_);
+  for (const auto& [id, player] : players_) {
+    if (player->role == Role::kBot && !player->client.expired())
+      bots.emplace_back(id, player->name);
+  }
+  return bots;
+}
+
+void Lobby::instance_gone(const std::string& instance) {
+  std::vector<std::shared_ptr<Player>> players;
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& [id, player] : players_) {
+      if (player->elsewhere.contains(instance)) players.push_back(player);
+    }
+  }
+  for (const auto& player : players) {
+    presence({cluster::Presence::Kind::kOff, instance, player->id, player->name});
+  }
+}
+
+void Lobby::seat_presence_changed(const std::shared_ptr<Player>& player, bool here) {
+  std::vector<std::shared_ptr<Game>> games;
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& [id, game] : games_) games.push_back(game);
+  }
+  for (const auto& game : games) {
+    if (is_mirror(*game)) continue;
+    std::lock_guard game_lock(game->mutex);
+    const int seat = game->seat_of(player->id);
+    if (seat < 0 || game->over() || !game->in_tournament()) continue;
+    if (here) {
+      seat_returned(game, seat);
+    } else {
+      if (game->clock.running() && game->clock.seat() == seat) {
+        game->clock.pause(std::chrono::steady_clock::now());
+      }
+      arm_grace(game, seat);
+    }
+  }
+}
+
+void Lobby::apply_event(const cluster::GameEvent& event) {
+  if (!cluster_ || event.owner == cluster_->instance()) return;  // this instance's own
+  const DynGame* game_rules = rules(event.game);
+  if (!game_rules) {
+    log_line("cluster: game " + event.game_id + " of instance " + event.owner + ": unknown game '" +
+             event.game + "'");
+    return;
+  }
+  auto position = game_rules->parse_state(event.position);
+  if (!position) {
+    log_line("cluster: game " + event.game_id + ": " + position.error());
+    return;
+  }
+  std::array<std::shared_ptr<Player>, 2> players;
+  for (int seat = 0; seat < 2; ++seat) {
+    const std::string& id = event.seats[seat];
+    if (!id.empty() && id != kAiSeat) players[seat] = player_or_stub(id, event.names[seat]);
+  }
+  std::shared_ptr<Game> game = find_game(event.game_id);
+  std::shared_ptr<Game> replaced;
+  if (!game || !is_mirror(*game) || game->owner != event.owner) {
+    // New here, or another instance took over a game this one ran (it found
+    // this one dead) or mirrored from its former owner: a mirror of it now.
+    replaced = game;
+    game = std::make_shared<Game>();
+    game->id = event.game_id;
+    game->rules = game_rules;
+    game->owner = event.owner;
+    game->model = event.model;
+    game->start = event.start;
+    game->tournament = event.tournament;
+    game->slot = event.slot;
+    game->clock = MoveClock(event.clock);
+    if (replaced) {
+      std::lock_guard old_lock(replaced->mutex);
+      game->watchers = replaced->watchers;
+      if (!is_mirror(*replaced)) {
+        log_line("cluster: game " + event.game_id + " is run by instance " + event.owner +
+                 " now (this instance was taken for gone)");
+        replaced->status = GameStatus::kAborted;  // stops its timers and searches here
+      }
+    }
+  }
+  bool seats_changed, ended;
+  {
+    std::lock_guard game_lock(game->mutex);
+    seats_changed = game->seats != event.seats;
+    ended = !game->over() && event.status != GameStatus::kOngoing;
+    const bool changed = seats_changed || ended || game->moves.size() != event.moves.size() ||
+                         game->status != event.status || replaced;
+    game->state = std::move(position).value();
+    game->moves = event.moves;
+    game->seats = event.seats;
+    game->players = players;
+    game->status = event.status;
+    game->winner = event.winner;
+    game->reason = event.reason;
+    game->last_ai = event.ai;
+    game->mirrored_clock = event.clock_view;
+    if (replaced || !find_game(event.game_id)) {
+      std::lock_guard lock(mutex_);
+      games_[game->id] = game;
+    }
+    if (ended) {
+      std::lock_guard lock(mutex_);
+      finished_.push_back(game->id);
+      while (static_cast<int>(finished_.size()) > options_.finished_games_kept) {
+        games_.erase(finished_.front());
+        finished_.pop_front();
+      }
+    }
+    if (event.created && event.slot) {
+      // A tournament game: its bots connected here get it unasked, as the
+      // owner's own do (start_tournament_game).
+      std::array<std::shared_ptr<Client>, 2> clients;
+      {
+        std::lock_guard lock(mutex_);
+        for (int seat = 0; seat < 2; ++seat) {
+          if (game->players[seat]) clients[seat] = game->players[seat]->client.lock();
+        }
+      }
+      for (int seat = 0; seat < 2; ++seat) {
+        if (clients[seat]) {
+          clients[seat]->send(std::make_shared<const std::string>(
+              protocol::game_started(view(*game), seat, false, {})));
+        }
+      }
+    } else if (changed) {
+      // The connection whose request this was has had its reply from the owner.
+      std::shared_ptr<Client> skip;
+      if (event.requester && event.requester->instance == cluster_->instance()) {
+        skip = cluster_->local_client(event.requester->client);
+      }
+      broadcast(*game, nullptr, {}, skip.get());
+    }
+  }
+  if (ended && event.slot && cluster_->director()) {
+    // The game ran elsewhere; the director runs here.
+    if (TournamentHost* host = tournaments_.load()) {
+      host->game_over({event.game_id, *event.slot, event.status, event.winner, event.reason,
+                       event.moves, event.move_ms, event.bot_ms, unix_seconds()});
+    }
+  }
+  if (event.created || seats_changed || ended) lobby_changed();
+}
+
+void Lobby::adopt(const std::vector<std::string>& game_ids) {
+  if (!store_ || !cluster_) return;
+  for (const std::string& id : game_ids) {
+    auto stored = store_->load_game(id);
+    if (!stored || !*stored) {
+      log_line("cluster: cannot adopt game " + id + ": " +
+               (stored ? std::string("not in the database") : stored.error()));
+      continue;
+    }
+    (*stored)->owner = cluster_->instance();
+    auto game = rebuild(**stored);
+    if (!game) continue;
+    {
+      std::lock_guard lock(mutex_);
+      if (const auto it = games_.find(id); it != games_.end()) {
+        std::lock_guard old_lock(it->second->mutex);
+        game->watchers = it->second->watchers;
+      }
+      for (const auto& player : game->players) {
+        if (player && !game->over()) ++player->active_games;
+      }
+      games_[id] = game;
+    }
+    log_line("cluster: game " + id + " adopted after " + std::to_string(game->moves.size()) +
+             " moves");
+    std::lock_guard game_lock(game->mutex);
+    resume_game(game);
+  }
+}
+
+int Lobby::owned_games() {
+  std::vector<std::shared_ptr<Game>> games;
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& [id, game] : games_) games.push_back(game);
+  }
+  int owned = 0;
+  for (const auto& game : games) {
+    if (is_mirror(*game)) continue;
+    std::lock_guard game_lock(game->mutex);
+    owned += !game->over();
+  }
+  return owned;
+}
+
+}  // namespace tabula::server
