@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <limits>
 
+#include <nlohmann/json.hpp>
+
 #include "server/lease.h"
 #include "server/log.h"
 #include "store/cluster.h"
@@ -99,6 +101,8 @@ Result<std::unique_ptr<Cluster>> Cluster::open(ClusterOptions options, GameStore
   auto rows = repository.instances(&now);
   if (!rows) return rows.failure();
   (void)cluster->take_over_gone(repository, *rows, now, true);
+  // What the first heartbeat would have found: who is alive, who directs.
+  if (auto seen = repository.instances(&now); seen) cluster->remember(*seen, now);
   return cluster;
 }
 
@@ -211,7 +215,9 @@ bool Cluster::forward_to_director(const std::shared_ptr<Client>& client,
   {
     std::lock_guard lock(mutex_);
     for (const auto& [name, beat] : alive_) {
-      if (directors_.contains(name) && beat >= db_now_ms_ - options_.lease.count()) director = name;
+      if (directors_.contains(name) && beat >= db_now_ms_ - options_.lease.count() / 3) {
+        director = name;
+      }
     }
     if (director.empty() || request.frame.empty()) return false;
     auto [known, added] = client_numbers_.try_emplace(client.get(), next_client_ + 1);
@@ -219,6 +225,7 @@ bool Cluster::forward_to_director(const std::shared_ptr<Client>& client,
     number = known->second;
     clients_[number] = client;
     director_of_client_[client.get()] = director;
+    pending_.push_back({number, request.id, SteadyClock::now() + options_.forward_timeout});
     ++forwarded_;
   }
   cluster::Forward forward{
@@ -387,6 +394,12 @@ void Cluster::hear(const store::Notification& notification) {
     }
     lobby_->disconnected(proxy);
   } else if (auto* reply = std::get_if<cluster::Reply>(&*message)) {
+    if (reply->answers.empty()) {
+      // From the director's stand-in, which serves many requests: the id is
+      // the frame's own.
+      const auto frame = nlohmann::json::parse(reply->frame, nullptr, false);
+      if (frame.is_object() && frame.contains("id")) reply->answers = frame["id"].dump();
+    }
     std::shared_ptr<Client> client;
     {
       std::lock_guard lock(mutex_);
@@ -486,17 +499,7 @@ void Cluster::beat() {
     return;
   }
   if (back_at_ms_ == -1) back_at_ms_ = now;
-  {
-    std::lock_guard lock(mutex_);
-    connected_ = true;
-    db_now_ms_ = now;
-    alive_.clear();
-    directors_.clear();
-    for (const auto& row : *rows) {
-      alive_[row.name] = row.heartbeat_ms;
-      if (row.director) directors_.insert(row.name);
-    }
-  }
+  remember(*rows, now);
   for (const auto& row : *rows) {
     if (row.heartbeat_ms >= now - options_.lease.count()) gone_seen_.erase(row.name);
   }
@@ -508,6 +511,18 @@ void Cluster::beat() {
     adopted_ += static_cast<std::int64_t>(taken.size());
   }
   lobby_->adopt(taken);
+}
+
+void Cluster::remember(const std::vector<store::InstanceRow>& rows, std::int64_t now) {
+  std::lock_guard lock(mutex_);
+  connected_ = true;
+  db_now_ms_ = now;
+  alive_.clear();
+  directors_.clear();
+  for (const auto& row : rows) {
+    alive_[row.name] = row.heartbeat_ms;
+    if (row.director) directors_.insert(row.name);
+  }
 }
 
 std::vector<std::string> Cluster::take_over_gone(store::ClusterRepository& repository,

@@ -99,6 +99,8 @@ class Cluster final : public ClusterLink {
   std::vector<std::string> take_over_gone(store::ClusterRepository& repository,
                                           const std::vector<store::InstanceRow>& rows,
                                           std::int64_t now, bool by_lease);
+  // What the instances table says, for forward() and health().
+  void remember(const std::vector<store::InstanceRow>& rows, std::int64_t now);
   void hear(const store::Notification& notification);
   void send(const std::string& channel, std::string payload);
   // Forwarded requests past their time are answered unavailable.

@@ -56,6 +56,10 @@ if(TARGET tabula_server)
   target_compile_definitions(package_test PRIVATE CPACK_COMMAND="${CMAKE_CPACK_COMMAND}"
     TABULA_BUILD_DIR="${PROJECT_BINARY_DIR}")
   add_dependencies(package_test tabula)
+  # Three `tabula serve` instances over one PostgreSQL behind haproxy (issue 26).
+  tabula_test(cluster_test SOURCES cluster_test.cc
+    LIBS tabula_ws_client tabula_test_process nlohmann_json::nlohmann_json POSTGRES)
+  add_dependencies(cluster_test tabula)
   # tabula tournament create|start|status|standings|export against a running server.
   tabula_test(tournament_cli_test SOURCES tournament_cli_test.cc
     LIBS tabula_ws_client tabula_checkers tabula_test_process nlohmann_json::nlohmann_json)
