@@ -47,7 +47,7 @@ target_compile_definitions(tabula_server PUBLIC BOOST_ASIO_NO_DEPRECATED)
 
 tabula_test(server_core_test SOURCES protocol_test.cc static_files_test.cc
   rate_limit_test.cc log_test.cc models_api_test.cc move_clock_test.cc work_queue_test.cc
-  lru_cache_test.cc
+  lru_cache_test.cc cluster_events_test.cc
   LIBS tabula_server_core POSTGRES)
 
 # The AI with the committed learned checkers model (issue 14).

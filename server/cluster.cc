@@ -316,7 +316,8 @@ void Cluster::listen_loop() {
         continue;
       }
       lost = false;
-      log_line("cluster: listening again (events missed meanwhile show with the next change)");
+      log_line("cluster: listening again; catching up from the database");
+      lobby_->catch_up();
     }
     auto heard = listener_db_->wait_notifications(100);
     if (!heard) {

@@ -199,6 +199,10 @@ class Lobby {
   void instance_gone(const std::string& instance);
   // Ongoing games this instance runs.
   int owned_games();
+  // This instance may have missed announcements (its listening connection
+  // was lost): every mirror is read again from the database, where each
+  // committed move is, by ply.
+  void catch_up();
 
   // --- for the tournament director (server/tournaments.h) ---
   void set_tournament_host(TournamentHost* host) { tournaments_ = host; }

@@ -314,6 +314,58 @@ void Lobby::adopt(const std::vector<std::string>& game_ids) {
   }
 }
 
+void Lobby::catch_up() {
+  if (!store_ || !cluster_) return;
+  std::vector<std::string> mirrors;
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& [id, game] : games_) {
+      if (is_mirror(*game)) mirrors.push_back(id);
+    }
+  }
+  auto unfinished = store_->load_unfinished_games();
+  if (!unfinished) {
+    log_line("cluster: cannot catch up: " + unfinished.error());
+    return;
+  }
+  std::vector<StoredGame> games = std::move(unfinished).value();
+  // Mirrors that have ended meanwhile are not among the unfinished.
+  for (const std::string& id : mirrors) {
+    const bool listed = std::any_of(games.begin(), games.end(),
+                                    [&](const StoredGame& game) { return game.id == id; });
+    if (listed) continue;
+    if (auto ended = store_->load_game(id); ended && *ended) games.push_back(std::move(**ended));
+  }
+  int caught = 0;
+  for (const StoredGame& stored : games) {
+    if (stored.owner == cluster_->instance()) continue;
+    auto fresh = rebuild(stored);
+    if (!fresh) continue;
+    auto known = find_game(stored.id);
+    if (known && !is_mirror(*known)) continue;  // this instance runs it
+    std::lock_guard game_lock(fresh->mutex);
+    bool changed = true;
+    if (known) {
+      std::lock_guard old_lock(known->mutex);
+      fresh->watchers = known->watchers;
+      changed = known->moves != fresh->moves || known->status != fresh->status ||
+                known->seats != fresh->seats;
+    }
+    {
+      std::lock_guard lock(mutex_);
+      games_[fresh->id] = fresh;
+    }
+    if (changed) {
+      broadcast(*fresh);
+      ++caught;
+    }
+  }
+  if (caught > 0) {
+    log_line("cluster: caught up with " + std::to_string(caught) + " games from the database");
+    lobby_changed();
+  }
+}
+
 int Lobby::owned_games() {
   std::vector<std::shared_ptr<Game>> games;
   {
