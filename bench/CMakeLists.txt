@@ -15,6 +15,11 @@ if(TARGET tabula_server)
   target_include_directories(server_load PRIVATE ${PROJECT_SOURCE_DIR})
   target_link_libraries(server_load PRIVATE tabula_server tabula_ws_client)
   add_dependencies(server_load tabula ws_echo)
+  # Two instances over one PostgreSQL: a move across instances, failover (issue 26).
+  add_executable(cluster_bench cluster_bench.cc load_client.cc)
+  target_include_directories(cluster_bench PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(cluster_bench PRIVATE tabula_server tabula_ws_client)
+  add_dependencies(cluster_bench tabula)
   # The bare Beast echo server of the same shape, to compare against (bench/ws_echo.cc).
   add_executable(ws_echo ws_echo.cc)
   target_link_libraries(ws_echo PRIVATE Boost::headers Threads::Threads)

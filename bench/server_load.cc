@@ -91,7 +91,10 @@ struct Options {
   double rate = 0;      // moves per second per connection; 0: as fast as answered
   bool persist = true;  // --no-db: the server keeps nothing (to see what the records cost)
   std::string db;       // --db URL: this (empty) database instead of a new SQLite file
-  std::string trace;    // --trace FILE: each measured move's send time and round trip
+  // --instances N: N `tabula serve --instance iK` over --db (PostgreSQL), the
+  // connections dealt to them in turn as a balancer would (issue 26).
+  int instances = 1;
+  std::string trace;  // --trace FILE: each measured move's send time and round trip
   std::vector<std::string> serve_args;  // --serve-arg: more `tabula serve` flags
   // Slow work in the same run.
   int trace_fetchers = 0;
@@ -492,16 +495,40 @@ RunResult run_once(const Options& options, const std::string& echo) {
                      "--reply-bytes",
                      std::to_string(options.reply_bytes)};
   }
-  const auto [pid, port] = spawn_server(child);
+  std::vector<pid_t> pids;
+  std::vector<unsigned short> ports;
+  const int instances = is_echo ? 1 : std::max(1, options.instances);
+  for (int i = 0; i < instances; ++i) {
+    ServerChild one = child;
+    if (instances > 1) {
+      std::string name = "i";
+      name += std::to_string(i + 1);
+      one.extra_args.insert(one.extra_args.end(), {"--instance", name});
+      // The first trains the tic-tac-toe model the others then find.
+      if (i > 0) one.extra_args.push_back("--no-train");
+    }
+    const auto [started, started_port] = spawn_server(one);
+    pids.push_back(started);
+    ports.push_back(started_port);
+  }
+  const pid_t pid = pids.front();
+  const unsigned short port = ports.front();
+  const auto summed = [&](auto measure) {
+    double total = 0;
+    for (const pid_t each : pids) total += static_cast<double>(measure(each));
+    return total;
+  };
+  if (instances > 1) std::printf("tabula: %d instances over %s\n", instances, db.c_str());
   net::io_context io;
   Pacer pacer(io);
   Totals totals;
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  const long rss_before = rss_kib(pid);
+  const long rss_before = static_cast<long>(summed(rss_kib));
   std::vector<std::shared_ptr<Player>> players;
   const Kind kind = is_echo ? Kind::kEcho : Kind::kTicTacToe;
   for (int i = 0; i < options.connections; ++i) {
-    players.push_back(std::make_shared<Player>(io, pacer, totals, port, options.rate, kind));
+    players.push_back(
+        std::make_shared<Player>(io, pacer, totals, ports[i % ports.size()], options.rate, kind));
     players.back()->start();
   }
   const int checkers = is_echo ? 0 : options.checkers_games;
@@ -517,7 +544,7 @@ RunResult run_once(const Options& options, const std::string& echo) {
     io.run_for(std::chrono::milliseconds(50));
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  const long rss_idle = rss_kib(pid);
+  const long rss_idle = static_cast<long>(summed(rss_kib));
   std::printf("%s: connections: %d open, %lld errors\n", is_echo ? "echo" : "tabula",
               totals.idle_ready, static_cast<long long>(totals.errors));
   std::printf("server memory: %ld KiB before, %ld KiB with %d idle connections: %.1f KiB each\n",
@@ -539,16 +566,16 @@ RunResult run_once(const Options& options, const std::string& echo) {
   const std::int64_t checkers_before = totals.checkers_games;
   const auto start = Clock::now();
   const double load_before = load_average();
-  const double server_cpu_before = cpu_seconds(pid), client_cpu_before = cpu_seconds(getpid());
-  const double server_sleeps_before = voluntary_switches(pid);
-  const double server_waits_before = run_queue_seconds(pid);
+  const double server_cpu_before = summed(cpu_seconds), client_cpu_before = cpu_seconds(getpid());
+  const double server_sleeps_before = summed(voluntary_switches);
+  const double server_waits_before = summed(run_queue_seconds);
   io.run_for(std::chrono::milliseconds(static_cast<long>(options.seconds * 1000)));
   const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
   totals.playing = false;
   if (fetchers) fetchers->measure(false);
-  const double server_cpu = cpu_seconds(pid) - server_cpu_before;
-  const double server_sleeps = voluntary_switches(pid) - server_sleeps_before;
-  const double server_waits = run_queue_seconds(pid) - server_waits_before;
+  const double server_cpu = summed(cpu_seconds) - server_cpu_before;
+  const double server_sleeps = summed(voluntary_switches) - server_sleeps_before;
+  const double server_waits = summed(run_queue_seconds) - server_waits_before;
   const double client_cpu = cpu_seconds(getpid()) - client_cpu_before;
   totals.stop = true;
   if (!options.trace.empty()) write_trace(options.trace, totals, start);
@@ -600,9 +627,9 @@ RunResult run_once(const Options& options, const std::string& echo) {
                 static_cast<long long>(health["database"].value("queued_writes", 0)),
                 static_cast<long long>(health["database"].value("write_failures", 0)));
   }
-  kill(pid, SIGTERM);
   int status = 0;
-  waitpid(pid, &status, 0);
+  for (const pid_t each : pids) kill(each, SIGTERM);
+  for (const pid_t each : pids) waitpid(each, each == pid ? &status : nullptr, 0);
   for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(file + suffix);
   std::printf("server exit status after SIGTERM: %d\n",
               WIFEXITED(status) ? WEXITSTATUS(status) : -1);
@@ -623,7 +650,8 @@ double median(std::vector<double> values) {
 int usage() {
   std::cerr
       << "usage: server_load [--tabula PATH] [--connections N] [--seconds S] "
-         "[--server-threads N] [--rate MOVES_PER_S_PER_CONNECTION] [--no-db | --db URL] "
+         "[--server-threads N] [--rate MOVES_PER_S_PER_CONNECTION] [--no-db | --db URL "
+         "[--instances N]] "
          "[--trace FILE] [--serve-arg FLAG]...\n"
          "         [--trace-fetchers N [--trace-query Q] [--trace-vary-seed] [--trace-identity]]\n"
          "         [--checkers-games N] [--ai-movetime S]\n"
@@ -674,6 +702,8 @@ int main(int argc, char** argv) {
       options.trace = value;
     else if (flag == "--server-threads")
       options.server_threads = std::atoi(value.c_str());
+    else if (flag == "--instances")
+      options.instances = std::stoi(value);
     else if (flag == "--db")
       options.db = value;
     else if (flag == "--serve-arg")

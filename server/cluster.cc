@@ -84,6 +84,10 @@ Result<std::unique_ptr<Cluster>> Cluster::open(ClusterOptions options, GameStore
   auto director = repository.try_director_lock();
   if (!director) return director.failure();
   cluster->director_ = *director;
+  auto number = repository.register_instance(cluster->instance(), cluster->started_ms_,
+                                             static_cast<int>(Lobby::kIdStride));
+  if (!number) return number.failure();
+  cluster->number_ = *number;
   if (auto beat = repository.heartbeat(cluster->instance(), cluster->started_ms_, *director);
       !beat) {
     return beat.failure();
@@ -180,9 +184,14 @@ ClusterHealth Cluster::health() const {
   return health;
 }
 
-void Cluster::publish(const cluster::GameEvent& event) {
+void Cluster::publish(std::string event, bool soon) {
   // In the store's next transaction, after the writes of this change.
-  store_.notify(cluster::kEventsChannel, cluster::encode(event));
+  store_.notify(cluster::kEventsChannel, std::move(event), soon);
+}
+
+void Cluster::interested(const std::string& owner, const std::string& game_id) {
+  send(cluster::direct_channel(owner),
+       cluster::encode(cluster::Direct{cluster::Interest{instance(), game_id}}));
 }
 
 bool Cluster::forward(const std::string& owner, const std::shared_ptr<Client>& client,
@@ -198,7 +207,7 @@ bool Cluster::forward(const std::string& owner, const std::shared_ptr<Client>& c
     if (added) ++next_client_;
     number = known->second;
     clients_[number] = client;
-    pending_.push_back({number, request.id, SteadyClock::now() + options_.forward_timeout});
+    pending_.push_back({number, request.id, SteadyClock::now() + options_.forward_timeout, owner});
     ++forwarded_;
   }
   send(cluster::direct_channel(owner),
@@ -225,7 +234,8 @@ bool Cluster::forward_to_director(const std::shared_ptr<Client>& client,
     number = known->second;
     clients_[number] = client;
     director_of_client_[client.get()] = director;
-    pending_.push_back({number, request.id, SteadyClock::now() + options_.forward_timeout});
+    pending_.push_back(
+        {number, request.id, SteadyClock::now() + options_.forward_timeout, director});
     ++forwarded_;
   }
   cluster::Forward forward{
@@ -334,16 +344,16 @@ void Cluster::listen_loop() {
 
 void Cluster::hear(const store::Notification& notification) {
   if (notification.channel == cluster::kEventsChannel) {
-    auto event = cluster::decode_event(notification.payload);
-    if (!event) {
-      log_line("cluster: " + event.error());
+    auto events = cluster::decode_events(notification.payload);
+    if (!events) {
+      log_line("cluster: " + events.error());
       return;
     }
     {
       std::lock_guard lock(mutex_);
-      ++events_heard_;
+      events_heard_ += static_cast<std::int64_t>(events->size());
     }
-    lobby_->apply_event(*event);
+    for (const auto& event : *events) lobby_->apply_event(event);
     return;
   }
   if (notification.channel == cluster::kPresenceChannel) {
@@ -384,6 +394,8 @@ void Cluster::hear(const store::Notification& notification) {
     auto proxy = std::make_shared<Proxy>(*this, forward->from, forward->request.id);
     proxy->player_id = forward->player_id;
     lobby_->handle(proxy, forward->request);
+  } else if (auto* interest = std::get_if<cluster::Interest>(&*message)) {
+    lobby_->interest(interest->instance, interest->game_id);
   } else if (auto* goodbye = std::get_if<cluster::Goodbye>(&*message)) {
     std::shared_ptr<Client> proxy;
     {
@@ -415,13 +427,13 @@ void Cluster::hear(const store::Notification& notification) {
   }
 }
 
-void Cluster::expire_forwards() {
+void Cluster::expire_forwards(const std::string& gone) {
   std::vector<std::pair<std::shared_ptr<Client>, protocol::RequestId>> late;
   {
     std::lock_guard lock(mutex_);
     const auto now = SteadyClock::now();
     std::erase_if(pending_, [&](const Pending& pending) {
-      if (pending.deadline > now) return false;
+      if (pending.deadline > now && (gone.empty() || pending.owner != gone)) return false;
       if (const auto it = clients_.find(pending.client); it != clients_.end()) {
         if (auto client = it->second.lock()) late.emplace_back(std::move(client), pending.id);
       }
@@ -480,6 +492,18 @@ void Cluster::beat() {
     }
   }
   auto beat = repository.heartbeat(instance(), started_ms_, director_);
+  if (!beat && store::fault_of(beat) != store::Fault::kConnectionLost) {
+    // Taken for gone (its row deleted with its games taken): this instance
+    // registers again; its games are mirrors now (the announcements of their
+    // new owners say so).
+    log_line("cluster: " + beat.error() + "; registering again");
+    if (auto number = repository.register_instance(instance(), started_ms_,
+                                                   static_cast<int>(Lobby::kIdStride));
+        number) {
+      number_ = *number;
+      beat = repository.heartbeat(instance(), started_ms_, director_);
+    }
+  }
   std::int64_t now = 0;
   auto rows =
       beat ? repository.instances(&now) : Result<std::vector<store::InstanceRow>>(beat.failure());
@@ -506,12 +530,21 @@ void Cluster::beat() {
   }
   const auto taken =
       take_over_gone(repository, *rows, now, may_judge(back_at_ms_, now, options_.lease.count()));
-  if (taken.empty()) return;
+  if (!taken.empty()) {
+    {
+      std::lock_guard lock(mutex_);
+      adopted_ += static_cast<std::int64_t>(taken.size());
+    }
+    lobby_->adopt(taken);
+  }
+  // What was forwarded to the gone will not be answered: the clients hear
+  // so now (and send again, to the new owner), not after the timeout.
+  std::vector<std::string> gone;
   {
     std::lock_guard lock(mutex_);
-    adopted_ += static_cast<std::int64_t>(taken.size());
+    gone.swap(gone_now_);
   }
-  lobby_->adopt(taken);
+  for (const auto& name : gone) expire_forwards(name);
 }
 
 void Cluster::remember(const std::vector<store::InstanceRow>& rows, std::int64_t now) {
@@ -561,6 +594,9 @@ std::vector<std::string> Cluster::take_over_gone(store::ClusterRepository& repos
       std::erase_if(proxies_, [&](const auto& entry) { return entry.first.first == row.name; });
     }
     ids.insert(ids.end(), taken->begin(), taken->end());
+    std::lock_guard lock(mutex_);
+    alive_.erase(row.name);  // nothing more is forwarded to it
+    gone_now_.push_back(row.name);
   }
   return ids;
 }

@@ -69,11 +69,13 @@ class Cluster final : public ClusterLink {
 
   // --- ClusterLink ---
   const std::string& instance() const override { return options_.instance; }
-  void publish(const cluster::GameEvent& event) override;
+  void publish(std::string event, bool soon) override;
+  void interested(const std::string& owner, const std::string& game_id) override;
   bool forward(const std::string& owner, const std::shared_ptr<Client>& client,
                const std::string& player_name, const protocol::Request& request) override;
   std::shared_ptr<Client> local_client(std::uint64_t number) override;
   bool director() const override { return director_.load(); }
+  int number() const override { return number_.load(); }
   bool forward_to_director(const std::shared_ptr<Client>& client, const std::string& player_name,
                            bool admin, const protocol::Request& request) override;
   void bot_present(const std::string& player_id, const std::string& name, bool on) override;
@@ -103,8 +105,9 @@ class Cluster final : public ClusterLink {
   void remember(const std::vector<store::InstanceRow>& rows, std::int64_t now);
   void hear(const store::Notification& notification);
   void send(const std::string& channel, std::string payload);
-  // Forwarded requests past their time are answered unavailable.
-  void expire_forwards();
+  // Forwarded requests past their time (or, `gone` given, those sent to
+  // that instance) are answered unavailable: the client sends them again.
+  void expire_forwards(const std::string& gone = "");
 
   ClusterOptions options_;
   GameStore& store_;
@@ -124,6 +127,7 @@ class Cluster final : public ClusterLink {
     std::uint64_t client;
     protocol::RequestId id;
     std::chrono::steady_clock::time_point deadline;
+    std::string owner;  // the instance it went to
   };
   std::vector<Pending> pending_;
   std::map<std::string, std::int64_t> alive_;  // instance -> heartbeat (database clock)
@@ -136,11 +140,13 @@ class Cluster final : public ClusterLink {
   // The director: held (the advisory lock on the heartbeat's connection), and
   // given up for good once that connection was lost while holding it.
   std::atomic<bool> director_{false};
+  std::atomic<int> number_{0};
   bool director_given_up_ = false;
   bool director_unsure_ = false;  // the lock's connection was lost meanwhile
   std::function<void()> on_director_, on_director_lost_;
-  std::set<std::string> directors_;  // instances whose row says they run it
-  std::set<std::string> gone_seen_;  // the heartbeat thread's: gone instances handled
+  std::set<std::string> directors_;    // instances whose row says they run it
+  std::set<std::string> gone_seen_;    // the heartbeat thread's: gone instances handled
+  std::vector<std::string> gone_now_;  // taken over in this beat (mutex_)
   // Persistent stand-ins for the clients of other instances whose tournament
   // requests this director serves (a subscription outlives its request).
   std::map<std::pair<std::string, std::uint64_t>, std::shared_ptr<Client>> proxies_;

@@ -85,6 +85,7 @@ GameEvent read_event(const json& j) {
     event.requester = origin_of(requester);
   }
   event.created = j.at("new").get<bool>();
+  event.partial = j.value("partial", false);
   return event;
 }
 
@@ -122,6 +123,8 @@ Direct read_direct(const json& j) {
                  j.at("rid").get<std::string>()};
   }
   if (kind == "bye") return Goodbye{origin_of(j.at("from"))};
+  if (kind == "interest")
+    return Interest{j.at("i").get<std::string>(), j.at("g").get<std::string>()};
   throw std::runtime_error("unknown kind '" + kind + "'");
 }
 
@@ -158,6 +161,7 @@ std::string encode(const GameEvent& event) {
   j["ai"] = event.ai ? json::array({event.ai->source, event.ai->agent}) : json();
   j["rq"] = event.requester ? origin_json(*event.requester) : json();
   j["new"] = event.created;
+  if (event.partial) j["partial"] = true;
   return j.dump();
 }
 
@@ -191,8 +195,11 @@ std::string encode(const Direct& message) {
     }
   } else if (const auto* reply = std::get_if<Reply>(&message)) {
     j = {{"k", "re"}, {"c", reply->client}, {"f", reply->frame}, {"rid", reply->answers}};
+  } else if (const auto* goodbye = std::get_if<Goodbye>(&message)) {
+    j = {{"k", "bye"}, {"from", origin_json(goodbye->from)}};
   } else {
-    j = {{"k", "bye"}, {"from", origin_json(std::get<Goodbye>(message).from)}};
+    const auto& interest = std::get<Interest>(message);
+    j = {{"k", "interest"}, {"i", interest.instance}, {"g", interest.game_id}};
   }
   return j.dump();
 }
@@ -225,6 +232,21 @@ std::string encode(const Presence& presence) {
 
 Result<Presence> decode_presence(std::string_view text) {
   return parsed<Presence>(text, "presence", read_presence);
+}
+
+Result<std::vector<GameEvent>> decode_events(std::string_view text) {
+  try {
+    const json j = json::parse(text);
+    std::vector<GameEvent> events;
+    if (j.is_array()) {
+      for (const json& one : j) events.push_back(read_event(one));
+    } else {
+      events.push_back(read_event(j));
+    }
+    return events;
+  } catch (const std::exception& error) {
+    return make_error(std::string("bad game events from another instance: ") + error.what());
+  }
 }
 
 Result<GameEvent> decode_event(std::string_view text) {

@@ -65,6 +65,9 @@ struct GameEvent {
   // The connection whose request made this change (it has had its reply).
   std::optional<Origin> requester;
   bool created = false;  // the game's first event
+  // Too long for one NOTIFY (a game of hundreds of moves): sent without its
+  // moves, and read from the database by who hears it.
+  bool partial = false;
 };
 
 // A request for the owner of a game (move, resign, join), or for the
@@ -84,7 +87,13 @@ struct Reply {  // a frame for a client of this instance
 struct Goodbye {  // a client of `from` has gone
   Origin from;
 };
-using Direct = std::variant<Forward, Reply, Goodbye>;
+// `instance` has clients of the game (watchers, seated players): its owner
+// announces every change of it from now on, not only its start, seats and end.
+struct Interest {
+  std::string instance;
+  std::string game_id;
+};
+using Direct = std::variant<Forward, Reply, Goodbye, Interest>;
 
 // A bot connected to `instance` (on), gone from it (off), or a new instance
 // asking every other to say which bots it has (who).
@@ -97,6 +106,9 @@ std::string encode(const Presence& presence);
 Result<Presence> decode_presence(std::string_view text);
 
 std::string encode(const GameEvent& event);
+// Several announcements in one NOTIFY (a JSON array of them), as the writer
+// sends those of one transaction; decode_events takes one or an array.
+Result<std::vector<GameEvent>> decode_events(std::string_view text);
 std::string encode(const Direct& message);
 Result<GameEvent> decode_event(std::string_view text);
 Result<Direct> decode_direct(std::string_view text);

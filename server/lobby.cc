@@ -79,10 +79,14 @@ Lobby::~Lobby() = default;
 
 std::uint64_t Lobby::next_game_number() {
   const std::uint64_t now = unix_milliseconds() << 12;
+  // Instances of one server each draw numbers of their own residue: they
+  // never give the same id, however close their clocks.
+  const std::uint64_t tag = cluster_ ? cluster_->number() % kIdStride : 0;
   std::uint64_t last = last_game_number_.load();
   std::uint64_t next;
   do {
     next = std::max(last + 1, now);
+    next += (tag + kIdStride - next % kIdStride) % kIdStride;
   } while (!last_game_number_.compare_exchange_weak(last, next));
   return next;
 }
@@ -439,7 +443,11 @@ void Lobby::hello(const std::shared_ptr<Client>& client, const protocol::Hello& 
     std::lock_guard game_lock(game->mutex);
     const int seat = game->seat_of(player->id);
     if (game->over() || seat < 0) continue;
-    if (!is_mirror(*game)) seat_returned(game, seat);
+    if (is_mirror(*game)) {
+      note_interest(*game);
+    } else {
+      seat_returned(game, seat);
+    }
     reply(client, protocol::game_started(view(*game), seat, true, {}));
   }
 }
@@ -671,6 +679,7 @@ void Lobby::watch(const std::shared_ptr<Client>& client, const protocol::Watch& 
   const bool watching = std::any_of(watchers.begin(), watchers.end(),
                                     [&](const auto& weak) { return weak.lock() == client; });
   if (!watching) watchers.push_back(client);
+  note_interest(*game);
   reply(client, protocol::state(view(*game), id));
 }
 

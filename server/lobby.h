@@ -75,14 +75,20 @@ class ClusterLink {
   virtual const std::string& instance() const = 0;
   // The owner changed a game: every instance hears of it once the writes
   // queued so far are committed.
-  virtual void publish(const cluster::GameEvent& event) = 0;
+  // `event`: cluster::encode(GameEvent); `soon`: a client elsewhere waits for it.
+  virtual void publish(std::string event, bool soon) = 0;
   // Sends `request` of `client` (speaking for `player_id`, `player_name`) to
   // the game's owner, whose answers come back to `client`; false when the
   // owner is not alive (the caller answers unavailable).
   virtual bool forward(const std::string& owner, const std::shared_ptr<Client>& client,
                        const std::string& player_name, const protocol::Request& request) = 0;
+  // This instance's number among those of its database (0 to 63), unique
+  // while it lives: the last bits of the game ids it makes.
+  virtual int number() const = 0;
   // The connection of this instance a forwarded request came from, or null.
   virtual std::shared_ptr<Client> local_client(std::uint64_t number) = 0;
+  // Tells `owner` that this instance has clients of `game_id`.
+  virtual void interested(const std::string& owner, const std::string& game_id) = 0;
   // Whether the tournament director runs on this instance.
   virtual bool director() const = 0;
   // Sends a tournament request (request.frame) to the director's instance;
@@ -151,6 +157,9 @@ struct LobbyStats {
 
 class Lobby {
  public:
+  // Instances of one server over a database at most (their numbers are the
+  // last bits of game ids: see next_game_number).
+  static constexpr std::uint64_t kIdStride = 64;
   // `store` (may be null: nothing is persisted) must outlive the lobby.
   Lobby(LobbyOptions options, GameStore* store);
   ~Lobby();
@@ -199,6 +208,9 @@ class Lobby {
   void instance_gone(const std::string& instance);
   // Ongoing games this instance runs.
   int owned_games();
+  // Another instance has clients of a game this one runs: it hears of every
+  // change from now on.
+  void interest(const std::string& instance, const std::string& game_id);
   // This instance may have missed announcements (its listening connection
   // was lost): every mirror is read again from the database, where each
   // committed move is, by ply.
@@ -256,8 +268,9 @@ class Lobby {
   bool account_still_valid(const Player& player, const std::string& token_hash);
 
   // Game ids: "g" and 16 hex digits of the creation time in milliseconds and a
-  // sequence number. They sort by creation, so the game tables grow at their
-  // end: random ids dirtied an index page per game, and each group commit
+  // sequence number, its last 6 bits the instance's number (kIdStride: up to
+  // 64 instances of one server, 64 new games a millisecond each). They sort by creation, so the
+  // game tables grow at their end: random ids dirtied an index page per game, and each group commit
   // wrote every one of them to the WAL. Ids need not be secret (anyone may
   // watch a game); moving in one takes the player's seat.
   std::uint64_t next_game_number();
@@ -304,7 +317,15 @@ class Lobby {
   void forward_request(const std::shared_ptr<Client>& client, const Game& game,
                        const protocol::Request& request);
   // Tells the other instances how `game` is now (its owner does, after a change).
-  void announce(const Game& game, const Client* requester, bool created = false);
+  // Every change goes to the instances interested in the game; its start,
+  // seat changes and end (and `force`: a new owner) to all.
+  void announce(Game& game, const Client* requester, bool created = false, bool force = false);
+  // A mirror of a game this instance has clients of: the owner is told (once).
+  void note_interest(Game& game);
+  // The mirror of `stored` (a game another instance runs) made again from
+  // its record; true if it differs from the one kept here (with its mutex
+  // not held).
+  bool refresh_mirror(const StoredGame& stored);
   // A game from its stored record, its moves replayed (restore, adopt);
   // null after logging why it cannot be.
   std::shared_ptr<Game> rebuild(const StoredGame& stored);

@@ -50,8 +50,13 @@ void Lobby::forward_request(const std::shared_ptr<Client>& client, const Game& g
   }
 }
 
-void Lobby::announce(const Game& game, const Client* requester, bool created) {
+void Lobby::announce(Game& game, const Client* requester, bool created, bool force) {
   if (!cluster_ || is_mirror(game)) return;
+  // The instance a forwarded request came from has a client of the game.
+  if (requester && requester->origin()) game.interested.insert(requester->origin()->instance);
+  const bool lifecycle = created || force || game.over() || game.seats != game.announced_seats;
+  if (!lifecycle && game.interested.empty()) return;
+  game.announced_seats = game.seats;
   cluster::GameEvent event;
   event.game_id = game.id;
   event.game = std::string(game.rules->name());
@@ -78,7 +83,30 @@ void Lobby::announce(const Game& game, const Client* requester, bool created) {
   event.ai = game.last_ai;
   if (requester && requester->origin()) event.requester = *requester->origin();
   event.created = created;
-  cluster_->publish(event);
+  std::string text = cluster::encode(event);
+  if (text.size() >= GameStore::kNoticeBytes) {
+    // Hundreds of moves: the others read them from the database.
+    event.partial = true;
+    event.moves.clear();
+    event.move_ms.clear();
+    event.bot_ms.clear();
+    text = cluster::encode(event);
+  }
+  cluster_->publish(std::move(text), !game.interested.empty());
+}
+
+void Lobby::note_interest(Game& game) {
+  if (!is_mirror(game) || game.interest_sent || game.over()) return;
+  game.interest_sent = true;
+  cluster_->interested(game.owner, game.id);
+}
+
+void Lobby::interest(const std::string& instance, const std::string& game_id) {
+  auto game = find_game(game_id);
+  if (!game || is_mirror(*game)) return;
+  std::lock_guard game_lock(game->mutex);
+  game->interested.insert(instance);
+  announce(*game, nullptr, false, true);  // what it may have missed so far
 }
 
 std::shared_ptr<Lobby::Player> Lobby::player_or_stub(const std::string& id,
@@ -180,6 +208,11 @@ void Lobby::seat_presence_changed(const std::shared_ptr<Player>& player, bool he
 
 void Lobby::apply_event(const cluster::GameEvent& event) {
   if (!cluster_ || event.owner == cluster_->instance()) return;  // this instance's own
+  if (event.partial && store_) {
+    auto stored = store_->load_game(event.game_id);
+    if (stored && *stored && refresh_mirror(**stored)) lobby_changed();
+    return;
+  }
   const DynGame* game_rules = rules(event.game);
   if (!game_rules) {
     log_line("cluster: game " + event.game_id + " of instance " + event.owner + ": unknown game '" +
@@ -248,6 +281,12 @@ void Lobby::apply_event(const cluster::GameEvent& event) {
         games_.erase(finished_.front());
         finished_.pop_front();
       }
+    }
+    {
+      bool local_seat = false;
+      std::lock_guard lock(mutex_);
+      for (const auto& player : game->players) local_seat |= player && !player->client.expired();
+      if (local_seat || !game->watchers.empty()) note_interest(*game);
     }
     if (event.created && event.slot) {
       // A tournament game: its bots connected here get it unasked, as the
@@ -337,33 +376,34 @@ void Lobby::catch_up() {
     if (auto ended = store_->load_game(id); ended && *ended) games.push_back(std::move(**ended));
   }
   int caught = 0;
-  for (const StoredGame& stored : games) {
-    if (stored.owner == cluster_->instance()) continue;
-    auto fresh = rebuild(stored);
-    if (!fresh) continue;
-    auto known = find_game(stored.id);
-    if (known && !is_mirror(*known)) continue;  // this instance runs it
-    std::lock_guard game_lock(fresh->mutex);
-    bool changed = true;
-    if (known) {
-      std::lock_guard old_lock(known->mutex);
-      fresh->watchers = known->watchers;
-      changed = known->moves != fresh->moves || known->status != fresh->status ||
-                known->seats != fresh->seats;
-    }
-    {
-      std::lock_guard lock(mutex_);
-      games_[fresh->id] = fresh;
-    }
-    if (changed) {
-      broadcast(*fresh);
-      ++caught;
-    }
-  }
+  for (const StoredGame& stored : games) caught += refresh_mirror(stored);
   if (caught > 0) {
     log_line("cluster: caught up with " + std::to_string(caught) + " games from the database");
     lobby_changed();
   }
+}
+
+bool Lobby::refresh_mirror(const StoredGame& stored) {
+  if (stored.owner == cluster_->instance()) return false;
+  auto fresh = rebuild(stored);
+  if (!fresh) return false;
+  auto known = find_game(stored.id);
+  if (known && !is_mirror(*known)) return false;  // this instance runs it
+  std::lock_guard game_lock(fresh->mutex);
+  bool changed = true;
+  if (known) {
+    std::lock_guard old_lock(known->mutex);
+    fresh->watchers = known->watchers;
+    fresh->interest_sent = known->interest_sent;
+    changed = known->moves != fresh->moves || known->status != fresh->status ||
+              known->seats != fresh->seats;
+  }
+  {
+    std::lock_guard lock(mutex_);
+    games_[fresh->id] = fresh;
+  }
+  if (changed) broadcast(*fresh);
+  return changed;
 }
 
 int Lobby::owned_games() {

@@ -62,6 +62,12 @@ struct Lobby::Game {
   // another, this is a mirror that shows the owner's clock as it said.
   std::string owner;
   std::optional<protocol::ClockView> mirrored_clock;
+  // The owner's: the instances with clients of this game (they hear of every
+  // change; the others of its start, seats and end), and the seats as last
+  // announced. A mirror's: whether the owner has been told of this one's.
+  std::set<std::string> interested;
+  std::array<std::string, 2> announced_seats;
+  bool interest_sent = false;
 
   bool over() const { return status != GameStatus::kOngoing; }
   bool in_tournament() const { return slot.has_value(); }

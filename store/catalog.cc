@@ -125,7 +125,8 @@ const std::vector<TableInfo>& catalog() {
        {{"name", K::kText},
         {"heartbeat_ms", K::kInt},
         {"started_ms", K::kInt},
-        {"director", K::kInt}},
+        {"director", K::kInt},
+        {"number", K::kInt}},
        1},
   };
   return tables;

@@ -24,17 +24,71 @@ Result<std::int64_t> ClusterRepository::heartbeat(std::string_view name, std::in
   auto now = now_ms();
   if (!now) return now;
   auto statement = db_.cached(
-      "INSERT INTO instances(name, heartbeat_ms, started_ms, director) VALUES(?, ?, ?, ?) "
-      "ON CONFLICT (name) DO UPDATE SET heartbeat_ms = excluded.heartbeat_ms, "
-      "started_ms = excluded.started_ms, director = excluded.director");
+      "UPDATE instances SET heartbeat_ms = ?, started_ms = ?, director = ? WHERE name = ? "
+      "RETURNING number");
   if (!statement) return statement.failure();
   Statement& s = **statement;
-  s.bind_text(1, name);
-  s.bind(2, *now);
-  s.bind(3, started_ms);
-  s.bind(4, director ? 1 : 0);
-  if (auto ran = s.run(); !ran) return ran.failure();
+  s.bind(1, *now);
+  s.bind(2, started_ms);
+  s.bind(3, director ? 1 : 0);
+  s.bind_text(4, name);
+  auto row = s.step();
+  if (!row) return row.failure();
+  const bool found = *row;
+  s.reset();
+  if (!found) {
+    return make_error("instance " + std::string(name) +
+                      " has no row in instances: another instance took it for gone");
+  }
   return now;
+}
+
+Result<int> ClusterRepository::register_instance(std::string_view name, std::int64_t started_ms,
+                                                 int numbers) {
+  for (int attempt = 0; attempt < numbers; ++attempt) {
+    auto now = now_ms();
+    if (!now) return now.failure();
+    auto mine = db_.cached("SELECT number FROM instances WHERE name = ?");
+    if (!mine) return mine.failure();
+    (*mine)->bind_text(1, name);
+    auto row = (*mine)->step();
+    if (!row) return row.failure();
+    if (*row) {
+      const int number = static_cast<int>((*mine)->column_int(0));
+      (*mine)->reset();
+      if (auto beat = heartbeat(name, started_ms, false); !beat) return beat.failure();
+      return number;
+    }
+    (*mine)->reset();
+    auto taken = db_.cached("SELECT number FROM instances ORDER BY number");
+    if (!taken) return taken.failure();
+    int free = 0;
+    while (true) {
+      auto next = (*taken)->step();
+      if (!next) return next.failure();
+      if (!*next || (*taken)->column_int(0) != free) break;
+      ++free;
+    }
+    (*taken)->reset();
+    if (free >= numbers) {
+      return make_error("the database already has " + std::to_string(numbers) +
+                        " instances of tabula serve, the most one database serves");
+    }
+    auto insert = db_.cached(
+        "INSERT INTO instances(name, heartbeat_ms, started_ms, director, number) "
+        "VALUES(?, ?, ?, 0, ?)");
+    if (!insert) return insert.failure();
+    Statement& s = **insert;
+    s.bind_text(1, name);
+    s.bind(2, *now);
+    s.bind(3, started_ms);
+    s.bind(4, free);
+    auto ran = s.run();
+    if (ran) return free;
+    if (fault_of(ran) != Fault::kConstraint) return ran.failure();
+    // Another instance took that number (or this name) meanwhile: again.
+  }
+  return make_error("cannot register instance " + std::string(name));
 }
 
 Result<bool> ClusterRepository::try_director_lock() {

@@ -28,6 +28,12 @@ class ClusterRepository {
   Result<std::int64_t> now_ms();
   // Says `name` is alive (its row made on the first call); returns the
   // database's clock then.
+  // The row of `name`: its number (0 to `numbers` - 1), the one it has or
+  // the lowest free, made unique by the table's key (two instances starting
+  // at once: one gets the next).
+  Result<int> register_instance(std::string_view name, std::int64_t started_ms, int numbers);
+  // Renews the row `register_instance` made (an error if it has gone: taken
+  // for dead, then it registers again).
   Result<std::int64_t> heartbeat(std::string_view name, std::int64_t started_ms, bool director);
   // The tournament director runs where this session-long advisory lock is
   // held: true if this connection holds it now (PostgreSQL; SQLite: always).

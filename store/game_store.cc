@@ -105,10 +105,16 @@ void GameStore::set_seat(const std::string& game_id, int seat, const std::string
   enqueue(Job([=](Repositories& r) { return r.games.set_seat(game_id, seat, player); }));
 }
 
-void GameStore::notify(std::string channel, std::string payload) {
-  enqueue(Job([channel = std::move(channel), payload = std::move(payload)](Repositories& r) {
-    return r.cluster.notify(channel, payload);
-  }));
+void GameStore::notify(std::string channel, std::string payload, bool soon) {
+  if (backend_ != Backend::kPostgres) return;
+  enqueue(Notice{std::move(channel), std::move(payload)});
+  if (soon) {
+    {
+      std::lock_guard lock(mutex_);
+      flush_wanted_ = true;
+    }
+    wake_.notify_all();
+  }
 }
 
 void GameStore::add_move(StoredMove move) {
@@ -213,11 +219,14 @@ Result<Unit> GameStore::write_batch(std::deque<Write>& batch) {
   if (!transaction) return transaction.failure();
   Repositories repositories(*db_);
   std::vector<StoredMove> moves;
+  std::vector<const Notice*> notices;
   // A failed write fails the batch (rolled back): after a lost connection it
   // is written again; after any other error it is dropped and counted.
   for (Write& write : batch) {
     if (auto* move = std::get_if<StoredMove>(&write)) {
       moves.push_back(*move);
+    } else if (auto* notice = std::get_if<Notice>(&write)) {
+      notices.push_back(notice);
     } else if (auto done = std::get<Job>(write)(repositories); !done) {
       return done;
     }
@@ -225,6 +234,24 @@ Result<Unit> GameStore::write_batch(std::deque<Write>& batch) {
   // The moves last, in one bulk write: their games are inserted above (or
   // were in an earlier batch), and nothing else reads them in between.
   if (auto added = repositories.games.add_moves(moves); !added) return added;
+  // The notices in order, as few NOTIFYs as fit: delivered at the commit.
+  std::string channel, joined;
+  const auto send = [&]() -> Result<Unit> {
+    if (joined.empty()) return Unit{};
+    joined += ']';
+    auto sent = repositories.cluster.notify(channel, joined);
+    joined.clear();
+    return sent;
+  };
+  for (const Notice* notice : notices) {
+    if (notice->channel != channel || joined.size() + notice->payload.size() + 2 > kNoticeBytes) {
+      if (auto sent = send(); !sent) return sent;
+      channel = notice->channel;
+    }
+    joined += joined.empty() ? '[' : ',';
+    joined += notice->payload;
+  }
+  if (auto sent = send(); !sent) return sent;
   return (*transaction)->commit();
 }
 

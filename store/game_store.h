@@ -84,8 +84,13 @@ class GameStore {
   void set_seat(const std::string& game_id, int seat, const std::string& player);
   void add_move(StoredMove move);
   // A NOTIFY (PostgreSQL; nothing on SQLite) in the transaction of the writes
-  // queued before it: the other instances hear of a change once it is written.
-  void notify(std::string channel, std::string payload);
+  // queued before it: the other instances hear of a change once it is
+  // written. A transaction's payloads on one channel go as JSON arrays of up
+  // to kNoticeBytes (`payload` must be one JSON value shorter than that).
+  static constexpr std::size_t kNoticeBytes = 7000;
+  // `soon`: someone waits for it (a player or watcher on another instance):
+  // the writer commits at once instead of gathering writes for 10 ms.
+  void notify(std::string channel, std::string payload, bool soon = false);
   // The result; a tournament game's slot gets it in the same transaction.
   // `finished_at` in unix seconds (0: when it is written).
   void finish_game(const std::string& game_id, GameStatus status, int winner,
@@ -119,8 +124,12 @@ class GameStore {
     ClusterRepository cluster;
   };
   using Job = std::function<Result<Unit>(Repositories&)>;
-  // A move or another write; moves go to the batch's one bulk write.
-  using Write = std::variant<StoredMove, Job>;
+  struct Notice {
+    std::string channel, payload;
+  };
+  // A move, a notice or another write; moves go to the batch's one bulk
+  // write, notices to a few NOTIFYs at its end.
+  using Write = std::variant<StoredMove, Job, Notice>;
 
   GameStore(std::unique_ptr<Connection> connection, GameStoreOptions options);
   void enqueue(Write write);

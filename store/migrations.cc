@@ -520,7 +520,8 @@ CREATE TABLE instances (
   name TEXT PRIMARY KEY,
   heartbeat_ms INTEGER NOT NULL,
   started_ms INTEGER NOT NULL,
-  director INTEGER NOT NULL DEFAULT 0
+  director INTEGER NOT NULL DEFAULT 0,
+  number INTEGER NOT NULL UNIQUE
 ) WITHOUT ROWID;
 )sql";
 
@@ -531,7 +532,8 @@ CREATE TABLE instances (
   name TEXT PRIMARY KEY,
   heartbeat_ms BIGINT NOT NULL,
   started_ms BIGINT NOT NULL,
-  director INTEGER NOT NULL DEFAULT 0
+  director INTEGER NOT NULL DEFAULT 0,
+  number INTEGER NOT NULL UNIQUE
 );
 )sql";
 
