@@ -85,6 +85,8 @@ class Deployment {
     ::waitpid(instances_[i].pid, nullptr, 0);
     instances_[i].pid = -1;
   }
+  void pause(int i) { ASSERT_EQ(::kill(instances_[i].pid, SIGSTOP), 0); }
+  void resume(int i) { ASSERT_EQ(::kill(instances_[i].pid, SIGCONT), 0); }
   std::string log(int i) const {
     std::ifstream in(scratch_.file(instances_[i].name + ".log"));
     return std::string(std::istreambuf_iterator<char>(in), {});
@@ -354,6 +356,65 @@ TEST_F(ClusterTest, KillingTheOwnerOfAGameLosesNoCommittedMoveAndTheGameGoesOn) 
   }
   EXPECT_NE(database_.query("SELECT owner FROM games WHERE id = '" + game + "'"), "i1");
   std::cerr << "failover (kill -> first move accepted): " << failover_seconds << " s\n";
+}
+
+// An instance that hangs (SIGSTOP) keeps its connection and its lock, but
+// stops beating: after the lease another takes its games; when it runs again
+// it hears the new owner, registers again, and its own clients' moves in the
+// game go to the new owner.
+TEST_F(ClusterTest, AHungInstanceLosesItsGamesAfterTheLeaseAndFollowsTheNewOwner) {
+  Deployment deployment(scratch_, 2, database_);
+  WsClient alice(deployment.port(0)), bob(deployment.port(1));
+  hello(alice, "alice");
+  hello(bob, "bob");
+  const std::string game = alice.request({{"type", "new_game"},
+                                          {"game", "tictactoe"},
+                                          {"opponent", "human"},
+                                          {"side", "first"}})["game_id"];
+  const json joined = request_until_not(bob, {{"type", "join"}, {"game_id", game}}, "not_found");
+  ASSERT_EQ(joined["type"], "game_started") << joined;
+  ASSERT_EQ(alice.request({{"type", "move"}, {"game_id", game}, {"move", "4"}})["type"], "state");
+  // What is taken over is what was committed: the move first.
+  const std::string count = "SELECT COUNT(*) FROM game_moves WHERE game_id = '" + game + "'";
+  for (int i = 0; i < 300 && database_.query(count) != "1"; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_EQ(database_.query(count), "1");
+  deployment.pause(0);
+  const auto hung = SteadyClock::now();
+  const json moved = request_until_not(bob, {{"type", "move"}, {"game_id", game}, {"move", "0"}},
+                                       "unavailable", 15);
+  const double seconds = std::chrono::duration<double>(SteadyClock::now() - hung).count();
+  ASSERT_EQ(moved["type"], "state") << moved << deployment.log(1);
+  EXPECT_EQ(moved["moves"], json({"4", "0"}));
+  // Not before the lease (1.5 s): its lock was held all along.
+  EXPECT_GE(seconds, 1.5);
+  EXPECT_LT(seconds, 5.0);
+  EXPECT_EQ(database_.query("SELECT owner FROM games WHERE id = '" + game + "'"), "i2");
+  deployment.resume(0);
+  // Alice's connection to the instance that hung: her move goes to the new owner.
+  const json again = request_until_not(alice, {{"type", "move"}, {"game_id", game}, {"move", "8"}},
+                                       "unavailable", 10);
+  ASSERT_EQ(again["type"], "state") << again << deployment.log(0);
+  EXPECT_EQ(again["moves"], json({"4", "0", "8"}));
+  for (int i = 0;
+       i < 300 &&
+       database_.rows("SELECT ply FROM game_moves WHERE game_id = '" + game + "'").size() < 3;
+       ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_EQ(database_.rows("SELECT ply, move FROM game_moves WHERE game_id = '" + game +
+                           "' ORDER BY ply"),
+            (std::vector<std::string>{"0|4", "1|0", "2|8"}));
+  // It beats again, under its name.
+  json health;
+  for (int i = 0; i < 100; ++i) {
+    health = deployment.health(0);
+    if (health["cluster"]["instances_alive"] == 2) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_EQ(health["cluster"]["instances_alive"], 2) << health;
+  EXPECT_EQ(health["owned_games"], 0) << health;
 }
 
 // A round robin whose bots sit on all three instances; SIGKILL of the
