@@ -107,6 +107,9 @@ Result<std::unique_ptr<Cluster>> Cluster::open(ClusterOptions options, GameStore
   (void)cluster->take_over_gone(repository, *rows, now, true);
   // What the first heartbeat would have found: who is alive, who directs.
   if (auto seen = repository.instances(&now); seen) cluster->remember(*seen, now);
+  cluster->last_beat_ns_ =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(SteadyClock::now().time_since_epoch())
+          .count();
   return cluster;
 }
 
@@ -168,6 +171,13 @@ void Cluster::stop() {
       }
     }
   }
+}
+
+bool Cluster::lease_valid() const {
+  if (!others_alive_) return true;  // nobody who could have taken this one's games
+  const auto since =
+      SteadyClock::now().time_since_epoch() - std::chrono::nanoseconds(last_beat_ns_.load());
+  return since < options_.lease * 2 / 3;
 }
 
 ClusterHealth Cluster::health() const {
@@ -362,6 +372,9 @@ void Cluster::hear(const store::Notification& notification) {
       log_line("cluster: " + presence.error());
       return;
     }
+    // Every instance says "who" when it starts: this one is not alone from
+    // then on, though its heartbeat may not have seen the other's row yet.
+    if (presence->instance != instance()) others_alive_ = true;
     lobby_->presence(*presence);
     return;
   }
@@ -484,13 +497,10 @@ void Cluster::beat() {
       log_line("cluster: another instance runs the tournament director now: it stops here");
       if (on_director_lost_) on_director_lost_();
     }
-  } else if (!director_ && !director_given_up_) {
-    if (auto locked = repository.try_director_lock(); locked && *locked) {
-      director_ = true;
-      log_line("cluster: instance " + instance() + " runs the tournament director now");
-      if (on_director_) on_director_();
-    }
   }
+  // The lease runs from when the heartbeat was sent: a process stopped
+  // after it (a pause, a swap storm) must not count the time from its answer.
+  const auto sent = SteadyClock::now();
   auto beat = repository.heartbeat(instance(), started_ms_, director_);
   if (!beat && store::fault_of(beat) != store::Fault::kConnectionLost) {
     // Taken for gone (its row deleted with its games taken): this instance
@@ -501,6 +511,8 @@ void Cluster::beat() {
                                                    static_cast<int>(Lobby::kIdStride));
         number) {
       number_ = *number;
+      // The games it ran may be another's now: those become mirrors first.
+      if (auto owned = repository.owned_games(instance()); owned) lobby_->keep_only(*owned);
       beat = repository.heartbeat(instance(), started_ms_, director_);
     }
   }
@@ -525,6 +537,11 @@ void Cluster::beat() {
   }
   if (back_at_ms_ == -1) back_at_ms_ = now;
   remember(*rows, now);
+  last_beat_ns_ =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(sent.time_since_epoch()).count();
+  others_alive_ = std::any_of(rows->begin(), rows->end(), [&](const store::InstanceRow& row) {
+    return row.name != instance() && row.heartbeat_ms >= now - options_.lease.count();
+  });
   for (const auto& row : *rows) {
     if (row.heartbeat_ms >= now - options_.lease.count()) gone_seen_.erase(row.name);
   }
@@ -545,6 +562,18 @@ void Cluster::beat() {
     gone.swap(gone_now_);
   }
   for (const auto& name : gone) expire_forwards(name);
+  // The director, when the instance that ran it has gone: after the games
+  // above are adopted, and with every other game in the database known here
+  // (a game its former director started may not have been announced yet),
+  // so that the director finds each slot's game where it is.
+  if (!director_ && !director_given_up_) {
+    if (auto locked = repository.try_director_lock(); locked && *locked) {
+      director_ = true;
+      log_line("cluster: instance " + instance() + " runs the tournament director now");
+      lobby_->catch_up();
+      if (on_director_) on_director_();
+    }
+  }
 }
 
 void Cluster::remember(const std::vector<store::InstanceRow>& rows, std::int64_t now) {

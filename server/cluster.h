@@ -76,6 +76,7 @@ class Cluster final : public ClusterLink {
   std::shared_ptr<Client> local_client(std::uint64_t number) override;
   bool director() const override { return director_.load(); }
   int number() const override { return number_.load(); }
+  bool lease_valid() const override;
   bool forward_to_director(const std::shared_ptr<Client>& client, const std::string& player_name,
                            bool admin, const protocol::Request& request) override;
   void bot_present(const std::string& player_id, const std::string& name, bool on) override;
@@ -141,6 +142,9 @@ class Cluster final : public ClusterLink {
   // given up for good once that connection was lost while holding it.
   std::atomic<bool> director_{false};
   std::atomic<int> number_{0};
+  // When the heartbeat last succeeded, and whether other instances were alive then.
+  std::atomic<std::int64_t> last_beat_ns_{0};
+  std::atomic<bool> others_alive_{false};
   bool director_given_up_ = false;
   bool director_unsure_ = false;  // the lock's connection was lost meanwhile
   std::function<void()> on_director_, on_director_lost_;

@@ -278,7 +278,6 @@ void Lobby::resume_game(const std::shared_ptr<Game>& game) {
   } else {
     play_ai_moves(game);  // the server stopped between a move and the AI's reply
   }
-  broadcast(*game);
 }
 
 void Lobby::load_default_ais() {

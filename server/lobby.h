@@ -87,6 +87,9 @@ class ClusterLink {
   virtual int number() const = 0;
   // The connection of this instance a forwarded request came from, or null.
   virtual std::shared_ptr<Client> local_client(std::uint64_t number) = 0;
+  // Whether this instance may act as the owner of its games: false when other
+  // instances were alive and it has not renewed its lease for most of it.
+  virtual bool lease_valid() const = 0;
   // Tells `owner` that this instance has clients of `game_id`.
   virtual void interested(const std::string& owner, const std::string& game_id) = 0;
   // Whether the tournament director runs on this instance.
@@ -208,6 +211,9 @@ class Lobby {
   void instance_gone(const std::string& instance);
   // Ongoing games this instance runs.
   int owned_games();
+  // The database says this instance owns only `owned_ids` (it was taken for
+  // gone): the others it ran become mirrors of their new owners'.
+  void keep_only(const std::vector<std::string>& owned_ids);
   // Another instance has clients of a game this one runs: it hears of every
   // change from now on.
   void interest(const std::string& instance, const std::string& game_id);

@@ -22,7 +22,18 @@ bool Lobby::is_mirror(const Game& game) const {
 template <class Body>
 bool Lobby::forwarded(const std::shared_ptr<Client>& client, const Game& game, const Body& body,
                       const protocol::RequestId& id) {
-  if (!is_mirror(game)) return false;
+  if (!cluster_) return false;
+  if (!is_mirror(game)) {
+    if (cluster_->lease_valid()) return false;
+    // Another instance may have taken this one's games: no move until the
+    // heartbeat has said whether this one still runs them.
+    client->send(std::make_shared<const std::string>(protocol::error(
+        ErrorCode::kUnavailable,
+        "this instance cannot reach its database to confirm that it still runs game " + game.id +
+            ": try again shortly",
+        id)));
+    return true;
+  }
   forward_request(client, game, protocol::Request{id, body, {}});
   return true;
 }
@@ -230,8 +241,14 @@ void Lobby::apply_event(const cluster::GameEvent& event) {
     if (!id.empty() && id != kAiSeat) players[seat] = player_or_stub(id, event.names[seat]);
   }
   std::shared_ptr<Game> game = find_game(event.game_id);
+  // A game this instance runs is not another's because an announcement says
+  // so: it may be the late word of the owner it was taken from (the
+  // take-over reads the database, the announcements come in commit order).
+  // The database decides (keep_only, when this one was taken for gone).
+  if (game && !is_mirror(*game)) return;
   std::shared_ptr<Game> replaced;
-  if (!game || !is_mirror(*game) || game->owner != event.owner) {
+  const bool fresh = !game || game->owner != event.owner;
+  if (fresh) {
     // New here, or another instance took over a game this one ran (it found
     // this one dead) or mirrored from its former owner: a mirror of it now.
     replaced = game;
@@ -244,15 +261,6 @@ void Lobby::apply_event(const cluster::GameEvent& event) {
     game->tournament = event.tournament;
     game->slot = event.slot;
     game->clock = MoveClock(event.clock);
-    if (replaced) {
-      std::lock_guard old_lock(replaced->mutex);
-      game->watchers = replaced->watchers;
-      if (!is_mirror(*replaced)) {
-        log_line("cluster: game " + event.game_id + " is run by instance " + event.owner +
-                 " now (this instance was taken for gone)");
-        replaced->status = GameStatus::kAborted;  // stops its timers and searches here
-      }
-    }
   }
   bool seats_changed, ended;
   {
@@ -270,9 +278,19 @@ void Lobby::apply_event(const cluster::GameEvent& event) {
     game->reason = event.reason;
     game->last_ai = event.ai;
     game->mirrored_clock = event.clock_view;
-    if (replaced || !find_game(event.game_id)) {
-      std::lock_guard lock(mutex_);
-      games_[game->id] = game;
+    if (fresh) {
+      // Visible once filled (its mutex is held until the end), before the
+      // copy it replaces is retired: a request finds one or the other.
+      {
+        std::lock_guard lock(mutex_);
+        games_[game->id] = game;
+      }
+      if (replaced) {
+        // Interest was told to the former owner, if another: told again.
+        std::lock_guard old_lock(replaced->mutex);
+        game->watchers = replaced->watchers;
+        game->interest_sent = replaced->interest_sent && replaced->owner == game->owner;
+      }
     }
     if (ended) {
       std::lock_guard lock(mutex_);
@@ -349,7 +367,31 @@ void Lobby::adopt(const std::vector<std::string>& game_ids) {
     log_line("cluster: game " + id + " adopted after " + std::to_string(game->moves.size()) +
              " moves");
     std::lock_guard game_lock(game->mutex);
+    // Its players connected here get it as after a resume: they may not have
+    // heard of it from its former owner (a game started just before it went).
+    std::array<std::shared_ptr<Client>, 2> clients;
+    {
+      std::lock_guard lock(mutex_);
+      for (int seat = 0; seat < 2; ++seat) {
+        if (game->players[seat]) clients[seat] = game->players[seat]->client.lock();
+      }
+    }
+    for (int seat = 0; seat < 2; ++seat) {
+      if (clients[seat] && !game->over()) {
+        clients[seat]->send(std::make_shared<const std::string>(
+            protocol::game_started(view(*game), seat, true, {})));
+      }
+    }
     resume_game(game);
+    // Its watchers here, and the other instances (a new owner).
+    std::erase_if(game->watchers, [](const auto& weak) { return weak.expired(); });
+    if (!game->watchers.empty()) {
+      const auto state = std::make_shared<const std::string>(protocol::state(view(*game), {}));
+      for (const auto& weak : game->watchers) {
+        if (auto watcher = weak.lock()) watcher->send(state);
+      }
+    }
+    announce(*game, nullptr, false, true);
   }
 }
 
@@ -394,7 +436,7 @@ bool Lobby::refresh_mirror(const StoredGame& stored) {
   if (known) {
     std::lock_guard old_lock(known->mutex);
     fresh->watchers = known->watchers;
-    fresh->interest_sent = known->interest_sent;
+    fresh->interest_sent = known->interest_sent && known->owner == fresh->owner;
     changed = known->moves != fresh->moves || known->status != fresh->status ||
               known->seats != fresh->seats;
   }
@@ -404,6 +446,37 @@ bool Lobby::refresh_mirror(const StoredGame& stored) {
   }
   if (changed) broadcast(*fresh);
   return changed;
+}
+
+void Lobby::keep_only(const std::vector<std::string>& owned_ids) {
+  if (!store_ || !cluster_) return;
+  std::vector<std::string> lost;
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& [id, game] : games_) {
+      if (is_mirror(*game)) continue;
+      if (std::find(owned_ids.begin(), owned_ids.end(), id) == owned_ids.end()) lost.push_back(id);
+    }
+  }
+  for (const std::string& id : lost) {
+    auto stored = store_->load_game(id);
+    if (!stored || !*stored) continue;
+    auto game = find_game(id);
+    if (!game) continue;
+    {
+      std::lock_guard game_lock(game->mutex);
+      if (game->over() && (*stored)->status == GameStatus::kOngoing) continue;
+      if ((*stored)->owner == cluster_->instance() || game->over()) continue;
+      log_line("cluster: game " + id + " is run by instance " + (*stored)->owner +
+               " now (this instance was taken for gone)");
+      game->status = GameStatus::kAborted;  // stops its timers and searches here
+    }
+    {
+      std::lock_guard lock(mutex_);
+      games_.erase(id);  // so that the mirror below replaces it
+    }
+    refresh_mirror(**stored);
+  }
 }
 
 int Lobby::owned_games() {

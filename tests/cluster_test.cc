@@ -85,7 +85,19 @@ class Deployment {
     ::waitpid(instances_[i].pid, nullptr, 0);
     instances_[i].pid = -1;
   }
-  void pause(int i) { ASSERT_EQ(::kill(instances_[i].pid, SIGSTOP), 0); }
+  // SIGSTOP, and back once the kernel says it is stopped (state T).
+  void pause(int i) {
+    ASSERT_EQ(::kill(instances_[i].pid, SIGSTOP), 0);
+    const std::string stat = "/proc/" + std::to_string(instances_[i].pid) + "/stat";
+    for (int tries = 0; tries < 1000; ++tries) {
+      std::ifstream in(stat);
+      std::string text((std::istreambuf_iterator<char>(in)), {});
+      const auto close = text.rfind(')');
+      if (close != std::string::npos && close + 2 < text.size() && text[close + 2] == 'T') return;
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    FAIL() << instances_[i].name << " did not stop";
+  }
   void resume(int i) { ASSERT_EQ(::kill(instances_[i].pid, SIGCONT), 0); }
   std::string log(int i) const {
     std::ifstream in(scratch_.file(instances_[i].name + ".log"));
@@ -387,8 +399,9 @@ TEST_F(ClusterTest, AHungInstanceLosesItsGamesAfterTheLeaseAndFollowsTheNewOwner
   const double seconds = std::chrono::duration<double>(SteadyClock::now() - hung).count();
   ASSERT_EQ(moved["type"], "state") << moved << deployment.log(1);
   EXPECT_EQ(moved["moves"], json({"4", "0"}));
-  // Not before the lease (1.5 s): its lock was held all along.
-  EXPECT_GE(seconds, 1.5);
+  // Not before the lease (1.5 s) from its last heartbeat (one every 0.25 s):
+  // its lock was held all along (a process that exits is taken in 0.25 s).
+  EXPECT_GE(seconds, 1.25);
   EXPECT_LT(seconds, 5.0);
   EXPECT_EQ(database_.query("SELECT owner FROM games WHERE id = '" + game + "'"), "i2");
   deployment.resume(0);
@@ -480,7 +493,12 @@ TEST_F(ClusterTest, KillingTheDirectorsInstanceMidTournamentCompletesItOncePerSl
   EXPECT_EQ(database_.query("SELECT COUNT(*) FROM games WHERE tournament != 0"), "24");
   EXPECT_EQ(database_.query("SELECT COUNT(*) FROM tournament_games WHERE reason IN "
                             "('timeout','disconnect','illegal_move')"),
-            "0");
+            "0")
+      << ::testing::PrintToString(
+             database_.rows("SELECT s.game, s.reason, g.owner FROM tournament_games s JOIN games g "
+                            "ON g.id = s.game "
+                            "WHERE s.reason IN ('timeout','disconnect','illegal_move')"))
+      << deployment.log(0) << deployment.log(1) << deployment.log(2);
   // The standings are those the recorded games give.
   std::map<std::string, double> points;
   for (const std::string& row : database_.rows(
