@@ -15,6 +15,8 @@ add_library(tabula_engine STATIC
   ntuple.cc
   model_source.cc
   value_training.cc
+  distributed_training.cc
+  distributed_worker.cc
   opening_match.cc
   opening_book.cc
 )
@@ -45,3 +47,6 @@ tabula_test(pairing_test SOURCES pairing_test.cc LIBS tabula_engine)
 tabula_test(standings_test SOURCES standings_test.cc LIBS tabula_engine)
 # The n-tuple value function and its TD(lambda) learner on a game defined in the test.
 tabula_test(ntuple_test SOURCES ntuple_test.cc LIBS tabula_engine)
+# Distributed training's pure parts and the learner's replay of a recorded game
+# (checkers through the registry).
+tabula_test(distributed_training_test SOURCES distributed_training_test.cc LIBS tabula_games)

@@ -24,12 +24,14 @@
 #include <concepts>
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <thread>
 #include <vector>
 
 #include "engine/features.h"
 #include "engine/game.h"
 #include "engine/ntuple.h"
+#include "engine/result.h"
 #include "engine/rng.h"
 #include "engine/trainer.h"
 #include "engine/value_trainer.h"
@@ -50,10 +52,15 @@ class ValueTrainerOf final : public DynValueTrainer {
                             std::int64_t count) override {
     std::vector<Trajectory> games(static_cast<std::size_t>(count));
     const int threads = std::max(1, std::min<int>(config_.threads, static_cast<int>(count)));
+    LearnerParams schedule;
+    schedule.epsilon = config_.params.epsilon;
+    schedule.epsilon_min = config_.params.epsilon_min;
     const auto work = [&](int worker) {
       for (std::int64_t i = worker; i < count; i += threads) {
         if (config_.stop && config_.stop->load()) return;
-        games[i] = play(net, first_game + i);
+        const std::int64_t index = first_game + i;
+        games[i] = play(net, static_cast<std::uint64_t>(index),
+                        epsilon_at(schedule, index, config_.horizon), nullptr);
       }
     };
     if (threads == 1) {
@@ -74,6 +81,24 @@ class ValueTrainerOf final : public DynValueTrainer {
     return stats;
   }
 
+  RecordedGame play_game(const NTupleNetwork& net, std::uint64_t stream,
+                         double epsilon) const override {
+    RecordedGame record;
+    play(net, stream, epsilon, &record);
+    return record;
+  }
+
+  Result<ValueRoundStats> learn_game(NTupleNetwork& net, const RecordedGame& game) const override {
+    auto replayed = replay(net, game);
+    if (!replayed) return replayed.failure();
+    learn(net, *replayed);
+    ValueRoundStats stats;
+    stats.games = 1;
+    stats.plies = static_cast<std::int64_t>(replayed->steps.size());
+    stats.first_player_score = replayed->first_player_result;
+    return stats;
+  }
+
  private:
   struct Step {
     double reward = 0;        // to the mover; the result when the move ended the game
@@ -88,17 +113,18 @@ class ValueTrainerOf final : public DynValueTrainer {
     double first_player_result = 0;
   };
 
-  Trajectory play(const NTupleNetwork& net, std::int64_t game_index) const {
+  // The game of stream `stream`; its moves into `record` when given.
+  Trajectory play(const NTupleNetwork& net, std::uint64_t stream, double epsilon,
+                  RecordedGame* record) const {
     const G& game = *game_;
     const ValueLearnerParams& p = config_.params;
-    Rng rng = Rng(config_.seed).fork(static_cast<std::uint64_t>(game_index));
-    LearnerParams schedule;
-    schedule.epsilon = p.epsilon;
-    schedule.epsilon_min = p.epsilon_min;
-    const double epsilon = epsilon_at(schedule, game_index, config_.horizon);
+    Rng rng = Rng(config_.seed).fork(stream);
     const int tuples = net.num_tuples();
     Trajectory out;
     State s = start_state(game, rng);
+    if (record && game.to_text(s) != game.to_text(game.initial_state())) {
+      record->start = game.to_text(s);
+    }
     std::uint8_t cells[kMaxCells];
     typename G::Moves moves;
     while (!game.is_terminal(s) && static_cast<int>(out.steps.size()) < p.max_plies) {
@@ -125,6 +151,10 @@ class ValueTrainerOf final : public DynValueTrainer {
         chosen = static_cast<int>(rng.below(static_cast<std::uint32_t>(moves.size())));
         step.explored = chosen != best_index;
       }
+      if (record) {
+        record->moves.push_back(moves[chosen]);
+        record->explored.push_back(step.explored);
+      }
       step.reward = game.apply(s, moves[chosen], rng);
       if (game.is_terminal(s)) {
         out.finished = true;
@@ -133,6 +163,72 @@ class ValueTrainerOf final : public DynValueTrainer {
         step.same_mover = game.current_player(s) == mover;
       }
       out.steps.push_back(step);
+    }
+    return out;
+  }
+
+  // The trajectory of a recorded game, its positions replayed through the
+  // rules (see learn_game).
+  Result<Trajectory> replay(const NTupleNetwork& net, const RecordedGame& record) const {
+    const G& game = *game_;
+    if (record.explored.size() != record.moves.size()) {
+      return make_error("a recorded game needs one exploration flag per move");
+    }
+    const int n = static_cast<int>(record.moves.size());
+    if (n > config_.params.max_plies) {
+      return make_error("a recorded game of " + std::to_string(n) + " plies is longer than " +
+                        "max_plies " + std::to_string(config_.params.max_plies));
+    }
+    const int tuples = net.num_tuples();
+    Rng rng(config_.seed);  // the rules of a replayable game draw nothing
+    Trajectory out;
+    State s = game.initial_state();
+    if (!record.start.empty()) {
+      auto start = game.parse_state(record.start);
+      if (!start) return make_error("a recorded game's start: " + start.error());
+      s = std::move(start).value();
+    }
+    std::uint8_t cells[kMaxCells];
+    typename G::Moves moves;
+    for (int t = 0; t < n; ++t) {
+      if (game.is_terminal(s)) {
+        return make_error("a recorded game goes on past its end at ply " + std::to_string(t));
+      }
+      game.encode_cells(s, cells);
+      out.indices.resize(out.indices.size() + tuples);
+      net.indices(cells, out.indices.data() + out.indices.size() - tuples);
+      game.legal_moves(s, moves);
+      const int mover = game.current_player(s);
+      int chosen = -1;
+      for (int i = 0; i < moves.size(); ++i) {
+        if (moves[i] == record.moves[t]) chosen = i;
+      }
+      if (chosen < 0) {
+        return make_error("a recorded game's move " + std::to_string(record.moves[t]) + " at ply " +
+                          std::to_string(t) + " is not legal");
+      }
+      Step step;
+      step.explored = record.explored[t];
+      if (step.explored) {  // its target is the greedy move's value
+        double best = -2.0;
+        for (int i = 0; i < moves.size(); ++i) {
+          State next = s;
+          const double reward = game.apply(next, moves[i], rng);
+          best = std::max(best, move_value(net, next, mover, reward));
+        }
+        step.greedy = best;
+      }
+      step.reward = game.apply(s, moves[chosen], rng);
+      if (game.is_terminal(s)) {
+        out.finished = true;
+        out.first_player_result = game.result(s, 0);
+      } else {
+        step.same_mover = game.current_player(s) == mover;
+      }
+      out.steps.push_back(step);
+    }
+    if (!game.is_terminal(s) && n < config_.params.max_plies) {
+      return make_error("a recorded game of " + std::to_string(n) + " plies stops before its end");
     }
     return out;
   }

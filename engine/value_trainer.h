@@ -7,8 +7,11 @@
 
 #include <atomic>
 #include <cstdint>
+#include <string>
+#include <vector>
 
 #include "engine/ntuple.h"
+#include "engine/result.h"
 
 namespace tabula {
 
@@ -45,6 +48,15 @@ struct ValueRoundStats {
   double first_player_score = 0;  // sum of player 0's results (+1, 0, -1)
 };
 
+// One self-play game as a worker of a distributed run records it for the
+// learner (engine/distributed_training.h): its moves from the game's start
+// (the game's dense move numbers) and which of them were random ones.
+struct RecordedGame {
+  std::string start;  // the start position (the game's to_text), "" for its initial state
+  std::vector<std::int32_t> moves;
+  std::vector<bool> explored;  // one per move
+};
+
 class DynValueTrainer {
  public:
   // Games per worker thread per round: the workers play with the weights as
@@ -59,6 +71,20 @@ class DynValueTrainer {
   // Plays and learns the games [first_game, first_game + count).
   virtual ValueRoundStats run_round(NTupleNetwork& net, std::int64_t first_game,
                                     std::int64_t count) = 0;
+  // One self-play game with `net`, exploring with probability `epsilon`, its
+  // randomness the stream `stream` of the seed: the game run_round plays as
+  // game number `stream` (whose epsilon is epsilon_at(stream, horizon)).
+  virtual RecordedGame play_game(const NTupleNetwork& net, std::uint64_t stream,
+                                 double epsilon) const = 0;
+  // Replays `game` through the rules from the start and learns it into `net`
+  // as run_round learns a game it played with `net`: the same update, bit for
+  // bit, except that a random move's greedy value is the one of `net` rather
+  // than of the weights it was played with. An error naming the ply when a
+  // move is not legal, the game goes on past its end or stops before it (not
+  // at max_plies); `net` is then unchanged. A game whose moves have random
+  // effects (a slippery grid world) is not replayed faithfully.
+  virtual Result<ValueRoundStats> learn_game(NTupleNetwork& net,
+                                             const RecordedGame& game) const = 0;
 };
 
 }  // namespace tabula

@@ -48,11 +48,13 @@ std::string hyperparams(const ValueTrainOptions& o) {
 }
 
 // The stored parameter that differs from this run's, if any.
-std::optional<std::string> changed_parameter(const ModelInfo& model, const ValueTrainOptions& o) {
+std::optional<std::string> changed_parameter(const ModelInfo& model, const ValueTrainOptions& o,
+                                             bool ignore_threads = false) {
   const auto stored = nlohmann::json::parse(model.hyperparams, nullptr, false);
   if (!stored.is_object()) return std::nullopt;
   const nlohmann::json current = learner_json(o);
   for (const auto& [key, value] : current.items()) {
+    if (ignore_threads && key == "threads") continue;
     if (stored.contains(key) && stored[key] != value) {
       return key + " " + stored[key].dump() + " (this run: " + value.dump() + ")";
     }
@@ -70,6 +72,16 @@ nlohmann::ordered_json stats_json(const OpeningMatchResult& r) {
 }
 
 }  // namespace
+
+std::string value_hyperparams(const ValueTrainOptions& options) {
+  return hyperparams(options);
+}
+
+std::optional<std::string> value_parameter_changed(const ModelInfo& model,
+                                                   const ValueTrainOptions& options,
+                                                   bool ignore_threads) {
+  return changed_parameter(model, options, ignore_threads);
+}
 
 std::optional<std::string> check_value_train_options(const ValueTrainOptions& o) {
   const ValueLearnerParams& p = o.learner;

@@ -66,6 +66,15 @@ struct ValueTrainReport {
 // The first problem with `options`, if any.
 std::optional<std::string> check_value_train_options(const ValueTrainOptions& options);
 
+// The hyperparams JSON a value model is created with.
+std::string value_hyperparams(const ValueTrainOptions& options);
+// The parameter of `model`'s stored hyperparams that differs from `options`
+// ("alpha 0.002 (this run: 0.003)"), if any; `threads` is compared unless
+// `ignore_threads` (the distributed learner plays no games itself).
+std::optional<std::string> value_parameter_changed(const ModelInfo& model,
+                                                   const ValueTrainOptions& options,
+                                                   bool ignore_threads = false);
+
 Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrainOptions& options,
                                            CheckpointSink& sink,
                                            const ValueTrainProgressFn& progress = {});
