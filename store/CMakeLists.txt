@@ -17,6 +17,7 @@ add_library(tabula_store STATIC
   serve_lock.cc
   catalog.cc
   copy.cc
+  distributed_training.cc
 )
 target_include_directories(tabula_store PUBLIC ${PROJECT_SOURCE_DIR})
 find_package(OpenSSL REQUIRED)  # libcrypto's SHA-256 for the tables' checksums (db copy)
@@ -45,3 +46,6 @@ tabula_test(books_test SOURCES books_test.cc
   LIBS tabula_store tabula_test_process nlohmann_json::nlohmann_json POSTGRES)
 target_compile_definitions(books_test PRIVATE TABULA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(books_test tabula)
+# Distributed training's repository on both backends (claims, epochs, versions).
+tabula_test(distributed_training_store_test SOURCES distributed_training_test.cc LIBS tabula_store
+  POSTGRES)

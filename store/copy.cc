@@ -217,7 +217,8 @@ Result<CopyReport> copy_database(const std::string& from_url, const std::string&
     }
     if ((*to)->backend() == Backend::kPostgres) {
       // Identity columns continue after the copied ids.
-      for (const char* table : {"models", "training_runs"}) {
+      for (const char* table : {"models", "training_runs", "distributed_runs",
+                                "distributed_workers", "distributed_games"}) {
         const std::string sql = std::string("SELECT setval(pg_get_serial_sequence('") + table +
                                 "', 'id'), coalesce(max(id), 0) + 1, false) FROM " + table;
         if (auto set = (*to)->exec(sql); !set) return set.failure();

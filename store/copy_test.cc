@@ -126,7 +126,8 @@ TEST_F(DatabaseCopyTest, SqliteToPostgresToSqliteGivesTheSameTables) {
   EXPECT_EQ(rows["value_books"], 1);
   EXPECT_EQ(rows["game_moves"], 6);
   EXPECT_EQ(rows["bot_ratings"], 2);
-  EXPECT_EQ(rows.size(), 12u);
+  EXPECT_EQ(rows["distributed_runs"], 0);
+  EXPECT_EQ(rows.size(), 15u);
   const auto again = run_process(tabula_binary(), {"db", "copy", postgres.url(), back.url()});
   ASSERT_EQ(again.exit_code, 0) << again.err;
   EXPECT_EQ(dump(back), dump(first));

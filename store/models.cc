@@ -292,6 +292,15 @@ Result<Unit> ModelRepository::save_value_checkpoint(const Checkpoint& progress,
                                                     std::int64_t num_weights) {
   auto transaction = Transaction::begin(db_);
   if (!transaction) return transaction.failure();
+  if (auto written = write_value_checkpoint(progress, checkpoint, num_weights); !written) {
+    return written;
+  }
+  return (*transaction)->commit();
+}
+
+Result<Unit> ModelRepository::write_value_checkpoint(const Checkpoint& progress,
+                                                     const ValueCheckpoint& checkpoint,
+                                                     std::int64_t num_weights) {
   auto insert = db_.prepare(
       "INSERT INTO value_checkpoints (model_id, games, seconds, weights, evaluation, created_at) "
       "VALUES (?, ?, ?, ?, ?, ?) ON CONFLICT (model_id, games) DO UPDATE SET "
@@ -305,10 +314,7 @@ Result<Unit> ModelRepository::save_value_checkpoint(const Checkpoint& progress,
   (*insert)->bind_text(5, checkpoint.evaluation);
   (*insert)->bind(6, unix_seconds());
   if (auto ran = (*insert)->run(); !ran) return ran;
-  if (auto updated = update_progress(progress, checkpoint.games, 0, num_weights); !updated) {
-    return updated;
-  }
-  return (*transaction)->commit();
+  return update_progress(progress, checkpoint.games, 0, num_weights);
 }
 
 Result<std::optional<ValueCheckpoint>> ModelRepository::load_value_checkpoint(

@@ -51,6 +51,14 @@ class ModelRepository {
   Result<Unit> save_checkpoint(const Checkpoint& checkpoint, QTable& table);
   Result<Unit> save_value_checkpoint(const Checkpoint& progress, const ValueCheckpoint& checkpoint,
                                      std::int64_t num_weights);
+  // save_value_checkpoint's writes, inside the caller's transaction (a
+  // distributed learner's version, store/distributed_training.h).
+  Result<Unit> write_value_checkpoint(const Checkpoint& progress, const ValueCheckpoint& checkpoint,
+                                      std::int64_t num_weights);
+  // The model's counters and the run's progress, inside the caller's
+  // transaction (what a checkpoint writes besides its weights).
+  Result<Unit> update_progress(const Checkpoint& progress, std::int64_t episodes,
+                               std::int64_t states, std::int64_t entries);
   Result<std::optional<ValueCheckpoint>> load_value_checkpoint(std::int64_t model_id,
                                                                std::optional<std::int64_t> games);
   // Oldest first, without the weights.
@@ -65,8 +73,6 @@ class ModelRepository {
  private:
   // save_checkpoint's writes, inside the caller's transaction.
   Result<Unit> write_checkpoint(const Checkpoint& checkpoint, const QTable& table);
-  Result<Unit> update_progress(const Checkpoint& progress, std::int64_t episodes,
-                               std::int64_t states, std::int64_t entries);
   Connection& db_;
 };
 

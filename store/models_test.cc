@@ -236,9 +236,12 @@ TEST_P(ModelsTest, AVersion3DatabaseIsUpgradedWithTheBooksTable) {
     auto made = open_database(db_.url(), Access::kWrite);
     ASSERT_TRUE(made.ok()) << made.error();
   }
-  ASSERT_TRUE(db_.exec(db_.sqlite()
-                           ? "DROP TABLE value_books; PRAGMA user_version = 3"
-                           : "DROP TABLE value_books; UPDATE tabula_schema SET version = 3"));
+  // What version 3 had: none of the tables of steps 4 and 5.
+  const std::string later_tables =
+      "DROP TABLE value_books; DROP TABLE distributed_games; DROP TABLE distributed_workers; "
+      "DROP TABLE distributed_runs; ";
+  ASSERT_TRUE(db_.exec(later_tables + (db_.sqlite() ? "PRAGMA user_version = 3"
+                                                    : "UPDATE tabula_schema SET version = 3")));
   auto older = open_database(db_.url(), Access::kRead);
   ASSERT_FALSE(older.ok());
   EXPECT_NE(older.error().find("schema version 3 is older"), std::string::npos) << older.error();
@@ -257,13 +260,16 @@ TEST_P(ModelsTest, ANewerSchemaIsRefusedAndAnOlderOneIsNotReadUntilUpgraded) {
     auto made = open_database(db_.url(), Access::kWrite);
     ASSERT_TRUE(made.ok()) << made.error();
   }
-  ASSERT_TRUE(
-      db_.exec(db_.sqlite() ? "PRAGMA user_version = 5" : "UPDATE tabula_schema SET version = 5"));
+  const std::string newer = std::to_string(kSchemaVersion + 1);
+  ASSERT_TRUE(db_.exec(db_.sqlite() ? "PRAGMA user_version = " + newer
+                                    : "UPDATE tabula_schema SET version = " + newer));
   for (Access access : {Access::kRead, Access::kWrite}) {
     auto refused = open_database(db_.url(), access);
     ASSERT_FALSE(refused.ok());
-    EXPECT_NE(refused.error().find("schema version 5 is newer than this tabula supports (4)"),
-              std::string::npos)
+    EXPECT_NE(
+        refused.error().find("schema version " + newer + " is newer than this tabula supports (" +
+                             std::to_string(kSchemaVersion) + ")"),
+        std::string::npos)
         << refused.error();
   }
   ASSERT_TRUE(

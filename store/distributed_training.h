@@ -1,0 +1,66 @@
+// Distributed training's tables (migration step 5): distributed_runs,
+// distributed_workers, distributed_games. DistributedTrainingStore is the
+// engine's TrainingExchange (engine/distributed_training.h) on a database
+// opened for writing, one per learner or worker process.
+//
+// Claiming is one statement: an UPDATE of the oldest unclaimed games, chosen
+// on PostgreSQL with `SELECT ... FOR UPDATE SKIP LOCKED` (a claim never waits
+// for, nor takes, a game another transaction holds), on SQLite under its one
+// writer's lock (BEGIN IMMEDIATE). Claims name the learner's epoch; a learner
+// that takes the run over (open_run) raises it and returns the games the old
+// epoch claimed and never published to the unclaimed, and the old epoch can
+// neither claim nor publish again. A version's checkpoint, the marks of its
+// games and the run's counters are one transaction.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "engine/distributed_training.h"
+#include "store/backend.h"
+#include "store/models.h"
+
+namespace tabula::store {
+
+class DistributedTrainingStore final : public TrainingExchange {
+ public:
+  static Result<std::unique_ptr<DistributedTrainingStore>> open(const std::string& url);
+  // On a connection the caller owns (tests).
+  explicit DistributedTrainingStore(Connection& connection)
+      : db_(connection), models_(connection) {}
+
+  std::string where() const override { return db_.where(); }
+
+  Result<DistributedRun> open_run(std::int64_t model_id,
+                                  const DistributedRunSettings& settings) override;
+  Result<std::vector<ClaimedGame>> claim_games(const DistributedRun& run, int limit) override;
+  Result<Unit> publish(const Publication& publication) override;
+  Result<Unit> set_evaluation(std::int64_t model_id, std::int64_t games,
+                              const std::string& evaluation) override;
+  Result<std::int64_t> workers_connected(std::int64_t run_id, std::int64_t seconds) override;
+
+  Result<std::optional<DistributedRun>> find_run(const std::string& model) override;
+  Result<std::int64_t> register_worker(std::int64_t run_id, const std::string& name) override;
+  Result<bool> add_game(std::int64_t run_id, const WorkerGame& game) override;
+  Result<Unit> heartbeat(std::int64_t worker_id, std::int64_t weights_version,
+                         bool stopped) override;
+  Result<std::optional<std::int64_t>> newest_version(std::int64_t model_id) override;
+  Result<std::int64_t> pending_games(std::int64_t run_id) override;
+
+  bool connection_lost(const Error& error) const override;
+  Result<Unit> reconnect() override { return db_.reconnect(); }
+
+ private:
+  DistributedTrainingStore(std::unique_ptr<Connection> owned)
+      : owned_(std::move(owned)), db_(*owned_), models_(*owned_) {}
+  Result<std::optional<DistributedRun>> read_run(const char* sql, std::int64_t id,
+                                                 const std::string& name);
+  // The run's learner epoch, the row locked to the end of the transaction.
+  Result<std::int64_t> locked_epoch(std::int64_t run_id);
+
+  std::unique_ptr<Connection> owned_;
+  Connection& db_;
+  ModelRepository models_;
+};
+
+}  // namespace tabula::store
