@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "clients/cli/cmd_train_distributed.h"
 #include "clients/cli/cmd_train_learned.h"
 #include "clients/cli/commands.h"
 #include "clients/cli/common.h"
@@ -118,7 +119,33 @@ void add_train_command(CLI::App& app) {
       ->check(CLI::IsMember({"table", "ntuple"}))
       ->capture_default_str();
   auto value_flags = add_value_train_flags(*command);
-  command->callback([options, command, value_flags] {
+  auto distributed = add_distributed_flags(*command);
+  // A worker plays the learner's game: --game is required of the others.
+  command->get_option("--game")->required(false);
+  command->callback([options, command, value_flags, distributed] {
+    if (distributed->role == "worker") {
+      StopOnSignal stop_on_signal;
+      run_distributed_worker(*command, *distributed, options->train.model, options->db,
+                             options->json, &g_stop);
+      return;
+    }
+    if (options->game.empty()) throw UsageError("--game is required");
+    for (const char* flag : {"--max-staleness", "--refresh-games", "--worker-name"}) {
+      if (distributed->role.empty() && command->get_option(flag)->count() > 0) {
+        throw UsageError(std::string(flag) + " is a flag of --role learner or worker");
+      }
+    }
+    if (distributed->role == "learner") {
+      if (command->get_option("--learner")->count() > 0 && options->learner != "ntuple") {
+        throw UsageError(
+            "--role learner: distributed training learns value models "
+            "(--learner ntuple)");
+      }
+      StopOnSignal stop_on_signal;
+      run_distributed_learner(*command, *distributed, *value_flags, options->game, options->params,
+                              options->train, options->db, options->json, &g_stop);
+      return;
+    }
     if (options->learner == "ntuple") {
       StopOnSignal stop_on_signal;
       run_value_training(*command, *value_flags, options->game, options->params, options->train,

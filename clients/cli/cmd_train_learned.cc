@@ -63,10 +63,8 @@ std::unique_ptr<store::TrainingStore> open_training_store(const std::string& url
   return std::move(sink).value();
 }
 
-void run_value_training(const CLI::App& command, const ValueTrainFlags& flags,
-                        const std::string& game_name, const std::vector<std::string>& params,
-                        const TrainOptions& train, const std::string& db, bool json,
-                        const std::atomic<bool>* stop) {
+ValueTrainOptions value_train_options(const CLI::App& command, const ValueTrainFlags& flags,
+                                      const std::string& game_name, const TrainOptions& train) {
   const auto given = [&](const char* flag) { return command.get_option(flag)->count() > 0; };
   ValueTrainOptions o;
   o.model = train.model;
@@ -93,6 +91,15 @@ void run_value_training(const CLI::App& command, const ValueTrainFlags& flags,
                    ? flags.openings
                    : "";
   o.oracle_dir = flags.endgame;
+  return o;
+}
+
+void run_value_training(const CLI::App& command, const ValueTrainFlags& flags,
+                        const std::string& game_name, const std::vector<std::string>& params,
+                        const TrainOptions& train, const std::string& db, bool json,
+                        const std::atomic<bool>* stop) {
+  const auto given = [&](const char* flag) { return command.get_option(flag)->count() > 0; };
+  ValueTrainOptions o = value_train_options(command, flags, game_name, train);
   if (auto problem = check_value_train_options(o)) throw UsageError(*problem);
   auto game = require_game(game_name, params);
   o.stop = stop;

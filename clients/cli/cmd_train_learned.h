@@ -12,6 +12,7 @@
 #include <CLI/CLI.hpp>
 
 #include "engine/training.h"
+#include "engine/value_training.h"
 #include "store/models.h"
 
 namespace tabula::cli {
@@ -25,6 +26,12 @@ struct ValueTrainFlags {
 
 // Adds the flags only the value learner reads (--eval-pairs, ...).
 std::shared_ptr<ValueTrainFlags> add_value_train_flags(CLI::App& command);
+
+// The value learner's options from the shared flags of `train` and `flags`
+// (those the user did not give take the value learner's defaults); a
+// UsageError for a --learner table flag. Not checked yet.
+ValueTrainOptions value_train_options(const CLI::App& command, const ValueTrainFlags& flags,
+                                      const std::string& game, const TrainOptions& train);
 
 // Runs the value learner with the shared flags of `train` (those the user did
 // not give take the value learner's defaults) and prints its summary; `stop`
