@@ -251,7 +251,9 @@ class LearnerSession {
         window_plies_ += learned->plies;
       }
       send(false, "");
-      if (games_ % train.checkpoint_every == 0 || games_ == train.games) {
+      // A version once something new is learned (a batch of stale games alone
+      // waits for the next).
+      if (games_ != version_ && (games_ % train.checkpoint_every == 0 || games_ == train.games)) {
         const bool last = games_ == train.games;
         if (auto done = publish(last ? RunStatus::kFinished : RunStatus::kRunning, true); !done) {
           return done;

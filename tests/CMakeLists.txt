@@ -73,3 +73,9 @@ if(TARGET tabula_server)
 endif()
 # Fuzz targets; in this build, replays of their corpus (tests/fuzz/CMakeLists.txt).
 add_subdirectory(fuzz)
+# Distributed training through the real binary on PostgreSQL: learner and
+# workers killed and started again, staleness, a server restart.
+tabula_test(distributed_training_cli_test SOURCES distributed_training_test.cc
+  LIBS tabula_store tabula_games tabula_test_process nlohmann_json::nlohmann_json
+    PostgreSQL::PostgreSQL POSTGRES)
+add_dependencies(distributed_training_cli_test tabula)

@@ -161,9 +161,11 @@ void run_distributed_worker(const CLI::App& command, const DistributedFlags& dis
     options.refresh_games = distributed.refresh_games;
   }
   options.stop = stop;
+  // Opened for writing first: a worker started before its learner finds an
+  // empty database, which it makes Tabula's (then waits for the run).
+  auto exchange = open_exchange(db);
   auto models = store::ModelLibrary::open(db);
   if (!models) throw RunError(models.error());
-  auto exchange = open_exchange(db);
   auto report = tabula::run_distributed_worker(
       options, **models, *exchange, [&](const DistributedWorkerReport&, const std::string& line) {
         if (!json) std::cerr << "worker: " << line << "\n";
