@@ -103,6 +103,14 @@ class Watcher {
   PGconn* connection_;
 };
 
+// Column `column` of a row of TestDatabase::rows (SQLite's type tag dropped).
+std::string field(const TestDatabase& db, const std::string& row, int column) {
+  std::size_t at = 0;
+  for (int c = 0; c < column; ++c) at = row.find('|', at) + 1;
+  std::string value = row.substr(at, row.find('|', at) - at);
+  return db.sqlite() && !value.empty() ? value.substr(1) : value;
+}
+
 constexpr const char* kNewestVersion = "SELECT coalesce(max(games), -1) FROM value_checkpoints";
 
 class DistributedTrainingTest : public ::testing::Test {
@@ -178,8 +186,8 @@ class DistributedTrainingTest : public ::testing::Test {
     ASSERT_FALSE(versions.empty());
     std::int64_t previous = 0;
     for (const std::string& row : versions) {
-      const std::int64_t version = std::stoll(row.substr(0, row.find('|')));
-      const std::int64_t learned = std::stoll(row.substr(row.find('|') + 1));
+      const std::int64_t version = std::stoll(field(db, row, 0));
+      const std::int64_t learned = std::stoll(field(db, row, 1));
       EXPECT_EQ(learned, version - previous) << "version " << version;
       previous = version;
     }
@@ -209,9 +217,9 @@ class DistributedTrainingTest : public ::testing::Test {
         "ORDER BY learned_version, learned_order");
     ASSERT_EQ(static_cast<std::int64_t>(rows.size()), games);
     for (const std::string& row : rows) {
-      auto record = decode_moves(row.substr(row.find('|') + 1));
+      auto record = decode_moves(field(db, row, 1));
       ASSERT_TRUE(record.ok()) << record.error();
-      record->start = row.substr(0, row.find('|'));
+      record->start = field(db, row, 0);
       ASSERT_TRUE((*trainer)->learn_game(*net, *record).ok());
     }
     EXPECT_TRUE(net->serialize() == (*last)->weights)
@@ -308,6 +316,45 @@ TEST_F(DistributedTrainingTest, GamesPlayedWithTooOldWeightsAreIgnoredAndCounted
                      "weights_version < learned_version - 100"),
             "0");
   expect_every_game_learned_once(db, 600);
+}
+
+// One machine, one SQLite file: the learner and two workers take turns at
+// its one writer's lock, and the accounting is the same.
+TEST_F(DistributedTrainingTest, OnOneSqliteFileEveryGameIsLearnedOnceToo) {
+  const TestDatabase db(Backend::kSqlite, dir_, "one.db");
+  const pid_t learner = spawn(learner_args(db.url(), 1000), "learner");
+  const pid_t a = spawn(worker_args(db.url(), "a"), "a");
+  const pid_t b = spawn(worker_args(db.url(), "b"), "b");
+  ASSERT_EQ(exit_code(learner, "learner"), 0);
+  ASSERT_EQ(exit_code(a, "a", 30), 0);
+  ASSERT_EQ(exit_code(b, "b", 30), 0);
+  EXPECT_EQ(summary("learner")["episodes"], 1000);
+  EXPECT_EQ(db.integrity(), "ok");
+  expect_every_game_learned_once(db, 1000);
+}
+
+// A worker takes everything but --db and --model from the learner's run;
+// the learner learns value models only; the roles' flags need a role.
+TEST_F(DistributedTrainingTest, FlagsThatDoNotFitTheRoleAreUsageErrors) {
+  const std::string db = dir_.file("usage.db");
+  const auto refused = [&](std::vector<std::string> args, const std::string& says) {
+    const auto result = testing::run_process(tabula_binary(), args);
+    EXPECT_EQ(result.exit_code, 2) << result.err;
+    EXPECT_NE(result.err.find(says), std::string::npos) << result.err;
+  };
+  refused({"train", "--role", "worker", "--model", "v", "--db", db, "--game", "checkers"},
+          "--game: a worker takes the game and the settings from the learner's run");
+  refused({"train", "--role", "worker", "--model", "v", "--db", db, "--alpha", "0.1"}, "--alpha");
+  refused({"train", "--role", "learner", "--game", "checkers", "--model", "v", "--db", db,
+           "--learner", "table"},
+          "distributed training learns value models");
+  refused({"train", "--role", "learner", "--game", "checkers", "--model", "v", "--db", db,
+           "--max-staleness", "-1"},
+          "--max-staleness must be >= 0");
+  refused({"train", "--game", "checkers", "--model", "v", "--db", db, "--refresh-games", "5"},
+          "--refresh-games is a flag of --role learner or worker");
+  refused({"train", "--model", "v", "--db", db}, "--game is required");
+  refused({"train", "--role", "boss", "--model", "v", "--db", db}, "--role");
 }
 
 // PostgreSQL stopped (as a crash would) and started again under a learner and
