@@ -51,7 +51,7 @@ class DistributedTrainingStore final : public TrainingExchange {
   Result<Unit> reconnect() override { return db_.reconnect(); }
 
  private:
-  DistributedTrainingStore(std::unique_ptr<Connection> owned)
+  explicit DistributedTrainingStore(std::unique_ptr<Connection> owned)
       : owned_(std::move(owned)), db_(*owned_), models_(*owned_) {}
   Result<std::optional<DistributedRun>> read_run(const char* sql, std::int64_t id,
                                                  const std::string& name);
