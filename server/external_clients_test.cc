@@ -157,7 +157,7 @@ TEST(ServeCommand, SigtermClosesClientsAndExitsZeroAndTheGameResumes) {
   const std::string db = scratch.file("tabula.db");
   auto first = spawn_serve(db);
   ASSERT_GT(first.port, 0) << "tabula serve printed no URL";
-  EXPECT_NE(first.output.find("training"), std::string::npos) << first.output;
+  EXPECT_NE(first.output.find(": training '"), std::string::npos) << first.output;
   std::string token, game_id;
   {
     WsClient client(first.port);
@@ -176,7 +176,7 @@ TEST(ServeCommand, SigtermClosesClientsAndExitsZeroAndTheGameResumes) {
   }
   auto second = spawn_serve(db);  // the model exists now: no training
   ASSERT_GT(second.port, 0);
-  EXPECT_EQ(second.output.find("training"), std::string::npos) << second.output;
+  EXPECT_EQ(second.output.find(": training '"), std::string::npos) << second.output;
   {
     WsClient client(second.port);
     client.request({{"type", "hello"}, {"protocol", 1}, {"token", token}});
