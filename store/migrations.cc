@@ -1,6 +1,7 @@
 #include "store/migrations.h"
 
 #include "store/catalog.h"
+#include "store/migrations_distributed.h"
 
 #include <algorithm>
 #include <functional>
@@ -544,6 +545,7 @@ const std::vector<Migration>& migrations() {
       {3, nullptr, kVersion3Postgres, version3_sqlite},
       {4, nullptr, kValueBooksPostgres, version4_sqlite},
       {5, kInstancesSqlite, kInstancesPostgres},
+      {6, kDistributedSqlite, kDistributedPostgres},
   };
   return list;
 }

@@ -236,12 +236,13 @@ TEST_P(ModelsTest, AVersion3DatabaseIsUpgradedWithTheBooksTable) {
     auto made = open_database(db_.url(), Access::kWrite);
     ASSERT_TRUE(made.ok()) << made.error();
   }
-  // Version 3 as it was: without step 4's table, nor step 5's (and after).
-  const std::string undo_5 =
-      "DROP INDEX games_by_owner; ALTER TABLE games DROP COLUMN owner; DROP TABLE instances; ";
+  // Version 3 as it was: without the tables and columns of steps 4, 5 and 6.
+  const std::string undo_later =
+      "DROP INDEX games_by_owner; ALTER TABLE games DROP COLUMN owner; DROP TABLE instances; "
+      "DROP TABLE distributed_games; DROP TABLE distributed_workers; DROP TABLE distributed_runs; ";
   ASSERT_TRUE(db_.exec(
-      undo_5 + (db_.sqlite() ? "DROP TABLE value_books; PRAGMA user_version = 3"
-                             : "DROP TABLE value_books; UPDATE tabula_schema SET version = 3")));
+      undo_later + (db_.sqlite() ? "DROP TABLE value_books; PRAGMA user_version = 3"
+                                 : "DROP TABLE value_books; UPDATE tabula_schema SET version = 3")));
   auto older = open_database(db_.url(), Access::kRead);
   ASSERT_FALSE(older.ok());
   EXPECT_NE(older.error().find("schema version 3 is older"), std::string::npos) << older.error();
