@@ -1,4 +1,4 @@
-// Distributed training's tables (migration step 5): distributed_runs,
+// Distributed training's tables (migration step 6): distributed_runs,
 // distributed_workers, distributed_games. DistributedTrainingStore is the
 // engine's TrainingExchange (engine/distributed_training.h) on a database
 // opened for writing, one per learner or worker process.
