@@ -147,9 +147,11 @@ TEST(ClusterEvents, InstanceNamesFitAChannelName) {
 }
 
 TEST(Lease, AnInstanceIsGoneWhenItsHeartbeatIsOlderThanTheLease) {
-  const std::vector<store::InstanceRow> rows = {
-      {"me", 1000, 0, false}, {"fresh", 9000, 0, false}, {"edge", 7000, 0, true},
-      {"late", 6999, 0, false}, {"retired", 0, 0, false}};
+  const std::vector<store::InstanceRow> rows = {{"me", 1000, 0, false},
+                                                {"fresh", 9000, 0, false},
+                                                {"edge", 7000, 0, true},
+                                                {"late", 6999, 0, false},
+                                                {"retired", 0, 0, false}};
   // now 10,000 ms, lease 3,000 ms: older than 7,000 is gone; never this one.
   EXPECT_EQ(gone_instances(rows, "me", 10'000, 3'000),
             (std::vector<std::string>{"late", "retired"}));

@@ -240,9 +240,10 @@ TEST_P(ModelsTest, AVersion3DatabaseIsUpgradedWithTheBooksTable) {
   const std::string undo_later =
       "DROP INDEX games_by_owner; ALTER TABLE games DROP COLUMN owner; DROP TABLE instances; "
       "DROP TABLE distributed_games; DROP TABLE distributed_workers; DROP TABLE distributed_runs; ";
-  ASSERT_TRUE(db_.exec(
-      undo_later + (db_.sqlite() ? "DROP TABLE value_books; PRAGMA user_version = 3"
-                                 : "DROP TABLE value_books; UPDATE tabula_schema SET version = 3")));
+  ASSERT_TRUE(
+      db_.exec(undo_later +
+               (db_.sqlite() ? "DROP TABLE value_books; PRAGMA user_version = 3"
+                             : "DROP TABLE value_books; UPDATE tabula_schema SET version = 3")));
   auto older = open_database(db_.url(), Access::kRead);
   ASSERT_FALSE(older.ok());
   EXPECT_NE(older.error().find("schema version 3 is older"), std::string::npos) << older.error();
