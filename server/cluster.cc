@@ -122,7 +122,9 @@ Cluster::Cluster(ClusterOptions options, GameStore& store,
       heartbeat_db_(std::move(heartbeat)),
       listener_db_(std::move(listener)),
       sender_db_(std::move(sender)),
-      started_ms_(unix_ms()) {}
+      started_ms_(unix_ms()) {
+  if (options_.forward_timeout.count() <= 0) options_.forward_timeout = 2 * options_.lease;
+}
 
 Cluster::~Cluster() {
   stop();
@@ -446,7 +448,10 @@ void Cluster::expire_forwards(const std::string& gone) {
     std::lock_guard lock(mutex_);
     const auto now = SteadyClock::now();
     std::erase_if(pending_, [&](const Pending& pending) {
-      if (pending.deadline > now && (gone.empty() || pending.owner != gone)) return false;
+      // Sent to an instance that has gone, or that has no row any more (another
+      // instance took it over): it will not answer.
+      const bool unanswerable = pending.owner == gone || !alive_.contains(pending.owner);
+      if (pending.deadline > now && !unanswerable) return false;
       if (const auto it = clients_.find(pending.client); it != clients_.end()) {
         if (auto client = it->second.lock()) late.emplace_back(std::move(client), pending.id);
       }

@@ -42,8 +42,10 @@ struct ClusterOptions {
   // An instance whose heartbeat is older than this is gone; heartbeats come
   // six times as often.
   std::chrono::milliseconds lease{3000};
-  // A forwarded request unanswered for this long is answered unavailable.
-  std::chrono::milliseconds forward_timeout{1000};
+  // A forwarded request unanswered for this long is answered unavailable
+  // (0: twice the lease). Only a last resort: the owner may still apply it,
+  // so what is forwarded to an owner known to be gone is answered at once.
+  std::chrono::milliseconds forward_timeout{0};
 };
 
 struct ClusterHealth {

@@ -326,6 +326,9 @@ class Lobby {
   // Every change goes to the instances interested in the game; its start,
   // seat changes and end (and `force`: a new owner) to all.
   void announce(Game& game, const Client* requester, bool created = false, bool force = false);
+  // Before a mirror takes `event`, its watchers are shown the positions of
+  // the moves between (with its mutex held).
+  void show_moves_between(Game& game, const cluster::GameEvent& event);
   // A mirror of a game this instance has clients of: the owner is told (once).
   void note_interest(Game& game);
   // The mirror of `stored` (a game another instance runs) made again from

@@ -269,6 +269,7 @@ void Lobby::apply_event(const cluster::GameEvent& event) {
     ended = !game->over() && event.status != GameStatus::kOngoing;
     const bool changed = seats_changed || ended || game->moves.size() != event.moves.size() ||
                          game->status != event.status || replaced;
+    if (!fresh && changed) show_moves_between(*game, event);
     game->state = std::move(position).value();
     game->moves = event.moves;
     game->seats = event.seats;
@@ -341,6 +342,42 @@ void Lobby::apply_event(const cluster::GameEvent& event) {
   if (event.created || seats_changed || ended) lobby_changed();
 }
 
+void Lobby::show_moves_between(Game& game, const cluster::GameEvent& event) {
+  // An announcement may bring several moves at once (the owner announces
+  // every move only once it knows of this instance's interest): this
+  // instance's clients see each, in order, as on the owner. Replayed by the
+  // rules from the mirror's position, and only if that replay ends where
+  // the owner's game is (a game with dice may not).
+  const std::size_t known = game.moves.size();
+  if (!game.state || known + 1 >= event.moves.size() ||
+      !std::equal(game.moves.begin(), game.moves.end(), event.moves.begin())) {
+    return;
+  }
+  std::vector<std::unique_ptr<DynState>> steps;
+  auto state = game.state->clone();
+  Rng rng(0);
+  for (std::size_t ply = known; ply < event.moves.size(); ++ply) {
+    auto move = game.rules->parse_move(*state, event.moves[ply]);
+    if (!move) return;
+    game.rules->apply(*state, *move, rng);
+    if (ply + 1 < event.moves.size()) steps.push_back(state->clone());
+  }
+  if (game.rules->to_text(*state) != event.position) return;
+  // To the watchers only: a seated bot shown a position where it was to move
+  // (and has moved since) would move again.
+  std::erase_if(game.watchers, [](const auto& weak) { return weak.expired(); });
+  if (game.watchers.empty()) return;
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    game.state = std::move(steps[i]);
+    game.moves.assign(event.moves.begin(), event.moves.begin() + static_cast<long>(known + i + 1));
+    game.last_ai.reset();
+    const auto frame = std::make_shared<const std::string>(protocol::state(view(game), {}));
+    for (const auto& weak : game.watchers) {
+      if (auto watcher = weak.lock()) watcher->send(frame);
+    }
+  }
+}
+
 void Lobby::adopt(const std::vector<std::string>& game_ids) {
   if (!store_ || !cluster_) return;
   for (const std::string& id : game_ids) {
@@ -353,12 +390,15 @@ void Lobby::adopt(const std::vector<std::string>& game_ids) {
     (*stored)->owner = cluster_->instance();
     auto game = rebuild(**stored);
     if (!game) continue;
+    // The new game's mutex first, then mutex_ (the lobby's order: never a
+    // game's mutex under mutex_); the mirror's watchers are taken with its own.
+    std::lock_guard game_lock(game->mutex);
+    if (auto mirror = find_game(id); mirror) {
+      std::lock_guard mirror_lock(mirror->mutex);
+      game->watchers = mirror->watchers;
+    }
     {
       std::lock_guard lock(mutex_);
-      if (const auto it = games_.find(id); it != games_.end()) {
-        std::lock_guard old_lock(it->second->mutex);
-        game->watchers = it->second->watchers;
-      }
       for (const auto& player : game->players) {
         if (player && !game->over()) ++player->active_games;
       }
@@ -366,7 +406,6 @@ void Lobby::adopt(const std::vector<std::string>& game_ids) {
     }
     log_line("cluster: game " + id + " adopted after " + std::to_string(game->moves.size()) +
              " moves");
-    std::lock_guard game_lock(game->mutex);
     // Its players connected here get it as after a resume: they may not have
     // heard of it from its former owner (a game started just before it went).
     std::array<std::shared_ptr<Client>, 2> clients;

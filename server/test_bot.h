@@ -98,7 +98,6 @@ class TestBot {
         if (returned) came_back_ = true;
         client.set_timeout(0);  // the destructor aborts a read that waits
         std::map<std::string, int> seats;
-        nlohmann::json last_move;  // sent again if answered unavailable
         while (!stop_) {
           const nlohmann::json message = client.receive();
           nlohmann::json state;
@@ -108,14 +107,11 @@ class TestBot {
           } else if (message["type"] == "state") {
             state = message;
           } else {
-            // A server of several answers unavailable while the game's
-            // instance is being replaced: the move is sent again, as
-            // docs/protocol.md asks of a client.
-            if (message["type"] == "error" && message.value("code", "") == "unavailable" &&
-                !last_move.is_null()) {
-              std::this_thread::sleep_for(std::chrono::milliseconds(20));
-              client.send(last_move);
-            }
+            // An error (unavailable while a server of several replaces the
+            // game's instance) is not answered by sending the move again: it
+            // may have been applied all the same, and a tournament move sent
+            // again after the opponent's is illegal. The new owner sends the
+            // game's state, and the bot moves if it is still its turn.
             continue;
           }
           const auto seat = seats.find(state["game_id"]);
@@ -133,8 +129,7 @@ class TestBot {
           const std::string move = behaviour_ == Behaviour::kIllegal
                                        ? std::string("99-98")
                                        : state["legal_moves"][0].get<std::string>();
-          last_move = {{"type", "move"}, {"game_id", state["game_id"]}, {"move", move}, {"ms", 1}};
-          client.send(last_move);
+          client.send({{"type", "move"}, {"game_id", state["game_id"]}, {"move", move}, {"ms", 1}});
           ++moves_;
         }
       } catch (const std::runtime_error&) {
