@@ -58,6 +58,13 @@ std::int64_t claim_limit(std::int64_t games, std::int64_t target, std::int64_t c
   return std::max<std::int64_t>(0, std::min({batch, to_version, target - games}));
 }
 
+std::int64_t claim_limit(std::int64_t games, std::int64_t target, std::int64_t checkpoint_every,
+                         std::int64_t publish_every, std::int64_t batch) {
+  const std::int64_t limit = claim_limit(games, target, checkpoint_every, batch);
+  if (publish_every <= 0) return limit;
+  return std::min(limit, publish_every - games % publish_every);
+}
+
 std::int64_t max_pending_games(std::int64_t max_staleness, std::int64_t checkpoint_every) {
   return (max_staleness + 1) * checkpoint_every;
 }
@@ -152,6 +159,7 @@ class LearnerSession {
     if (!run) return run.failure();
     run_ = *run;
     version_ = games_;
+    published_ = -1;  // open_run took the workers' weights of an earlier epoch down
     const auto learning_seconds = [&] { return seconds_since(start) - report_.eval_seconds; };
 
     // Publishes what was learned since the last version as version games_
@@ -182,6 +190,7 @@ class LearnerSession {
       p.stale = std::move(stale_);
       p.rejected = std::move(rejected_);
       p.finished = status == RunStatus::kFinished;
+      p.for_workers = weights && options_.publish_every > 0;
       learned_.clear();
       stale_.clear();
       rejected_.clear();
@@ -192,6 +201,10 @@ class LearnerSession {
       if (!weights) return Unit{};
       version_ = games_;
       ++report_.versions;
+      if (p.for_workers) {
+        published_ = games_;
+        ++report_.publications;
+      }
       send(true, "");
       if (train.eval_pairs > 0 && status != RunStatus::kInterrupted) {
         const auto eval_start = Clock::now();
@@ -214,8 +227,8 @@ class LearnerSession {
         report_.interrupted = true;
         break;
       }
-      const auto limit =
-          claim_limit(games_, train.games, train.checkpoint_every, options_.claim_batch);
+      const auto limit = claim_limit(games_, train.games, train.checkpoint_every,
+                                     options_.publish_every, options_.claim_batch);
       auto claimed = exchange_.claim_games(run_, static_cast<int>(limit));
       if (!claimed) return claimed.failure();
       if (claimed->empty()) {
@@ -258,6 +271,18 @@ class LearnerSession {
         if (auto done = publish(last ? RunStatus::kFinished : RunStatus::kRunning, true); !done) {
           return done;
         }
+      } else if (options_.publish_every > 0 && games_ != published_ &&
+                 games_ % options_.publish_every == 0) {
+        // The workers' weights alone: the games stay claimed until the next
+        // version marks them, so a learner killed now learns them again.
+        if (auto done =
+                exchange_.publish_weights(run_.id, run_.learner_epoch, games_, net->serialize());
+            !done) {
+          return done;
+        }
+        published_ = games_;
+        ++report_.publications;
+        send(false, "");
       }
     }
     if (report_.interrupted) {
@@ -294,6 +319,7 @@ class LearnerSession {
     p.games = games_;
     p.target = options_.train.games;
     p.version = version_;
+    p.published = std::max<std::int64_t>(published_, 0);
     p.stale_games = run_.stale_games + static_cast<std::int64_t>(stale_.size());
     p.rejected_games = run_.rejected_games + static_cast<std::int64_t>(rejected_.size());
     p.workers = workers_;
@@ -315,6 +341,7 @@ class LearnerSession {
   const DistributedProgressFn& progress_;
   DistributedRun run_;
   std::int64_t games_ = 0, version_ = 0;
+  std::int64_t published_ = -1;  // the games of the workers' weights this session published
   std::vector<std::int64_t> learned_, stale_, rejected_;
   nlohmann::json metrics_ = nlohmann::json::array();
   std::int64_t window_games_ = 0, window_plies_ = 0;
@@ -338,6 +365,7 @@ Result<DistributedLearnerReport> run_distributed_learner(const DynGame& game,
   if (auto problem = check_value_train_options(train)) return make_error(*problem);
   if (options.max_staleness < 0) return make_error("--max-staleness must be >= 0");
   if (options.refresh_games < 1) return make_error("--refresh-games must be >= 1");
+  if (options.publish_every < 0) return make_error("--publish-every must be >= 0");
   if (options.claim_batch < 1) return make_error("the claim batch must be >= 1");
   DistributedLearnerOptions effective = options;
   effective.train = train;

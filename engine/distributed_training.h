@@ -4,6 +4,9 @@
 // (TD(lambda), replaying its moves through the rules: engine/value_learner.h)
 // and publishes a new weights version every `checkpoint_every` games learned.
 // The versions are the model's value checkpoints, so NAME@GAMES plays one.
+// Between them, every `publish_every` games, it publishes its weights for the
+// workers alone (one row per run, replaced each time, no checkpoint kept), so
+// the games are played with a policy at most about that many games old.
 // This is the split of KataGo's and Leela Chess Zero's distributed training,
 // with the database as the only meeting point.
 //
@@ -91,6 +94,15 @@ struct Publication {
   std::vector<std::int64_t> stale;     // claimed games ignored as too stale
   std::vector<std::int64_t> rejected;  // claimed games that could not be replayed
   bool finished = false;               // the run's last version
+  bool for_workers = false;            // also the weights the workers play with
+};
+
+// The weights the workers play with (the learner's newest publication), named
+// by the learner epoch that published them and the games learned into them.
+struct PublishedWeights {
+  std::int64_t learner_epoch = 0;
+  std::int64_t games = 0;
+  std::string weights;  // NTupleNetwork::serialize(); empty when only the name was read
 };
 
 // The database as the learner and the workers use it. One thread at a time.
@@ -111,6 +123,11 @@ class TrainingExchange {
   // when another learner has taken the run over or a game was not claimed by
   // this epoch.
   virtual Result<Unit> publish(const Publication& publication) = 0;
+  // The weights the workers play with, between two versions (no checkpoint,
+  // no game marked); refused like publish() when another learner has taken
+  // the run over.
+  virtual Result<Unit> publish_weights(std::int64_t run_id, std::int64_t learner_epoch,
+                                       std::int64_t games, const std::string& weights) = 0;
   virtual Result<Unit> set_evaluation(std::int64_t model_id, std::int64_t games,
                                       const std::string& evaluation) = 0;
   // Workers seen in the last `seconds`.
@@ -126,6 +143,11 @@ class TrainingExchange {
                                  bool stopped) = 0;
   // The newest weights version of the model (nullopt: none yet).
   virtual Result<std::optional<std::int64_t>> newest_version(std::int64_t model_id) = 0;
+  // The run's published weights (nullopt: none, e.g. a learner with
+  // --publish-every 0, or one that has just taken over): with their bytes when
+  // `with_weights`, else only their name.
+  virtual Result<std::optional<PublishedWeights>> published_weights(std::int64_t run_id,
+                                                                    bool with_weights) = 0;
   // Games uploaded and not claimed yet.
   virtual Result<std::int64_t> pending_games(std::int64_t run_id) = 0;
 
@@ -152,6 +174,11 @@ bool too_stale(std::int64_t played, std::int64_t current, std::int64_t max_stale
 // `batch`, no further than the next multiple of checkpoint_every nor `target`.
 std::int64_t claim_limit(std::int64_t games, std::int64_t target, std::int64_t checkpoint_every,
                          std::int64_t batch);
+// The same, also no further than the next multiple of `publish_every` (0: no
+// publications between versions), so the workers' weights are published at
+// its multiples.
+std::int64_t claim_limit(std::int64_t games, std::int64_t target, std::int64_t checkpoint_every,
+                         std::int64_t publish_every, std::int64_t batch);
 
 // The unclaimed games past which workers wait for the learner: the games
 // that would be too stale by the time it reached them.
@@ -164,10 +191,16 @@ Result<ValueTrainOptions> parse_distributed_settings(const std::string& json);
 
 // --- The learner and the workers ---------------------------------------------
 
+// 200 games: about a tenth of a second of the learner on this project's
+// 2-core machine; see docs/benchmarks.md, "Distributed training (issue 28)".
+inline constexpr std::int64_t kDefaultPublishEvery = 200;
+
 struct DistributedLearnerOptions {
   ValueTrainOptions train;  // model, games (the target), learner, seed, checkpoint_every, eval_*
   std::int64_t max_staleness = 2;
   std::int64_t refresh_games = 20;
+  // The workers' weights every this many games (0: only with the versions).
+  std::int64_t publish_every = kDefaultPublishEvery;
   int claim_batch = 64;
   std::chrono::milliseconds poll{20};  // between claims that found nothing
 };
@@ -175,7 +208,8 @@ struct DistributedLearnerOptions {
 struct DistributedProgress {
   std::int64_t games = 0;  // learned (the model's total)
   std::int64_t target = 0;
-  std::int64_t version = 0;  // the newest published
+  std::int64_t version = 0;    // the newest published
+  std::int64_t published = 0;  // the games of the workers' newest weights (--publish-every)
   std::int64_t stale_games = 0, rejected_games = 0;
   std::int64_t workers = 0;     // seen in the last 10 s
   double games_per_second = 0;  // learned, over this run
@@ -190,7 +224,8 @@ struct DistributedLearnerReport {
   bool resumed = false, interrupted = false;
   std::int64_t games_before = 0, games = 0;
   std::int64_t stale_games = 0, rejected_games = 0;
-  std::int64_t versions = 0;  // published by this run
+  std::int64_t versions = 0;      // published by this run
+  std::int64_t publications = 0;  // the workers' weights published by this run (versions too)
   std::int64_t reconnects = 0;
   double seconds = 0, eval_seconds = 0;
 };
@@ -213,7 +248,7 @@ struct DistributedWorkerReport {
   std::string model, db;
   std::int64_t worker_id = 0;
   std::int64_t games = 0;     // uploaded
-  std::int64_t versions = 0;  // weights loaded
+  std::int64_t versions = 0;  // weights loaded (checkpoints or published weights)
   std::int64_t reconnects = 0;
   bool finished = false;  // the run ended (else stopped)
   double seconds = 0;

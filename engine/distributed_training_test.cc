@@ -53,6 +53,14 @@ TEST(ClaimAccounting, ClaimsStopAtTheNextVersionAndAtTheTarget) {
   EXPECT_EQ(claim_limit(2000, 2000, 100, 64), 0);
   EXPECT_EQ(claim_limit(2100, 2000, 100, 64), 0);
   EXPECT_EQ(claim_limit(537, 2000, 100, 64), 63);  // resumed after an interrupted version
+  // With the workers' weights every 40 games: claims stop at those too.
+  EXPECT_EQ(claim_limit(0, 2000, 100, 40, 64), 40);
+  EXPECT_EQ(claim_limit(40, 2000, 100, 40, 64), 40);
+  EXPECT_EQ(claim_limit(80, 2000, 100, 40, 64), 20);  // the version comes first
+  EXPECT_EQ(claim_limit(100, 2000, 100, 40, 64), 20);
+  EXPECT_EQ(claim_limit(1990, 2000, 100, 40, 64), 10);
+  EXPECT_EQ(claim_limit(64, 2000, 100, 0, 64), 36);  // 0: none between versions
+  EXPECT_EQ(claim_limit(0, 2000, 100, 1000, 64), 64);
   EXPECT_EQ(max_pending_games(2, 100), 300);
   EXPECT_EQ(max_pending_games(0, 50), 50);
 }

@@ -1,10 +1,12 @@
 // A worker of distributed training (engine/distributed_training.h): waits for
 // the learner's run, plays self-play games with the newest weights it has and
 // the run's exploration, and uploads each one; looks for newer weights every
-// `refresh_games` games; waits while the learner is that far behind that new
+// `refresh_games` games (the learner's published weights, else its newest
+// version); waits while the learner is that far behind that new
 // games would be too stale; rides out a lost database.
 #include <algorithm>
 #include <thread>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -87,29 +89,56 @@ class Worker {
     }
   }
 
-  // Loads the newest weights when they are newer than the ones played with.
+  // `bytes` as the weights to play with, `games` their version.
+  Result<Unit> load(const DistributedRun& run, const DynValueTrainer& trainer,
+                    const std::string& bytes, std::int64_t games) {
+    auto loaded = NTupleNetwork::deserialize(bytes);
+    if (!loaded) {
+      return make_error(report_.db + ": model '" + run.model + "' version " +
+                        std::to_string(games) + ": " + loaded.error());
+    }
+    if (!(loaded->layout() == trainer.layout())) {
+      return make_error(report_.db + ": model '" + run.model +
+                        "': its n-tuple layout is not the game's");
+    }
+    net_.emplace(std::move(loaded).value());
+    version_ = games;
+    ++report_.versions;
+    return Unit{};
+  }
+
+  // Loads the newest weights when they are not the ones played with: the
+  // weights the learner published for the workers when there are any (they
+  // are at least as new as its newest version), else the newest version.
   Result<Unit> refresh(const DistributedRun& run, const DynValueTrainer& trainer) {
     for (;;) {
+      auto published = retrying<std::optional<PublishedWeights>>(
+          [&] { return exchange_.published_weights(run.id, /*with_weights=*/false); });
+      if (!published) return published.failure();
+      if (*published) {
+        const std::pair name((*published)->learner_epoch, (*published)->games);
+        if (net_ && playing_published_ == name) return Unit{};
+        auto full = retrying<std::optional<PublishedWeights>>(
+            [&] { return exchange_.published_weights(run.id, /*with_weights=*/true); });
+        if (!full) return full.failure();
+        if (*full) {  // else taken down in between: the versions below
+          if (auto done = load(run, trainer, (*full)->weights, (*full)->games); !done) return done;
+          playing_published_ = std::pair((*full)->learner_epoch, (*full)->games);
+          return Unit{};
+        }
+      }
       auto newest = retrying<std::optional<std::int64_t>>(
           [&] { return exchange_.newest_version(run.model_id); });
       if (!newest) return newest.failure();
-      if (*newest && (!net_ || **newest > version_)) {
+      // Weights published by a learner since taken over hold games its
+      // successor learns again: back to the newest version.
+      if (*newest && (!net_ || playing_published_ || **newest > version_)) {
         auto checkpoint = retrying<std::optional<ValueCheckpoint>>(
             [&] { return models_.load_value_checkpoint(run.model_id, **newest); });
         if (!checkpoint) return checkpoint.failure();
         if (*checkpoint) {
-          auto loaded = NTupleNetwork::deserialize((*checkpoint)->weights);
-          if (!loaded) {
-            return make_error(report_.db + ": model '" + run.model + "' version " +
-                              std::to_string(**newest) + ": " + loaded.error());
-          }
-          if (!(loaded->layout() == trainer.layout())) {
-            return make_error(report_.db + ": model '" + run.model +
-                              "': its n-tuple layout is not the game's");
-          }
-          net_.emplace(std::move(loaded).value());
-          version_ = **newest;
-          ++report_.versions;
+          if (auto done = load(run, trainer, (*checkpoint)->weights, **newest); !done) return done;
+          playing_published_.reset();
         }
       }
       if (net_) return Unit{};
@@ -220,6 +249,9 @@ class Worker {
   DistributedWorkerReport report_;
   std::optional<NTupleNetwork> net_;
   std::int64_t version_ = 0;
+  // The learner epoch and games of the published weights net_ holds (nullopt:
+  // net_ is a version's checkpoint).
+  std::optional<std::pair<std::int64_t, std::int64_t>> playing_published_;
 };
 
 }  // namespace

@@ -172,6 +172,13 @@ const std::vector<TableInfo>& catalog() {
         {"learned_order", K::kInt},
         {"created_at", K::kInt}},
        1},
+      {"distributed_weights",
+       {{"run_id", K::kInt},
+        {"learner_epoch", K::kInt},
+        {"games", K::kInt},
+        {"weights", K::kBlob},
+        {"updated_at", K::kInt}},
+       1},
   };
   return tables;
 }

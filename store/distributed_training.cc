@@ -147,6 +147,12 @@ Result<DistributedRun> DistributedTrainingStore::open_run(std::int64_t model_id,
     if (!unclaim) return unclaim.failure();
     (*unclaim)->bind(1, run_id);
     if (auto ran = (*unclaim)->run(); !ran) return ran.failure();
+    // The old epoch's weights for the workers hold games the new one learns
+    // again: the workers go back to the newest version until it publishes.
+    auto take_down = db_.cached("DELETE FROM distributed_weights WHERE run_id = ?");
+    if (!take_down) return take_down.failure();
+    (*take_down)->bind(1, run_id);
+    if (auto ran = (*take_down)->run(); !ran) return ran.failure();
   }
   auto run = read_run(kRunById, run_id, "");
   if (!run) return run.failure();
@@ -186,6 +192,61 @@ Result<std::vector<ClaimedGame>> DistributedTrainingStore::claim_games(const Dis
   return games;
 }
 
+Result<Unit> DistributedTrainingStore::write_weights(std::int64_t run_id,
+                                                     std::int64_t learner_epoch, std::int64_t games,
+                                                     const std::string& weights) {
+  auto upsert = db_.cached(
+      "INSERT INTO distributed_weights (run_id, learner_epoch, games, weights, updated_at) "
+      "VALUES (?, ?, ?, ?, ?) ON CONFLICT (run_id) DO UPDATE SET "
+      "learner_epoch = excluded.learner_epoch, games = excluded.games, "
+      "weights = excluded.weights, updated_at = excluded.updated_at");
+  if (!upsert) return upsert.failure();
+  (*upsert)->bind(1, run_id);
+  (*upsert)->bind(2, learner_epoch);
+  (*upsert)->bind(3, games);
+  (*upsert)->bind_blob(4, weights);
+  (*upsert)->bind(5, unix_seconds());
+  return (*upsert)->run();
+}
+
+Result<Unit> DistributedTrainingStore::publish_weights(std::int64_t run_id,
+                                                       std::int64_t learner_epoch,
+                                                       std::int64_t games,
+                                                       const std::string& weights) {
+  auto transaction = Transaction::begin(db_);
+  if (!transaction) return transaction.failure();
+  auto epoch = locked_epoch(run_id);
+  if (!epoch) return epoch.failure();
+  if (*epoch != learner_epoch) {
+    return make_error(db_.where() + ": another learner has taken the run over (epoch " +
+                      std::to_string(*epoch) + ", this learner's " + std::to_string(learner_epoch) +
+                      "): the weights of " + std::to_string(games) + " games not published");
+  }
+  if (auto written = write_weights(run_id, learner_epoch, games, weights); !written) {
+    return written;
+  }
+  return (*transaction)->commit();
+}
+
+Result<std::optional<PublishedWeights>> DistributedTrainingStore::published_weights(
+    std::int64_t run_id, bool with_weights) {
+  auto statement = db_.cached(
+      with_weights
+          ? "SELECT learner_epoch, games, weights FROM distributed_weights WHERE run_id = ?"
+          : "SELECT learner_epoch, games FROM distributed_weights WHERE run_id = ?");
+  if (!statement) return statement.failure();
+  (*statement)->bind(1, run_id);
+  auto row = (*statement)->step();
+  if (!row) return row.failure();
+  if (!*row) return std::optional<PublishedWeights>();
+  PublishedWeights published;
+  published.learner_epoch = (*statement)->column_int(0);
+  published.games = (*statement)->column_int(1);
+  if (with_weights) published.weights = std::string((*statement)->column_blob(2));
+  (*statement)->reset();
+  return std::optional(std::move(published));
+}
+
 Result<Unit> DistributedTrainingStore::publish(const Publication& p) {
   auto transaction = Transaction::begin(db_);
   if (!transaction) return transaction.failure();
@@ -201,6 +262,13 @@ Result<Unit> DistributedTrainingStore::publish(const Publication& p) {
     if (auto written = models_.write_value_checkpoint(p.progress, p.checkpoint, p.num_weights);
         !written) {
       return written;
+    }
+    if (p.for_workers) {
+      if (auto written =
+              write_weights(p.run_id, p.learner_epoch, p.checkpoint.games, p.checkpoint.weights);
+          !written) {
+        return written;
+      }
     }
   } else if (auto updated =
                  models_.update_progress(p.progress, p.checkpoint.games, 0, p.num_weights);

@@ -1,5 +1,5 @@
-// Distributed training's tables (migration step 6): distributed_runs,
-// distributed_workers, distributed_games. DistributedTrainingStore is the
+// Distributed training's tables (migration steps 6 and 8): distributed_runs,
+// distributed_workers, distributed_games, distributed_weights. DistributedTrainingStore is the
 // engine's TrainingExchange (engine/distributed_training.h) on a database
 // opened for writing, one per learner or worker process.
 //
@@ -10,7 +10,8 @@
 // that takes the run over (open_run) raises it and returns the games the old
 // epoch claimed and never published to the unclaimed, and the old epoch can
 // neither claim nor publish again. A version's checkpoint, the marks of its
-// games and the run's counters are one transaction.
+// games and the run's counters are one transaction. The weights published for
+// the workers between versions are one row per run, replaced in place.
 #pragma once
 
 #include <memory>
@@ -35,6 +36,8 @@ class DistributedTrainingStore final : public TrainingExchange {
                                   const DistributedRunSettings& settings) override;
   Result<std::vector<ClaimedGame>> claim_games(const DistributedRun& run, int limit) override;
   Result<Unit> publish(const Publication& publication) override;
+  Result<Unit> publish_weights(std::int64_t run_id, std::int64_t learner_epoch, std::int64_t games,
+                               const std::string& weights) override;
   Result<Unit> set_evaluation(std::int64_t model_id, std::int64_t games,
                               const std::string& evaluation) override;
   Result<std::int64_t> workers_connected(std::int64_t run_id, std::int64_t seconds) override;
@@ -45,6 +48,8 @@ class DistributedTrainingStore final : public TrainingExchange {
   Result<Unit> heartbeat(std::int64_t worker_id, std::int64_t weights_version,
                          bool stopped) override;
   Result<std::optional<std::int64_t>> newest_version(std::int64_t model_id) override;
+  Result<std::optional<PublishedWeights>> published_weights(std::int64_t run_id,
+                                                            bool with_weights) override;
   Result<std::int64_t> pending_games(std::int64_t run_id) override;
 
   bool connection_lost(const Error& error) const override;
@@ -57,6 +62,9 @@ class DistributedTrainingStore final : public TrainingExchange {
                                                  const std::string& name);
   // The run's learner epoch, the row locked to the end of the transaction.
   Result<std::int64_t> locked_epoch(std::int64_t run_id);
+  // Replaces the run's weights for the workers (inside the caller's transaction).
+  Result<Unit> write_weights(std::int64_t run_id, std::int64_t learner_epoch, std::int64_t games,
+                             const std::string& weights);
 
   std::unique_ptr<Connection> owned_;
   Connection& db_;

@@ -192,6 +192,56 @@ TEST_P(DistributedStoreTest, ClaimsDoNotOverlapAndATakenOverLearnerCanNeitherCla
   EXPECT_FALSE(*after);
 }
 
+// The weights for the workers: one row per run, replaced by each publication
+// (between versions, or with a version), marking no game; a learner taken
+// over can no longer publish them, and the new epoch starts without them.
+TEST_P(DistributedStoreTest, TheWorkersWeightsAreOneRowReplacedAndFencedByTheEpoch) {
+  EXPECT_FALSE(learner_->published_weights(run_.id, true)->has_value());
+  upload(3);
+  auto claimed = learner_->claim_games(run_, 3);
+  ASSERT_TRUE(claimed.ok()) << claimed.error();
+  ASSERT_TRUE(learner_->publish_weights(run_.id, run_.learner_epoch, 2, "weights 2").ok());
+  ASSERT_TRUE(learner_->publish_weights(run_.id, run_.learner_epoch, 3, "weights 3").ok());
+  auto name = learner_->published_weights(run_.id, /*with_weights=*/false);
+  ASSERT_TRUE(name.ok() && name->has_value()) << name.error();
+  EXPECT_EQ((*name)->learner_epoch, 1);
+  EXPECT_EQ((*name)->games, 3);
+  EXPECT_EQ((*name)->weights, "");
+  EXPECT_EQ((**learner_->published_weights(run_.id, true)).weights, "weights 3");
+  EXPECT_EQ(db_.query("SELECT count(*) FROM distributed_weights"), "1");
+  // No game marked, no checkpoint: the games stay this epoch's claims.
+  EXPECT_EQ(db_.query("SELECT count(*) FROM distributed_games WHERE state = 'claimed'"), "3");
+  EXPECT_EQ(db_.query("SELECT count(*) FROM value_checkpoints"), "0");
+  EXPECT_EQ(db_.query("SELECT episodes FROM models WHERE name = 'v'"), "0");
+
+  // A version for the workers too replaces the row in its transaction.
+  Publication with = version(10, ids(*claimed), run_);
+  with.for_workers = true;
+  ASSERT_TRUE(learner_->publish(with).ok());
+  EXPECT_EQ((**learner_->published_weights(run_.id, true)).weights, "weights 10");
+  EXPECT_EQ((**learner_->published_weights(run_.id, false)).games, 10);
+  // One that is not leaves it as it was.
+  ASSERT_TRUE(learner_->publish(version(20, {}, run_)).ok());
+  EXPECT_EQ((**learner_->published_weights(run_.id, false)).games, 10);
+
+  auto other = DistributedTrainingStore::open(db_.url());
+  ASSERT_TRUE(other.ok()) << other.error();
+  auto taken = (*other)->open_run(model_.id, settings_);
+  ASSERT_TRUE(taken.ok()) << taken.error();
+  EXPECT_FALSE((*other)->published_weights(run_.id, false)->has_value());
+  auto refused = learner_->publish_weights(run_.id, run_.learner_epoch, 30, "weights 30");
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().find("another learner has taken the run over"), std::string::npos)
+      << refused.error();
+  EXPECT_EQ(db_.query("SELECT count(*) FROM distributed_weights"), "0");
+  ASSERT_TRUE((*other)->publish_weights(taken->id, taken->learner_epoch, 25, "weights 25").ok());
+  auto now = learner_->published_weights(run_.id, true);
+  ASSERT_TRUE(now.ok() && now->has_value());
+  EXPECT_EQ((*now)->learner_epoch, 2);
+  EXPECT_EQ((*now)->games, 25);
+  EXPECT_EQ((*now)->weights, "weights 25");
+}
+
 // FOR UPDATE SKIP LOCKED: a claim inside a transaction not yet committed holds
 // its games; another connection's claim takes the next ones without waiting
 // (without SKIP LOCKED it would wait for the first to commit: this test would

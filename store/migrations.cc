@@ -546,6 +546,7 @@ const std::vector<Migration>& migrations() {
       {4, nullptr, kValueBooksPostgres, version4_sqlite},
       {5, kInstancesSqlite, kInstancesPostgres},
       {6, kDistributedSqlite, kDistributedPostgres},
+      {8, kDistributedWeightsSqlite, kDistributedWeightsPostgres},
   };
   return list;
 }

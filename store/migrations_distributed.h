@@ -1,4 +1,4 @@
-// Schema step 6 (store/migrations.cc keeps the list): the tables of
+// Schema steps 6 and 8 (store/migrations.cc keeps the list): the tables of
 // distributed training, apart to keep migrations.cc small.
 #pragma once
 
@@ -107,6 +107,36 @@ CREATE TABLE distributed_games (
   UNIQUE (worker_id, sequence)
 );
 CREATE INDEX distributed_games_by_state ON distributed_games (run_id, state, id);
+)sql";
+
+// 8: the weights the workers play with (`--publish-every`), one row per run,
+// replaced by each publication: published far more often than the kept
+// checkpoints, so the workers' policy stays fresh without a 1.2 MB
+// checkpoint per version. `learner_epoch` and `games` name the weights (a
+// worker loads them when the pair changes); a learner that takes the run
+// over deletes the row (its predecessor's weights hold games it will learn
+// again) until it publishes its own. The weights are stored uncompressed on
+// PostgreSQL (STORAGE EXTERNAL): floats hardly compress, and the row is
+// written several times a second.
+inline constexpr const char* kDistributedWeightsSqlite = R"sql(
+CREATE TABLE distributed_weights (
+  run_id INTEGER PRIMARY KEY REFERENCES distributed_runs(id) ON DELETE CASCADE,
+  learner_epoch INTEGER NOT NULL,
+  games INTEGER NOT NULL,       -- games learned into the weights: the version a game records
+  weights BLOB NOT NULL,        -- NTupleNetwork::serialize()
+  updated_at INTEGER NOT NULL
+);
+)sql";
+
+inline constexpr const char* kDistributedWeightsPostgres = R"sql(
+CREATE TABLE distributed_weights (
+  run_id BIGINT PRIMARY KEY REFERENCES distributed_runs(id) ON DELETE CASCADE,
+  learner_epoch BIGINT NOT NULL,
+  games BIGINT NOT NULL,
+  weights BYTEA NOT NULL,
+  updated_at BIGINT NOT NULL
+);
+ALTER TABLE distributed_weights ALTER COLUMN weights SET STORAGE EXTERNAL;
 )sql";
 
 }  // namespace tabula::store

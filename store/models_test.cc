@@ -236,8 +236,9 @@ TEST_P(ModelsTest, AVersion3DatabaseIsUpgradedWithTheBooksTable) {
     auto made = open_database(db_.url(), Access::kWrite);
     ASSERT_TRUE(made.ok()) << made.error();
   }
-  // Version 3 as it was: without the tables and columns of steps 4, 5 and 6.
+  // Version 3 as it was: without the tables and columns of steps 4, 5, 6 and 8.
   const std::string undo_later =
+      "DROP TABLE distributed_weights; "
       "DROP INDEX games_by_owner; ALTER TABLE games DROP COLUMN owner; DROP TABLE instances; "
       "DROP TABLE distributed_games; DROP TABLE distributed_workers; DROP TABLE distributed_runs; ";
   ASSERT_TRUE(

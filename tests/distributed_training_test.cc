@@ -267,6 +267,9 @@ TEST_F(DistributedTrainingTest, EveryGameIsLearnedOnceThroughAWorkerKillAndALear
   EXPECT_EQ(db.query("SELECT status || ' ' || games || ' ' || learner_epoch FROM distributed_runs"),
             "finished 2000 2");
   EXPECT_EQ(db.query("SELECT episodes FROM models WHERE name = 'v'"), "2000");
+  // The workers' weights are the second learner's (the first one's were taken
+  // down when it took over).
+  EXPECT_EQ(db.query("SELECT learner_epoch || ' ' || games FROM distributed_weights"), "2 2000");
   // Games the first learner had claimed and not published were learned by
   // the second (its epoch).
   EXPECT_NE(db.query("SELECT count(*) FROM distributed_games WHERE claimed_epoch = 2"), "0");
@@ -318,6 +321,33 @@ TEST_F(DistributedTrainingTest, GamesPlayedWithTooOldWeightsAreIgnoredAndCounted
   expect_every_game_learned_once(db, 600);
 }
 
+// --publish-every: the workers play with weights published every 25 games
+// between the versions of 100 (one row, replaced), and no more checkpoints
+// are kept than the versions; every game is still learned once.
+TEST_F(DistributedTrainingTest, WorkersPlayWithWeightsPublishedBetweenTheVersions) {
+  const TestDatabase db(Backend::kPostgres, dir_, "publish");
+  const pid_t learner = spawn(learner_args(db.url(), 600, {"--publish-every", "25"}), "learner");
+  const pid_t a = spawn(worker_args(db.url(), "a", {"--refresh-games", "5"}), "a");
+  const pid_t b = spawn(worker_args(db.url(), "b", {"--refresh-games", "5"}), "b");
+  ASSERT_EQ(exit_code(learner, "learner"), 0);
+  ASSERT_EQ(exit_code(a, "a", 30), 0);
+  ASSERT_EQ(exit_code(b, "b", 30), 0);
+  const auto report = summary("learner");
+  EXPECT_EQ(report["episodes"], 600);
+  EXPECT_EQ(report["versions"], 7);       // 0, 100, ..., 600
+  EXPECT_EQ(report["publications"], 25);  // 0, 25, ..., 600
+  EXPECT_EQ(db.query("SELECT count(*) FROM value_checkpoints"), "7");
+  EXPECT_EQ(db.query("SELECT count(*) || ' ' || min(games) FROM distributed_weights"), "1 600");
+  // Games were played with the weights between the versions, and only with
+  // published ones.
+  EXPECT_NE(db.query("SELECT count(*) FROM distributed_games WHERE weights_version % 100 <> 0"),
+            "0");
+  EXPECT_EQ(db.query("SELECT count(*) FROM distributed_games WHERE weights_version % 25 <> 0"),
+            "0");
+  EXPECT_GT(summary("a")["versions"].get<int>() + summary("b")["versions"].get<int>(), 7);
+  expect_every_game_learned_once(db, 600);
+}
+
 // One machine, one SQLite file: the learner and two workers take turns at
 // its one writer's lock, and the accounting is the same.
 TEST_F(DistributedTrainingTest, OnOneSqliteFileEveryGameIsLearnedOnceToo) {
@@ -353,6 +383,13 @@ TEST_F(DistributedTrainingTest, FlagsThatDoNotFitTheRoleAreUsageErrors) {
           "--max-staleness must be >= 0");
   refused({"train", "--game", "checkers", "--model", "v", "--db", db, "--refresh-games", "5"},
           "--refresh-games is a flag of --role learner or worker");
+  refused({"train", "--game", "checkers", "--model", "v", "--db", db, "--publish-every", "5"},
+          "--publish-every is a flag of --role learner or worker");
+  refused({"train", "--role", "learner", "--game", "checkers", "--model", "v", "--db", db,
+           "--publish-every", "-1"},
+          "--publish-every must be >= 0");
+  refused({"train", "--role", "worker", "--model", "v", "--db", db, "--publish-every", "5"},
+          "--publish-every: a worker takes the game and the settings from the learner's run");
   refused({"train", "--model", "v", "--db", db}, "--game is required");
   refused({"train", "--role", "boss", "--model", "v", "--db", db}, "--role");
 }

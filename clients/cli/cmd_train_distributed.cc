@@ -49,6 +49,11 @@ std::shared_ptr<DistributedFlags> add_distributed_flags(CLI::App& command) {
                   "learner: workers look for new weights at least every N games (a worker's own "
                   "flag overrides it for that worker)")
       ->capture_default_str();
+  command
+      .add_option("--publish-every", flags->publish_every,
+                  "learner: publish the weights the workers play with every N games (one row "
+                  "replaced each time; 0: only with the versions of --checkpoint-every)")
+      ->capture_default_str();
   command.add_option("--worker-name", flags->worker_name,
                      "worker: its name in the database (default host:pid)");
   return flags;
@@ -67,9 +72,11 @@ void run_distributed_learner(const CLI::App& command, const DistributedFlags& di
   options.train.threads = 1;
   options.max_staleness = distributed.max_staleness;
   options.refresh_games = distributed.refresh_games;
+  options.publish_every = distributed.publish_every;
   if (auto problem = check_value_train_options(options.train)) throw UsageError(*problem);
   if (options.max_staleness < 0) throw UsageError("--max-staleness must be >= 0");
   if (options.refresh_games < 1) throw UsageError("--refresh-games must be >= 1");
+  if (options.publish_every < 0) throw UsageError("--publish-every must be >= 0");
   auto game = require_game(game_name, params);
   options.train.stop = stop;
   auto sink = open_training_store(db);
@@ -119,6 +126,7 @@ void run_distributed_learner(const CLI::App& command, const DistributedFlags& di
                                 {"stale_games", report->stale_games},
                                 {"rejected_games", report->rejected_games},
                                 {"versions", report->versions},
+                                {"publications", report->publications},
                                 {"reconnects", report->reconnects},
                                 {"seconds", report->seconds},
                                 {"games_per_second", rate},

@@ -14,6 +14,7 @@
 #include <CLI/CLI.hpp>
 
 #include "clients/cli/cmd_train_learned.h"
+#include "engine/distributed_training.h"
 #include "engine/training.h"
 
 namespace tabula::cli {
@@ -22,10 +23,12 @@ struct DistributedFlags {
   std::string role;  // "", "learner" or "worker"
   std::int64_t max_staleness = 2;
   std::int64_t refresh_games = 20;
+  std::int64_t publish_every = kDefaultPublishEvery;
   std::string worker_name;  // "": host:pid
 };
 
-// Adds --role, --max-staleness, --refresh-games and --worker-name.
+// Adds --role, --max-staleness, --refresh-games, --publish-every and
+// --worker-name.
 std::shared_ptr<DistributedFlags> add_distributed_flags(CLI::App& command);
 
 // The learner: prints its summary (JSON with `json`); `stop` publishes what it
