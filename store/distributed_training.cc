@@ -91,6 +91,17 @@ Result<std::int64_t> DistributedTrainingStore::locked_epoch(std::int64_t run_id)
   return epoch;
 }
 
+Result<Unit> DistributedTrainingStore::still_the_learner(std::int64_t run_id,
+                                                         std::int64_t learner_epoch,
+                                                         const std::string& what) {
+  auto epoch = locked_epoch(run_id);
+  if (!epoch) return epoch.failure();
+  if (*epoch == learner_epoch) return Unit{};
+  return make_error(db_.where() + ": another learner has taken the run over (epoch " +
+                    std::to_string(*epoch) + ", this learner's " + std::to_string(learner_epoch) +
+                    "): " + what + " not published");
+}
+
 Result<DistributedRun> DistributedTrainingStore::open_run(std::int64_t model_id,
                                                           const DistributedRunSettings& s) {
   auto transaction = Transaction::begin(db_);
@@ -215,12 +226,10 @@ Result<Unit> DistributedTrainingStore::publish_weights(std::int64_t run_id,
                                                        const std::string& weights) {
   auto transaction = Transaction::begin(db_);
   if (!transaction) return transaction.failure();
-  auto epoch = locked_epoch(run_id);
-  if (!epoch) return epoch.failure();
-  if (*epoch != learner_epoch) {
-    return make_error(db_.where() + ": another learner has taken the run over (epoch " +
-                      std::to_string(*epoch) + ", this learner's " + std::to_string(learner_epoch) +
-                      "): the weights of " + std::to_string(games) + " games not published");
+  if (auto still = still_the_learner(run_id, learner_epoch,
+                                     "the weights of " + std::to_string(games) + " games");
+      !still) {
+    return still;
   }
   if (auto written = write_weights(run_id, learner_epoch, games, weights); !written) {
     return written;
@@ -250,13 +259,10 @@ Result<std::optional<PublishedWeights>> DistributedTrainingStore::published_weig
 Result<Unit> DistributedTrainingStore::publish(const Publication& p) {
   auto transaction = Transaction::begin(db_);
   if (!transaction) return transaction.failure();
-  auto epoch = locked_epoch(p.run_id);
-  if (!epoch) return epoch.failure();
-  if (*epoch != p.learner_epoch) {
-    return make_error(db_.where() + ": another learner has taken the run over (epoch " +
-                      std::to_string(*epoch) + ", this learner's " +
-                      std::to_string(p.learner_epoch) + "): version " +
-                      std::to_string(p.checkpoint.games) + " not published");
+  if (auto still = still_the_learner(p.run_id, p.learner_epoch,
+                                     "version " + std::to_string(p.checkpoint.games));
+      !still) {
+    return still;
   }
   if (!p.checkpoint.weights.empty()) {
     if (auto written = models_.write_value_checkpoint(p.progress, p.checkpoint, p.num_weights);

@@ -62,6 +62,10 @@ class DistributedTrainingStore final : public TrainingExchange {
                                                  const std::string& name);
   // The run's learner epoch, the row locked to the end of the transaction.
   Result<std::int64_t> locked_epoch(std::int64_t run_id);
+  // Whether `learner_epoch` is still the run's (the row locked), else an error
+  // that says `what` is not published.
+  Result<Unit> still_the_learner(std::int64_t run_id, std::int64_t learner_epoch,
+                                 const std::string& what);
   // Replaces the run's weights for the workers (inside the caller's transaction).
   Result<Unit> write_weights(std::int64_t run_id, std::int64_t learner_epoch, std::int64_t games,
                              const std::string& weights);
