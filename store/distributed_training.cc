@@ -234,7 +234,13 @@ Result<Unit> DistributedTrainingStore::publish_weights(std::int64_t run_id,
   if (auto written = write_weights(run_id, learner_epoch, games, weights); !written) {
     return written;
   }
-  return (*transaction)->commit();
+  if (auto committed = (*transaction)->commit(); !committed) return committed;
+  reclaim_weights();
+  return Unit{};
+}
+
+void DistributedTrainingStore::reclaim_weights() {
+  if (db_.backend() == Backend::kPostgres) (void)db_.exec("VACUUM distributed_weights");
 }
 
 Result<std::optional<PublishedWeights>> DistributedTrainingStore::published_weights(
@@ -346,7 +352,9 @@ Result<Unit> DistributedTrainingStore::publish(const Publication& p) {
   (*run)->bind(5, unix_seconds());
   (*run)->bind(6, p.run_id);
   if (auto ran = (*run)->run(); !ran) return ran;
-  return (*transaction)->commit();
+  if (auto committed = (*transaction)->commit(); !committed) return committed;
+  if (p.for_workers) reclaim_weights();
+  return Unit{};
 }
 
 Result<Unit> DistributedTrainingStore::set_evaluation(std::int64_t model_id, std::int64_t games,

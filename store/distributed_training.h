@@ -66,6 +66,14 @@ class DistributedTrainingStore final : public TrainingExchange {
   // that says `what` is not published.
   Result<Unit> still_the_learner(std::int64_t run_id, std::int64_t learner_epoch,
                                  const std::string& what);
+  // On PostgreSQL, VACUUM of distributed_weights after a publication: each
+  // one leaves the row's previous version dead (4.6 MB of checkers weights),
+  // and autovacuum comes a minute apart at best, so without it the table grew
+  // by every publication in between (3.8 GB after 1,001 publications over
+  // 200,000 games: docs/benchmarks.md). A one-row table vacuums in
+  // milliseconds; a failure is left to autovacuum (a lost connection shows in
+  // the next call).
+  void reclaim_weights();
   // Replaces the run's weights for the workers (inside the caller's transaction).
   Result<Unit> write_weights(std::int64_t run_id, std::int64_t learner_epoch, std::int64_t games,
                              const std::string& weights);

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <random>
 #include <set>
 
 #include "store/database.h"
@@ -240,6 +241,35 @@ TEST_P(DistributedStoreTest, TheWorkersWeightsAreOneRowReplacedAndFencedByTheEpo
   EXPECT_EQ((*now)->learner_epoch, 2);
   EXPECT_EQ((*now)->games, 25);
   EXPECT_EQ((*now)->weights, "weights 25");
+}
+
+// Each publication replaces the row; the versions it leaves dead are
+// vacuumed at once, so the table stays the size of a few rows, not of every
+// publication (20 incompressible MiB written here).
+TEST(DistributedStorePostgresTest, PublishedWeightsDoNotPileUpInTheTable) {
+  tabula::testing::ScratchDir dir{"tabula_distributed_pg_"};
+  TestDatabase db(Backend::kPostgres, dir, "reclaim");
+  auto sink = TrainingStore::open(db.url());
+  ASSERT_TRUE(sink.ok()) << sink.error();
+  auto model = (*sink)->create_model("v", "checkers", "{}", R"({"learner":"ntuple"})");
+  ASSERT_TRUE(model.ok());
+  auto exchange = DistributedTrainingStore::open(db.url());
+  ASSERT_TRUE(exchange.ok()) << exchange.error();
+  DistributedRunSettings settings;
+  settings.game = "checkers";
+  settings.checkpoint_every = 10;
+  auto run = (*exchange)->open_run(model->id, settings);
+  ASSERT_TRUE(run.ok()) << run.error();
+  std::mt19937_64 random(7);
+  std::string weights(1 << 20, '\0');
+  for (int i = 0; i < 20; ++i) {
+    for (char& byte : weights) byte = static_cast<char>(random());
+    ASSERT_TRUE((*exchange)->publish_weights(run->id, run->learner_epoch, i, weights).ok());
+  }
+  EXPECT_EQ((**(*exchange)->published_weights(run->id, true)).weights, weights);
+  const std::int64_t bytes =
+      std::stoll(db.query("SELECT pg_total_relation_size('distributed_weights')"));
+  EXPECT_LT(bytes, 4 << 20) << "the dead versions were not reclaimed";
 }
 
 // FOR UPDATE SKIP LOCKED: a claim inside a transaction not yet committed holds

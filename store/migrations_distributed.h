@@ -115,9 +115,8 @@ CREATE INDEX distributed_games_by_state ON distributed_games (run_id, state, id)
 // checkpoint per version. `learner_epoch` and `games` name the weights (a
 // worker loads them when the pair changes); a learner that takes the run
 // over deletes the row (its predecessor's weights hold games it will learn
-// again) until it publishes its own. The weights are stored uncompressed on
-// PostgreSQL (STORAGE EXTERNAL): floats hardly compress, and the row is
-// written several times a second.
+// again) until it publishes its own. The store vacuums the table after each
+// publication on PostgreSQL (DistributedTrainingStore::reclaim_weights).
 inline constexpr const char* kDistributedWeightsSqlite = R"sql(
 CREATE TABLE distributed_weights (
   run_id INTEGER PRIMARY KEY REFERENCES distributed_runs(id) ON DELETE CASCADE,
@@ -136,7 +135,6 @@ CREATE TABLE distributed_weights (
   weights BYTEA NOT NULL,
   updated_at BIGINT NOT NULL
 );
-ALTER TABLE distributed_weights ALTER COLUMN weights SET STORAGE EXTERNAL;
 )sql";
 
 }  // namespace tabula::store
