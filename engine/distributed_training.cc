@@ -69,12 +69,20 @@ std::int64_t max_pending_games(std::int64_t max_staleness, std::int64_t checkpoi
   return (max_staleness + 1) * checkpoint_every;
 }
 
-std::string distributed_settings_json(const ValueTrainOptions& o) {
+std::string distributed_settings_json(const ValueTrainOptions& o, bool workers_learn) {
   const ValueLearnerParams& p = o.learner;
-  return nlohmann::json{{"alpha", p.alpha},         {"lambda", p.lambda},
-                        {"epsilon", p.epsilon},     {"epsilon_min", p.epsilon_min},
-                        {"max_plies", p.max_plies}, {"seed", o.seed}}
-      .dump();
+  nlohmann::json j{{"alpha", p.alpha},         {"lambda", p.lambda},
+                   {"epsilon", p.epsilon},     {"epsilon_min", p.epsilon_min},
+                   {"max_plies", p.max_plies}, {"seed", o.seed}};
+  if (workers_learn) j["workers_learn"] = true;
+  return j.dump();
+}
+
+bool workers_learn(const std::string& json) {
+  const auto j = nlohmann::json::parse(json, nullptr, false);
+  if (!j.is_object()) return false;
+  const auto found = j.find("workers_learn");
+  return found != j.end() && found->is_boolean() && found->get<bool>();
 }
 
 Result<ValueTrainOptions> parse_distributed_settings(const std::string& json) {
@@ -150,7 +158,7 @@ class LearnerSession {
     DistributedRunSettings settings;
     settings.game = std::string(game_.name());
     settings.game_params = game_params_json(game_.params());
-    settings.hyperparams = distributed_settings_json(train);
+    settings.hyperparams = distributed_settings_json(train, options_.workers_learn);
     settings.target_games = train.games;
     settings.checkpoint_every = train.checkpoint_every;
     settings.max_staleness = options_.max_staleness;

@@ -186,8 +186,12 @@ std::int64_t max_pending_games(std::int64_t max_staleness, std::int64_t checkpoi
 
 // The learner settings a worker plays with (alpha, lambda, epsilon,
 // epsilon_min, max_plies, seed) as stored in the run, and back.
-std::string distributed_settings_json(const ValueTrainOptions& options);
+// `workers_learn` (stored as "workers_learn", false when absent): whether a
+// worker also learns each game it plays into its own copy of the weights
+// (DistributedLearnerOptions::workers_learn).
+std::string distributed_settings_json(const ValueTrainOptions& options, bool workers_learn = false);
 Result<ValueTrainOptions> parse_distributed_settings(const std::string& json);
+bool workers_learn(const std::string& json);
 
 // --- The learner and the workers ---------------------------------------------
 
@@ -201,6 +205,12 @@ struct DistributedLearnerOptions {
   std::int64_t refresh_games = 20;
   // The workers' weights every this many games (0: only with the versions).
   std::int64_t publish_every = kDefaultPublishEvery;
+  // Each worker learns its own games into its copy of the weights too, until
+  // the next published weights replace it: its policy then holds its own
+  // games at once, as the single process's does, not only after the
+  // learner's publication. Only the policy: what the model learns is the
+  // learner's alone, each game once.
+  bool workers_learn = false;
   int claim_batch = 64;
   std::chrono::milliseconds poll{20};  // between claims that found nothing
 };
@@ -249,6 +259,7 @@ struct DistributedWorkerReport {
   std::int64_t worker_id = 0;
   std::int64_t games = 0;     // uploaded
   std::int64_t versions = 0;  // weights loaded (checkpoints or published weights)
+  std::int64_t learned = 0;   // its own games learned into its copy (workers_learn)
   std::int64_t reconnects = 0;
   bool finished = false;  // the run ended (else stopped)
   double seconds = 0;

@@ -85,6 +85,12 @@ TEST(DistributedSettings, RoundTripAndMissingFieldsAreNamed) {
   ASSERT_FALSE(missing.ok());
   EXPECT_NE(missing.error().find("lambda"), std::string::npos) << missing.error();
   EXPECT_FALSE(parse_distributed_settings("[1]").ok());
+  // Whether the workers learn too: absent (a run registered before) is no.
+  EXPECT_FALSE(workers_learn(distributed_settings_json(o)));
+  EXPECT_TRUE(workers_learn(distributed_settings_json(o, true)));
+  EXPECT_TRUE(parse_distributed_settings(distributed_settings_json(o, true)).ok());
+  EXPECT_FALSE(workers_learn(R"({"alpha":0.1})"));
+  EXPECT_FALSE(workers_learn("not json"));
 }
 
 class ReplayTest : public ::testing::Test {

@@ -198,6 +198,7 @@ class Worker {
     schedule.epsilon_min = settings->learner.epsilon_min;
     const std::int64_t refresh_games =
         std::max<std::int64_t>(1, options_.refresh_games.value_or(run.settings.refresh_games));
+    const bool learns = workers_learn(run.settings.hyperparams);
 
     auto id =
         retrying<std::int64_t>([&] { return exchange_.register_worker(run.id, options_.name); });
@@ -234,6 +235,10 @@ class Worker {
       if (!running) return running.failure();
       ++report_.games;
       ++since_refresh;
+      // The worker's own policy only: the learner learns the game for the model.
+      if (learns) {
+        if (auto learned = (*trainer)->learn_game(*net_, record); learned) ++report_.learned;
+      }
       if (!*running) {
         report_.finished = true;
         return Unit{};

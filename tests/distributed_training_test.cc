@@ -348,6 +348,30 @@ TEST_F(DistributedTrainingTest, WorkersPlayWithWeightsPublishedBetweenTheVersion
   expect_every_game_learned_once(db, 600);
 }
 
+// --workers-learn: each worker also learns its own games into its copy of
+// the weights (its policy); the model is still the learner's, each game
+// learned once, and the setting reaches the workers through the run.
+TEST_F(DistributedTrainingTest, WorkersThatLearnTheirOwnGamesLeaveTheModelTheLearners) {
+  const TestDatabase db(Backend::kPostgres, dir_, "workers_learn");
+  const pid_t learner = spawn(
+      learner_args(db.url(), 400, {"--workers-learn", "1", "--publish-every", "50"}), "learner");
+  const pid_t a = spawn(worker_args(db.url(), "a"), "a");
+  const pid_t b = spawn(worker_args(db.url(), "b"), "b");
+  ASSERT_EQ(exit_code(learner, "learner"), 0);
+  ASSERT_EQ(exit_code(a, "a", 30), 0);
+  ASSERT_EQ(exit_code(b, "b", 30), 0);
+  EXPECT_EQ(summary("learner")["episodes"], 400);
+  int played = 0;
+  for (const char* name : {"a", "b"}) {
+    const auto worker = summary(name);
+    EXPECT_EQ(worker["learned"], worker["games"]) << name;
+    played += worker["games"].get<int>();
+  }
+  EXPECT_GE(played, 400);
+  EXPECT_TRUE(workers_learn(db.query("SELECT hyperparams FROM distributed_runs")));
+  expect_every_game_learned_once(db, 400);
+}
+
 // One machine, one SQLite file: the learner and two workers take turns at
 // its one writer's lock, and the accounting is the same.
 TEST_F(DistributedTrainingTest, OnOneSqliteFileEveryGameIsLearnedOnceToo) {

@@ -130,8 +130,8 @@ void add_train_command(CLI::App& app) {
       return;
     }
     if (options->game.empty()) throw UsageError("--game is required");
-    for (const char* flag :
-         {"--max-staleness", "--refresh-games", "--publish-every", "--worker-name"}) {
+    for (const char* flag : {"--max-staleness", "--refresh-games", "--publish-every",
+                             "--workers-learn", "--worker-name"}) {
       if (distributed->role.empty() && command->get_option(flag)->count() > 0) {
         throw UsageError(std::string(flag) + " is a flag of --role learner or worker");
       }

@@ -54,6 +54,11 @@ std::shared_ptr<DistributedFlags> add_distributed_flags(CLI::App& command) {
                   "learner: publish the weights the workers play with every N games (one row "
                   "replaced each time; 0: only with the versions of --checkpoint-every)")
       ->capture_default_str();
+  command
+      .add_option("--workers-learn", flags->workers_learn,
+                  "learner: each worker also learns its own games into its copy of the weights "
+                  "until the next published ones (its policy only; the model is the learner's)")
+      ->capture_default_str();
   command.add_option("--worker-name", flags->worker_name,
                      "worker: its name in the database (default host:pid)");
   return flags;
@@ -73,6 +78,7 @@ void run_distributed_learner(const CLI::App& command, const DistributedFlags& di
   options.max_staleness = distributed.max_staleness;
   options.refresh_games = distributed.refresh_games;
   options.publish_every = distributed.publish_every;
+  options.workers_learn = distributed.workers_learn;
   if (auto problem = check_value_train_options(options.train)) throw UsageError(*problem);
   if (options.max_staleness < 0) throw UsageError("--max-staleness must be >= 0");
   if (options.refresh_games < 1) throw UsageError("--refresh-games must be >= 1");
@@ -186,6 +192,7 @@ void run_distributed_worker(const CLI::App& command, const DistributedFlags& dis
                                 {"worker", report->worker_id},
                                 {"games", report->games},
                                 {"versions", report->versions},
+                                {"learned", report->learned},
                                 {"reconnects", report->reconnects},
                                 {"finished", report->finished},
                                 {"seconds", report->seconds}}

@@ -24,11 +24,12 @@ struct DistributedFlags {
   std::int64_t max_staleness = 2;
   std::int64_t refresh_games = 20;
   std::int64_t publish_every = kDefaultPublishEvery;
+  bool workers_learn = false;
   std::string worker_name;  // "": host:pid
 };
 
-// Adds --role, --max-staleness, --refresh-games, --publish-every and
-// --worker-name.
+// Adds --role, --max-staleness, --refresh-games, --publish-every,
+// --workers-learn and --worker-name.
 std::shared_ptr<DistributedFlags> add_distributed_flags(CLI::App& command);
 
 // The learner: prints its summary (JSON with `json`); `stop` publishes what it
