@@ -18,6 +18,12 @@ std::string_view run_status_name(RunStatus status) {
   return "running";
 }
 
+RunStatus run_status_of(std::string_view name) {
+  return name == "finished"      ? RunStatus::kFinished
+         : name == "interrupted" ? RunStatus::kInterrupted
+                                 : RunStatus::kRunning;
+}
+
 Result<ModelSpec> parse_model_spec(const std::string& spec) {
   const auto at = spec.rfind('@');
   if (at == std::string::npos) return ModelSpec{spec, std::nullopt};

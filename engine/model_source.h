@@ -45,6 +45,7 @@ struct ValueCheckpoint {
 
 enum class RunStatus { kRunning, kFinished, kInterrupted };
 std::string_view run_status_name(RunStatus status);  // "running", "finished", "interrupted"
+RunStatus run_status_of(std::string_view name);      // the inverse; kRunning for any other
 
 // A training run as it begins.
 struct RunStart {

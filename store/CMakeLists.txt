@@ -19,6 +19,7 @@ add_library(tabula_store STATIC
   catalog.cc
   copy.cc
   distributed_training.cc
+  training_live.cc
 )
 target_include_directories(tabula_store PUBLIC ${PROJECT_SOURCE_DIR})
 find_package(OpenSSL REQUIRED)  # libcrypto's SHA-256 for the tables' checksums (db copy)

@@ -172,6 +172,16 @@ const std::vector<TableInfo>& catalog() {
         {"learned_order", K::kInt},
         {"created_at", K::kInt}},
        1},
+      {"training_live",
+       {{"run_id", K::kInt},
+        {"role", K::kText},
+        {"games", K::kInt},
+        {"target", K::kInt},
+        {"games_per_second", K::kReal},
+        {"weights_version", K::kInt},
+        {"workers", K::kInt},
+        {"updated_ms", K::kInt}},
+       1},
   };
   return tables;
 }

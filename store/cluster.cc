@@ -2,21 +2,13 @@
 
 #include <limits>
 
+#include "store/database.h"
 #include "store/serve_lock.h"
 
 namespace tabula::store {
 
 Result<std::int64_t> ClusterRepository::now_ms() {
-  auto statement =
-      db_.cached(db_.backend() == Backend::kPostgres
-                     ? "SELECT (extract(epoch FROM clock_timestamp()) * 1000)::bigint"
-                     : "SELECT CAST((julianday('now') - 2440587.5) * 86400000.0 AS INTEGER)");
-  if (!statement) return statement.failure();
-  auto row = (*statement)->step();
-  if (!row) return row.failure();
-  const std::int64_t now = *row ? (*statement)->column_int(0) : 0;
-  (*statement)->reset();
-  return now;
+  return database_now_ms(db_);
 }
 
 Result<std::int64_t> ClusterRepository::heartbeat(std::string_view name, std::int64_t started_ms,

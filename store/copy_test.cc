@@ -29,9 +29,10 @@ using tabula::testing::TestDatabase;
 // what "the same tables" means.
 std::string dump(const TestDatabase& db) {
   std::string out;
-  for (const char* table : {"models", "q_values", "training_runs", "value_checkpoints",
-                            "value_books", "players", "games", "game_moves", "tournaments",
-                            "tournament_entrants", "tournament_games", "bot_ratings"}) {
+  for (const char* table :
+       {"models", "q_values", "training_runs", "value_checkpoints", "value_books", "players",
+        "games", "game_moves", "tournaments", "tournament_entrants", "tournament_games",
+        "bot_ratings", "training_live"}) {
     std::vector<std::string> rows = db.rows(std::string("SELECT * FROM ") + table);
     std::sort(rows.begin(), rows.end());
     out += std::string(table) + " (" + std::to_string(rows.size()) + " rows):\n";
@@ -127,7 +128,8 @@ TEST_F(DatabaseCopyTest, SqliteToPostgresToSqliteGivesTheSameTables) {
   EXPECT_EQ(rows["game_moves"], 6);
   EXPECT_EQ(rows["bot_ratings"], 2);
   EXPECT_EQ(rows["distributed_runs"], 0);
-  EXPECT_EQ(rows.size(), 16u);  // every table of the catalogue
+  EXPECT_EQ(rows["training_live"], 2);  // each train command's last report
+  EXPECT_EQ(rows.size(), 17u);          // every table of the catalogue
   const auto again = run_process(tabula_binary(), {"db", "copy", postgres.url(), back.url()});
   ASSERT_EQ(again.exit_code, 0) << again.err;
   EXPECT_EQ(dump(back), dump(first));

@@ -27,4 +27,17 @@ Result<std::unique_ptr<Connection>> open_database(const std::string& url, Access
   return open_database(*parsed, access);
 }
 
+Result<std::int64_t> database_now_ms(Connection& connection) {
+  auto statement = connection.cached(
+      connection.backend() == Backend::kPostgres
+          ? "SELECT (extract(epoch FROM clock_timestamp()) * 1000)::bigint"
+          : "SELECT CAST((julianday('now') - 2440587.5) * 86400000.0 AS INTEGER)");
+  if (!statement) return statement.failure();
+  auto row = (*statement)->step();
+  if (!row) return row.failure();
+  const std::int64_t now = *row ? (*statement)->column_int(0) : 0;
+  (*statement)->reset();
+  return now;
+}
+
 }  // namespace tabula::store

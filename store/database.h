@@ -18,4 +18,8 @@ Result<std::unique_ptr<Connection>> open_database(const DatabaseUrl& url, Access
 // of a damaged database).
 Result<std::unique_ptr<Connection>> connect(const DatabaseUrl& url, Access access);
 
+// The database's clock now, in unix milliseconds: the one clock every process
+// on a shared database agrees on (instances' heartbeats, trainings' progress).
+Result<std::int64_t> database_now_ms(Connection& connection);
+
 }  // namespace tabula::store

@@ -538,6 +538,38 @@ CREATE TABLE instances (
 );
 )sql";
 
+// ---------------------------------------------------------------------------
+// 7: trainings as they run (store/training_live.h): one row per training run,
+// rewritten by its trainer about twice a second (a single process or a
+// distributed run's learner) and read by the servers' training pages. Times
+// are the database's clock in milliseconds, as the instances' are.
+
+constexpr const char* kTrainingLiveSqlite = R"sql(
+CREATE TABLE training_live (
+  run_id INTEGER PRIMARY KEY REFERENCES training_runs(id) ON DELETE CASCADE,
+  role TEXT NOT NULL,                -- single, learner
+  games INTEGER NOT NULL,            -- the model's games so far
+  target INTEGER NOT NULL,           -- the games the run ends at
+  games_per_second REAL NOT NULL,    -- over the last seconds
+  weights_version INTEGER NOT NULL,  -- the games of the weights played with
+  workers INTEGER NOT NULL,          -- a learner's workers seen lately
+  updated_ms INTEGER NOT NULL
+);
+)sql";
+
+constexpr const char* kTrainingLivePostgres = R"sql(
+CREATE TABLE training_live (
+  run_id BIGINT PRIMARY KEY REFERENCES training_runs(id) ON DELETE CASCADE,
+  role TEXT NOT NULL,
+  games BIGINT NOT NULL,
+  target BIGINT NOT NULL,
+  games_per_second DOUBLE PRECISION NOT NULL,
+  weights_version BIGINT NOT NULL,
+  workers BIGINT NOT NULL,
+  updated_ms BIGINT NOT NULL
+);
+)sql";
+
 const std::vector<Migration>& migrations() {
   static const std::vector<Migration> list = {
       {1, kLearnerSqlite, kLearnerPostgres},
@@ -546,6 +578,7 @@ const std::vector<Migration>& migrations() {
       {4, nullptr, kValueBooksPostgres, version4_sqlite},
       {5, kInstancesSqlite, kInstancesPostgres},
       {6, kDistributedSqlite, kDistributedPostgres},
+      {7, kTrainingLiveSqlite, kTrainingLivePostgres},
   };
   return list;
 }

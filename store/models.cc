@@ -27,12 +27,6 @@ ModelInfo read_model(const Statement& row) {
   return info;
 }
 
-RunStatus run_status_of(std::string_view text) {
-  return text == "finished"      ? RunStatus::kFinished
-         : text == "interrupted" ? RunStatus::kInterrupted
-                                 : RunStatus::kRunning;
-}
-
 }  // namespace
 
 Result<std::optional<ModelInfo>> ModelRepository::find(std::string_view name) {
@@ -412,19 +406,31 @@ std::shared_ptr<ModelLibrary> ModelLibrary::at(const std::string& url) {
 }
 
 template <class T>
-Result<T> ModelLibrary::with_repository(
-    const std::function<Result<T>(ModelRepository&)>& read) const {
+Result<T> ModelLibrary::with_connection(const std::function<Result<T>(Connection&)>& read) const {
   std::lock_guard lock(mutex_);
   if (!connection_) {
     auto opened = open_database(url_, Access::kRead);
     if (!opened) return opened.failure();
     connection_ = std::move(opened).value();
   }
-  ModelRepository models(*connection_);
-  auto result = read(models);
+  auto result = read(*connection_);
   if (result || fault_of(result) != Fault::kConnectionLost) return result;
   if (auto again = connection_->reconnect(); !again) return result;
-  return read(models);
+  return read(*connection_);
+}
+
+template <class T>
+Result<T> ModelLibrary::with_repository(
+    const std::function<Result<T>(ModelRepository&)>& read) const {
+  return with_connection<T>([&](Connection& connection) {
+    ModelRepository models(connection);
+    return read(models);
+  });
+}
+
+Result<std::vector<LiveTraining>> ModelLibrary::live_trainings(std::int64_t within_ms) const {
+  return with_connection<std::vector<LiveTraining>>(
+      [&](Connection& connection) { return TrainingLiveRepository(connection).recent(within_ms); });
 }
 
 Result<std::optional<ModelInfo>> ModelLibrary::find_model(std::string_view name) const {

@@ -16,6 +16,7 @@
 
 #include "engine/model_source.h"
 #include "store/backend.h"
+#include "store/training_live.h"
 
 namespace tabula::store {
 
@@ -95,12 +96,16 @@ class ModelLibrary final : public ModelSource {
   Result<std::vector<ValueCheckpoint>> list_value_checkpoints(std::int64_t model_id) const override;
   Result<std::optional<std::string>> load_value_book(std::int64_t model_id,
                                                      std::int64_t games) const override;
+  // The trainings reported within the last `within_ms` (store/training_live.h).
+  Result<std::vector<LiveTraining>> live_trainings(std::int64_t within_ms) const;
 
  private:
   ModelLibrary(std::unique_ptr<Connection> connection, std::string url, std::string where)
       : connection_(std::move(connection)), url_(std::move(url)), where_(std::move(where)) {}
   // Runs `read` under the lock, once more after a reconnect if the connection
   // was lost.
+  template <class T>
+  Result<T> with_connection(const std::function<Result<T>(Connection&)>& read) const;
   template <class T>
   Result<T> with_repository(const std::function<Result<T>(ModelRepository&)>& read) const;
 

@@ -198,6 +198,58 @@ TEST_P(ModelsTest, ValueCheckpointsAreKeptEachWithItsWeightsAndEvaluation) {
   EXPECT_TRUE(runs->front().ended_at.has_value());
 }
 
+// A trainer's live row (store/training_live.h): one per run, rewritten by each
+// report, read back with its model and run; the window leaves out the old.
+TEST_P(ModelsTest, ALiveReportIsOneRowPerRunReadBackWithItsModelAndAge) {
+  auto sink = TrainingStore::open(db_.url());
+  ASSERT_TRUE(sink.ok()) << sink.error();
+  auto model = (*sink)->create_model("v", "checkers", "{}", R"({"learner":"ntuple"})");
+  ASSERT_TRUE(model.ok()) << model.error();
+  auto connection = open_database(db_.url(), Access::kWrite);
+  ASSERT_TRUE(connection.ok()) << connection.error();
+  TrainingLiveRepository live(**connection);
+  EXPECT_FALSE(live.newest_run("v")->has_value());  // no run yet
+  auto first = (*sink)->begin_run({model->id, 0, 7, 1, "self"});
+  auto second = (*sink)->begin_run({model->id, 0, 7, 1, "distributed"});
+  ASSERT_TRUE(first.ok() && second.ok());
+  EXPECT_EQ(live.newest_run("v")->value(), *second);
+  EXPECT_FALSE(live.newest_run("w")->has_value());
+
+  ASSERT_TRUE(live.report({*first, TrainingRole::kSingle, 10, 100, 5.0, 0, 0}).ok());
+  ASSERT_TRUE(live.report({*second, TrainingRole::kLearner, 20, 200, 7.5, 10, 2}).ok());
+  ASSERT_TRUE(live.report({*second, TrainingRole::kLearner, 40, 200, 12.5, 30, 3}).ok());
+  EXPECT_EQ(db_.query("SELECT count(*) FROM training_live"), "2");
+  auto recent = ModelLibrary::at(db_.url())->live_trainings(60'000);
+  ASSERT_TRUE(recent.ok()) << recent.error();
+  ASSERT_EQ(recent->size(), 2u);
+  const LiveTraining& learner = (*recent)[1];
+  EXPECT_EQ(learner.report.run_id, *second);
+  EXPECT_EQ(learner.report.role, TrainingRole::kLearner);
+  EXPECT_EQ(learner.report.games, 40);
+  EXPECT_EQ(learner.report.target, 200);
+  EXPECT_EQ(learner.report.games_per_second, 12.5);
+  EXPECT_EQ(learner.report.weights_version, 30);
+  EXPECT_EQ(learner.report.workers, 3);
+  EXPECT_EQ(learner.model, "v");
+  EXPECT_EQ(learner.game, "checkers");
+  EXPECT_EQ(learner.model_id, model->id);
+  EXPECT_EQ(learner.status, RunStatus::kRunning);
+  EXPECT_GE(learner.age_ms, 0);
+  EXPECT_LT(learner.age_ms, 60'000);
+  EXPECT_EQ((*recent)[0].report.role, TrainingRole::kSingle);
+  // A row last written a minute ago is outside a 30-second window.
+  ASSERT_TRUE(db_.exec("UPDATE training_live SET updated_ms = updated_ms - 60000 WHERE run_id = " +
+                       std::to_string(*first)));
+  recent = ModelLibrary::at(db_.url())->live_trainings(30'000);
+  ASSERT_TRUE(recent.ok());
+  ASSERT_EQ(recent->size(), 1u);
+  EXPECT_EQ(recent->front().report.run_id, *second);
+  // The run's row goes with its model, and its live row with it.
+  ASSERT_TRUE(db_.exec(std::string(db_.sqlite() ? "PRAGMA foreign_keys = ON; " : "") +
+                       "DELETE FROM models"));
+  EXPECT_EQ(db_.query("SELECT count(*) FROM training_live"), "0");
+}
+
 TEST_P(ModelsTest, OpeningBooksAreKeptOnePerCheckpointAndReplacedWhenBuiltAgain) {
   auto sink = TrainingStore::open(db_.url());
   ASSERT_TRUE(sink.ok()) << sink.error();
@@ -236,8 +288,9 @@ TEST_P(ModelsTest, AVersion3DatabaseIsUpgradedWithTheBooksTable) {
     auto made = open_database(db_.url(), Access::kWrite);
     ASSERT_TRUE(made.ok()) << made.error();
   }
-  // Version 3 as it was: without the tables and columns of steps 4, 5 and 6.
+  // Version 3 as it was: without the tables and columns of steps 4 to 7.
   const std::string undo_later =
+      "DROP TABLE training_live; "
       "DROP INDEX games_by_owner; ALTER TABLE games DROP COLUMN owner; DROP TABLE instances; "
       "DROP TABLE distributed_games; DROP TABLE distributed_workers; DROP TABLE distributed_runs; ";
   ASSERT_TRUE(

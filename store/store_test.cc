@@ -783,7 +783,7 @@ TEST_F(StoreTest, PostgresDatabasesThatAreNotThisTabulasAreRefusedUntouched) {
 
   const TestDatabase wrong(Backend::kPostgres, dir_);
   ASSERT_EQ(run_process(tabula_binary(), train_args(wrong.url(), 1024)).exit_code, 0);
-  ASSERT_TRUE(wrong.exec("DROP TABLE training_runs"));
+  ASSERT_TRUE(wrong.exec("DROP TABLE training_runs CASCADE"));  // and training_live's key
   expect_refused_postgres(wrong, "wrong schema: table 'training_runs' is missing");
 }
 

@@ -1,0 +1,93 @@
+#include "store/training_live.h"
+
+#include <algorithm>
+
+#include "store/database.h"
+
+namespace tabula::store {
+
+std::string_view training_role_name(TrainingRole role) {
+  return role == TrainingRole::kLearner ? "learner" : "single";
+}
+
+std::optional<TrainingRole> parse_training_role(std::string_view name) {
+  if (name == "single") return TrainingRole::kSingle;
+  if (name == "learner") return TrainingRole::kLearner;
+  return std::nullopt;
+}
+
+Result<std::optional<std::int64_t>> TrainingLiveRepository::newest_run(std::string_view model) {
+  auto statement = db_.cached(
+      "SELECT max(r.id) FROM training_runs r JOIN models m ON m.id = r.model_id "
+      "WHERE m.name = ?");
+  if (!statement) return statement.failure();
+  Statement& s = **statement;
+  s.bind_text(1, model);
+  auto row = s.step();
+  if (!row) return row.failure();
+  const std::optional<std::int64_t> run = *row ? s.column_optional_int(0) : std::nullopt;
+  s.reset();
+  return run;
+}
+
+Result<Unit> TrainingLiveRepository::report(const LiveReport& report) {
+  auto now = database_now_ms(db_);
+  if (!now) return now.failure();
+  auto statement = db_.cached(
+      "INSERT INTO training_live (run_id, role, games, target, games_per_second, "
+      "weights_version, workers, updated_ms) VALUES (?, ?, ?, ?, ?, ?, ?, ?) "
+      "ON CONFLICT (run_id) DO UPDATE SET role = excluded.role, games = excluded.games, "
+      "target = excluded.target, games_per_second = excluded.games_per_second, "
+      "weights_version = excluded.weights_version, workers = excluded.workers, "
+      "updated_ms = excluded.updated_ms");
+  if (!statement) return statement.failure();
+  Statement& s = **statement;
+  s.bind(1, report.run_id);
+  s.bind_text(2, training_role_name(report.role));
+  s.bind(3, report.games);
+  s.bind(4, report.target);
+  s.bind(5, report.games_per_second);
+  s.bind(6, report.weights_version);
+  s.bind(7, report.workers);
+  s.bind(8, *now);
+  return s.run();
+}
+
+Result<std::vector<LiveTraining>> TrainingLiveRepository::recent(std::int64_t within_ms) {
+  auto now = database_now_ms(db_);
+  if (!now) return now.failure();
+  auto statement = db_.cached(
+      "SELECT l.run_id, l.role, l.games, l.target, l.games_per_second, l.weights_version, "
+      "l.workers, l.updated_ms, m.id, m.name, m.game, r.status, r.started_at "
+      "FROM training_live l JOIN training_runs r ON r.id = l.run_id "
+      "JOIN models m ON m.id = r.model_id WHERE l.updated_ms >= ? ORDER BY l.run_id");
+  if (!statement) return statement.failure();
+  Statement& s = **statement;
+  s.bind(1, *now - within_ms);
+  std::vector<LiveTraining> runs;
+  for (;;) {
+    auto row = s.step();
+    if (!row) {
+      s.reset();
+      return row.failure();
+    }
+    if (!*row) break;
+    LiveTraining run;
+    run.report = {
+        s.column_int(0),    parse_training_role(s.column_text(1)).value_or(TrainingRole::kSingle),
+        s.column_int(2),    s.column_int(3),
+        s.column_double(4), s.column_int(5),
+        s.column_int(6)};
+    run.age_ms = std::max<std::int64_t>(0, *now - s.column_int(7));
+    run.model_id = s.column_int(8);
+    run.model = s.column_text(9);
+    run.game = s.column_text(10);
+    run.status = run_status_of(s.column_text(11));
+    run.started_at = s.column_int(12);
+    runs.push_back(std::move(run));
+  }
+  s.reset();
+  return runs;
+}
+
+}  // namespace tabula::store
