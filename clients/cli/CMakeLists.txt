@@ -5,7 +5,7 @@ add_library(tabula_progress STATIC progress.cc)
 target_include_directories(tabula_progress PUBLIC ${PROJECT_SOURCE_DIR})
 tabula_test(progress_test SOURCES progress_test.cc LIBS tabula_progress)
 
-add_executable(tabula main.cc common.cc data_paths.cc remote_play.cc shipped_models.cc ws_url.cc
+add_executable(tabula main.cc common.cc data_paths.cc live_report.cc remote_play.cc shipped_models.cc ws_url.cc
   ${command_sources})
 target_link_libraries(tabula PRIVATE tabula_games tabula_store tabula_progress CLI11::CLI11)
 # The shipped files when the program runs from its build tree (data_paths.h).

@@ -16,6 +16,7 @@
 #include "clients/cli/cmd_train_learned.h"
 #include "clients/cli/commands.h"
 #include "clients/cli/common.h"
+#include "clients/cli/live_report.h"
 #include "clients/cli/progress.h"
 #include "engine/training.h"
 
@@ -168,7 +169,11 @@ void add_train_command(CLI::App& app) {
     // Made at the first tick, which says where a resumed model starts.
     std::optional<Progress> progress;
     TrainProgress last;
+    LiveReporter live(options->db, train.model, store::TrainingRole::kSingle);
+    std::optional<std::int64_t> version;  // the episodes of the table last saved
     auto report = train_model(*game, train, *sink, [&](const TrainProgress& p) {
+      if (!version || p.checkpoint) version = p.episodes;
+      live.update(p.episodes, p.target, *version, 0, p.checkpoint);
       if (!progress) {
         progress.emplace(ProgressOptions{.unit = "episodes",
                                          .total = p.target,
@@ -189,6 +194,7 @@ void add_train_command(CLI::App& app) {
     }
     progress.reset();  // ends the line before an error message
     if (!report) throw RunError(report.error());
+    live.finish(report->episodes);
     if (options->json) {
       std::cout << nlohmann::json{{"model", report->model},
                                   {"db", report->db_path},

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "clients/cli/common.h"
+#include "clients/cli/live_report.h"
 #include "clients/cli/progress.h"
 #include "engine/distributed_training.h"
 #include "store/distributed_training.h"
@@ -76,8 +77,10 @@ void run_distributed_learner(const CLI::App& command, const DistributedFlags& di
   auto exchange = open_exchange(db);
   std::optional<Progress> progress;
   const std::int64_t target = options.train.games;
+  LiveReporter live(db, train.model, store::TrainingRole::kLearner);
   auto report = tabula::run_distributed_learner(
       *game, options, *sink, *exchange, [&](const DistributedProgress& p) {
+        if (p.note.empty()) live.update(p.games, target, p.version, p.workers, p.checkpoint);
         if (!progress) {
           progress.emplace(ProgressOptions{.unit = "games",
                                            .total = target,
@@ -105,6 +108,7 @@ void run_distributed_learner(const CLI::App& command, const DistributedFlags& di
   if (progress && report) progress->finish();
   progress.reset();
   if (!report) throw RunError(report.error());
+  live.finish(report->games);
   const std::int64_t learned = report->games - report->games_before;
   const double rate = report->seconds > 0 ? learned / report->seconds : 0.0;
   if (json) {

@@ -10,6 +10,7 @@
 
 #include "clients/cli/common.h"
 #include "clients/cli/data_paths.h"
+#include "clients/cli/live_report.h"
 #include "clients/cli/progress.h"
 #include "engine/value_training.h"
 
@@ -105,7 +106,11 @@ void run_value_training(const CLI::App& command, const ValueTrainFlags& flags,
   o.stop = stop;
   auto sink = open_training_store(db);
   std::optional<Progress> progress;
+  LiveReporter live(db, o.model, store::TrainingRole::kSingle);
+  std::optional<std::int64_t> version;  // the games of the weights it plays with
   auto report = train_value_model(*game, o, *sink, [&](const ValueTrainProgress& p) {
+    if (!version || p.checkpoint) version = p.games;
+    live.update(p.games, p.target, *version, 0, p.checkpoint);
     if (!progress) {
       progress.emplace(ProgressOptions{.unit = "games",
                                        .total = p.target,
@@ -127,6 +132,7 @@ void run_value_training(const CLI::App& command, const ValueTrainFlags& flags,
   if (progress && report) progress->finish();
   progress.reset();
   if (!report) throw RunError(report.error());
+  live.finish(report->games);
   if (json) {
     std::cout << nlohmann::json{{"model", report->model},
                                 {"db", report->db_path},
