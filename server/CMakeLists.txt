@@ -16,10 +16,12 @@ add_library(tabula_server_core STATIC
   move_clock.cc
   protocol.cc
   protocol_tournaments.cc
+  protocol_training.cc
   static_files.cc
   tokens.cc
   tournament_plan.cc
   tournaments.cc
+  training_feed.cc
 )
 target_link_libraries(tabula_server_core PUBLIC tabula_games tabula_store
   nlohmann_json::nlohmann_json PRIVATE OpenSSL::Crypto Boost::headers)
@@ -47,7 +49,7 @@ target_compile_definitions(tabula_server PUBLIC BOOST_ASIO_NO_DEPRECATED)
 
 tabula_test(server_core_test SOURCES protocol_test.cc static_files_test.cc
   rate_limit_test.cc log_test.cc models_api_test.cc move_clock_test.cc work_queue_test.cc
-  lru_cache_test.cc cluster_events_test.cc
+  lru_cache_test.cc cluster_events_test.cc training_feed_test.cc
   LIBS tabula_server_core POSTGRES)
 
 # The AI with the committed learned checkers model (issue 14).

@@ -21,10 +21,6 @@ using protocol::ErrorCode;
 
 namespace {
 
-std::shared_ptr<const std::string> frame(std::string text) {
-  return std::make_shared<const std::string>(std::move(text));
-}
-
 void reply(const std::shared_ptr<Client>& client, std::string text) {
   client->send(frame(std::move(text)));
 }
@@ -309,6 +305,8 @@ void Lobby::handle(const std::shared_ptr<Client>& client, const protocol::Reques
         } else if constexpr (std::is_same_v<T, protocol::Subscribe>) {
           if (body.lobby) {
             subscribe_lobby(client, body.on, request.id);
+          } else if (body.training) {
+            subscribe_training(client, body.on, request.id);
           } else {
             to_tournaments(client, request);
           }

@@ -53,6 +53,13 @@ using store::StoredClock;
 using store::StoredGame;
 using store::TournamentSlot;
 
+// A message's text as a frame that many clients may share.
+inline std::shared_ptr<const std::string> frame(std::string text) {
+  return std::make_shared<const std::string>(std::move(text));
+}
+
+class TrainingFeed;
+
 // One connection as the lobby sees it.
 class Client {
  public:
@@ -224,6 +231,9 @@ class Lobby {
 
   // --- for the tournament director (server/tournaments.h) ---
   void set_tournament_host(TournamentHost* host) { tournaments_ = host; }
+  // The trainings as they run (server/training_feed.h), for `subscribe`
+  // "training"; without one the subscription sees no trainings.
+  void set_training_feed(TrainingFeed* feed) { training_ = feed; }
   GameStore* store() const { return store_; }
   // The player id of the bot called `name` (read from the store the first time).
   Result<std::string> bot_player(const std::string& name);
@@ -263,6 +273,8 @@ class Lobby {
                const protocol::RequestId& id);
   void subscribe_lobby(const std::shared_ptr<Client>& client, bool on,
                        const protocol::RequestId& id);
+  void subscribe_training(const std::shared_ptr<Client>& client, bool on,
+                          const protocol::RequestId& id);
   // Hands a tournament request to the director, saying whether the client is an admin.
   void to_tournaments(const std::shared_ptr<Client>& client, const protocol::Request& request);
   // hello with a token the lobby does not know: a bot or admin made by the
@@ -370,6 +382,7 @@ class Lobby {
   std::set<std::pair<std::string, std::string>> ais_loaded_;
   std::unordered_map<std::string, std::string> bots_by_name_;  // bot name -> player id
   std::atomic<TournamentHost*> tournaments_{nullptr};
+  std::atomic<TrainingFeed*> training_{nullptr};
   ClusterLink* cluster_ = nullptr;
   std::atomic<bool> stopping_{false};
   // Lobby subscribers and the coalescing of their updates (mutex_).

@@ -1,24 +1,18 @@
 // The lobby's rules for tournament games (docs/protocol.md, "Tournaments"):
 // starting them for the director, the server's clock, the disconnect grace
-// period; and the lobby subscription. The rest of the lobby is lobby.cc.
+// period; and the lobby and training subscriptions. The rest of the lobby is
+// lobby.cc.
 #include <algorithm>
 
 #include "server/lobby.h"
 #include "server/lobby_state.h"
 #include "server/log.h"
+#include "server/training_feed.h"
 
 namespace tabula::server {
 
 using protocol::ErrorCode;
 using SteadyClock = std::chrono::steady_clock;
-
-namespace {
-
-std::shared_ptr<const std::string> frame(std::string text) {
-  return std::make_shared<const std::string>(std::move(text));
-}
-
-}  // namespace
 
 Result<std::string> Lobby::start_tournament_game(const TournamentGameSpec& spec) {
   const DynGame* game_rules = rules(spec.game);
@@ -245,6 +239,15 @@ void Lobby::disconnected(const std::shared_ptr<Client>& client) {
       game->clock.pause(SteadyClock::now());
     }
     arm_grace(game, seat);
+  }
+}
+
+void Lobby::subscribe_training(const std::shared_ptr<Client>& client, bool on,
+                               const protocol::RequestId& id) {
+  if (TrainingFeed* feed = training_.load()) {
+    feed->subscribe(client, on, id);
+  } else {
+    client->send(frame(on ? protocol::training({}, id) : protocol::ok(id)));
   }
 }
 

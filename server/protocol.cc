@@ -226,9 +226,12 @@ RequestBody parse_body(const std::string& type, const json& object) {
     };
     request.lobby = flag("lobby");
     request.tournaments = !request.lobby && flag("tournaments");
-    if (!request.lobby && !request.tournaments) {
+    request.training = !request.lobby && !request.tournaments && flag("training");
+    if (!request.lobby && !request.tournaments && !request.training) {
       if (!object.contains("tournament")) {
-        throw FieldError{"say which: \"tournament\":NAME, \"tournaments\":true or \"lobby\":true"};
+        throw FieldError{
+            "say which: \"tournament\":NAME, \"tournaments\":true, \"lobby\":true or "
+            "\"training\":true"};
       }
       request.tournament = string_field(object, "tournament", nullptr, 64);
     }

@@ -81,9 +81,10 @@ struct Analyze {
 
 // subscribe / unsubscribe: a tournament's updates, or the lobby's game list.
 struct Subscribe {
-  std::string tournament;    // "" with lobby or tournaments
+  std::string tournament;    // "" with lobby, tournaments or training
   bool lobby = false;        // the open and running games (game_list)
   bool tournaments = false;  // the list of tournaments (tournament_list)
+  bool training = false;     // the trainings as they run (training)
   bool on = true;            // false: unsubscribe
 };
 
@@ -293,6 +294,30 @@ struct ExportedGame {
   std::string reason;
   std::string started_at, finished_at;
 };
+
+// A training as it runs (docs/protocol.md, "Training"), from its trainer's
+// live row (store/training_live.h) and the model's checkpoints.
+enum class TrainingState { kRunning, kStalled, kFinished, kInterrupted };
+std::string_view training_state_name(TrainingState state);
+struct TrainingCurvePoint {
+  std::int64_t games = 0;
+  // A value model's checkpoint: its score against each fixed opponent.
+  std::vector<std::pair<std::string, double>> scores;
+  // A Q-table's checkpoint: the mean outcome of its window, and epsilon.
+  std::optional<double> mean_outcome, epsilon;
+};
+struct TrainingView {
+  std::string model, game;
+  bool value_model = false;  // an n-tuple network ("ntuple"), else a Q-table ("table")
+  bool distributed = false;  // a learner with workers, else one process
+  TrainingState state = TrainingState::kRunning;
+  std::int64_t games = 0, target = 0;
+  double games_per_second = 0;
+  std::int64_t weights_version = 0, workers = 0;
+  std::int64_t started_at = 0;  // unix seconds
+  std::vector<TrainingCurvePoint> curve;
+};
+std::string training(const std::vector<TrainingView>& runs, const RequestId& id);
 
 std::string tournament(const TournamentView& view, const RequestId& id);
 std::string tournament_list(const std::vector<TournamentSummary>& list, const RequestId& id);

@@ -449,6 +449,12 @@ TEST(Protocol, TournamentRequestsParseWithTheDocumentedDefaults) {
   EXPECT_FALSE(list.lobby);
   EXPECT_FALSE(list.on);
   EXPECT_EQ(list.tournament, "");
+  const auto training =
+      std::get<Subscribe>(parse_ok(R"({"type":"subscribe","training":true})").body);
+  EXPECT_TRUE(training.training);
+  EXPECT_TRUE(training.on);
+  EXPECT_FALSE(training.lobby || training.tournaments);
+  EXPECT_EQ(training.tournament, "");
   const auto off = std::get<Subscribe>(parse_ok(R"({"type":"unsubscribe","tournament":"t"})").body);
   EXPECT_FALSE(off.on);
   EXPECT_EQ(off.tournament, "t");

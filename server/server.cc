@@ -24,6 +24,7 @@
 #include "server/lobby.h"
 #include "server/log.h"
 #include "server/tournaments.h"
+#include "server/training_feed.h"
 #include "store/game_store.h"
 #include "store/models.h"
 #include "store/serve_lock.h"
@@ -98,6 +99,7 @@ struct Server::Impl {
     if (lobby) {
       lobby->stop();
       lobby->set_tournament_host(nullptr);
+      lobby->set_training_feed(nullptr);
     }
   }
 
@@ -113,6 +115,7 @@ struct Server::Impl {
   std::unique_ptr<Lobby> lobby;
   std::unique_ptr<Cluster> cluster;          // a server of several; after the lobby it feeds
   std::unique_ptr<Tournaments> tournaments;  // destroyed before the lobby it calls
+  std::unique_ptr<TrainingFeed> training;    // the trainings as they run, for subscribers
   std::shared_ptr<ServerContext> context;
   // Slow requests (ServerContext::work), at a slightly lower priority than the
   // I/O threads: what they compute (a trace, a file read) must not delay moves.
@@ -179,6 +182,8 @@ Result<StartInfo> Server::start() {
   }
   s.tournaments = std::make_unique<Tournaments>(*s.lobby, s.store.get());
   s.lobby->set_tournament_host(s.tournaments.get());
+  s.training = std::make_unique<TrainingFeed>(s.models);
+  s.lobby->set_training_feed(s.training.get());
   // The tournaments first: the games the lobby restores may end at once, and
   // their results must find their tournament. In a server of several the
   // director runs on the instance that holds its lock; another takes it over
@@ -247,6 +252,7 @@ void Server::stop() {
   // No tournament game starts or is forfeited from here on: the bots are
   // being disconnected by the shutdown, not leaving.
   s.tournaments->stop();
+  s.training->stop();
   s.lobby->stop();
   s.context->stopping = true;
   s.listener->stop();

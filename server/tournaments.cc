@@ -24,10 +24,6 @@ using SteadyClock = std::chrono::steady_clock;
 
 namespace {
 
-std::shared_ptr<const std::string> frame(std::string text) {
-  return std::make_shared<const std::string>(std::move(text));
-}
-
 // One opening: the position a pair of games starts from, and what to call it.
 struct Opening {
   std::string position;  // the game's position text
