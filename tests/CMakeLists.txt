@@ -60,6 +60,11 @@ if(TARGET tabula_server)
   tabula_test(cluster_test SOURCES cluster_test.cc
     LIBS tabula_ws_client tabula_test_process nlohmann_json::nlohmann_json POSTGRES)
   add_dependencies(cluster_test tabula)
+  # The training page's feed: tabula train processes (a distributed run on
+  # PostgreSQL, one process on SQLite) followed by WebSocket subscribers.
+  tabula_test(training_live_test SOURCES training_live_test.cc
+    LIBS tabula_ws_client tabula_test_process nlohmann_json::nlohmann_json POSTGRES)
+  add_dependencies(training_live_test tabula)
   # tabula tournament create|start|status|standings|export against a running server.
   tabula_test(tournament_cli_test SOURCES tournament_cli_test.cc
     LIBS tabula_ws_client tabula_checkers tabula_test_process nlohmann_json::nlohmann_json)

@@ -128,6 +128,15 @@ TEST_F(WebClient, TheTrainingPageDrawsTheLearningCurveAndTheLobbyOffersTheModel)
   std::cout << out.out;
 }
 
+TEST_F(WebClient, TheTrainingPageFollowsARunningTrainingAsTheServerPushesIt) {
+  const testing::ScratchDir scratch("tabula_web_client_");
+  const auto out =
+      run_script("training_live.mjs", {binary_, shots_, "db=" + scratch.file("tabula.db")});
+  ASSERT_EQ(out.exit_code, 0) << out.out << out.err;
+  EXPECT_NE(out.out.find("training live: ok"), std::string::npos) << out.out << out.err;
+  std::cout << out.out;
+}
+
 TEST_F(WebClient, ATournamentStartedByTheAdminShowsItsStandingsChangingLive) {
   const testing::ScratchDir scratch("tabula_web_client_");
   const auto out =

@@ -11,8 +11,9 @@ const node = (name, attributes = {}, text) => {
 
 const tick = (v) => (Math.abs(v) >= 1000 ? `${Number((v / 1000).toPrecision(3))}k` : String(Number(v.toPrecision(3))));
 
-// series: [{label, points: [[x, y], ...]}]; yRange [low, high] or null (from the data).
-export function linePlot(container, { series, xLabel, yRange = null, label }) {
+// series: [{label, points: [[x, y], ...]}]; yRange [low, high] or null (from the data);
+// xMax: where the x axis ends at least (a running training's target).
+export function linePlot(container, { series, xLabel, yRange = null, label, xMax = 1 }) {
   const width = 520, height = 220, left = 48, right = 10, top = 10, bottom = 40;
   const all = series.flatMap((s) => s.points);
   const svg = node("svg", { viewBox: `0 0 ${width} ${height}`, role: "img", "aria-label": label, class: "plot" });
@@ -22,7 +23,7 @@ export function linePlot(container, { series, xLabel, yRange = null, label }) {
     return;
   }
   const xs = all.map(([x]) => x), ys = all.map(([, y]) => y);
-  const x0 = Math.min(...xs, 0), x1 = Math.max(...xs, 1);
+  const x0 = Math.min(...xs, 0), x1 = Math.max(...xs, xMax);
   let [y0, y1] = yRange ?? [Math.min(...ys), Math.max(...ys)];
   if (y1 === y0) { y0 -= 1; y1 += 1; }
   const X = (x) => left + ((width - left - right) * (x - x0)) / (x1 - x0 || 1);

@@ -4,7 +4,14 @@
 // its table. A value model (n-tuple network): each kept checkpoint's score in
 // its matches against the fixed opponents (random, alpha-beta at depths 2 and
 // 4), its self-play games' length, and its number of weights.
+//
+// Above them, the trainings running now, pushed by the server (subscribe
+// "training", docs/protocol.md): each run's games, games per second, workers,
+// weights version and its learning curve, redrawn at every message. The list
+// of models below is read again when a running training saves a checkpoint or
+// ends, not on a timer.
 import { linePlot } from "./plot.js";
+import { Connection } from "./protocol.js";
 import { gameTitle } from "./words.js";
 
 const $ = (id) => document.getElementById(id);
@@ -150,5 +157,95 @@ async function refresh() {
   }
 }
 
+// ---------------------------------------------------------------------------
+// Live: the trainings running now.
+
+const number = (n) => Math.round(n).toLocaleString("en");
+const STATUS = { running: "running", stalled: "stalled: its trainer has not reported for 10 s", finished: "finished", interrupted: "interrupted" };
+
+function liveCurve(run) {
+  const figure = document.createElement("figure");
+  figure.className = "curve";
+  figure.dataset.curve = "live";
+  if (run.learner === "ntuple") {
+    const opponents = [...new Set(run.curve.flatMap((p) => Object.keys(p.vs ?? {})))];
+    linePlot(figure, {
+      label: `${run.model}: score against the fixed opponents, live`, xLabel: "games trained", yRange: [0, 1], xMax: run.target,
+      series: opponents.map((name) => ({
+        label: `score vs ${name}`,
+        points: run.curve.filter((p) => Number.isFinite(p.vs?.[name])).map((p) => [p.games, p.vs[name]]),
+      })),
+    });
+  } else {
+    linePlot(figure, {
+      label: `${run.model}: learning curve, live`, xLabel: "games trained", yRange: [-1, 1], xMax: run.target,
+      series: [
+        { label: "mean outcome (first player)", points: run.curve.filter((p) => Number.isFinite(p.mean_outcome)).map((p) => [p.games, p.mean_outcome]) },
+        { label: "exploration ε", points: run.curve.filter((p) => Number.isFinite(p.epsilon)).map((p) => [p.games, p.epsilon]) },
+      ],
+    });
+  }
+  return figure;
+}
+
+function liveCard(run) {
+  const card = document.createElement("article");
+  card.className = "live-run";
+  Object.assign(card.dataset, {
+    model: run.model, status: run.status, mode: run.mode, games: String(run.games),
+    gamesPerSecond: String(run.games_per_second), workers: String(run.workers), version: String(run.weights_version),
+    points: String(run.curve.length),
+  });
+  const title = document.createElement("h3");
+  const how = run.mode === "distributed" ? "a learner and its workers" : "one process";
+  title.textContent = `${run.model} — ${gameTitle(run.game)}, ${how}: ${STATUS[run.status] ?? run.status}`;
+  const figures = document.createElement("dl");
+  figures.className = "live-figures";
+  const figure = (name, value, key) => {
+    const dt = Object.assign(document.createElement("dt"), { textContent: name });
+    const dd = Object.assign(document.createElement("dd"), { textContent: value });
+    dd.dataset.figure = key;
+    figures.append(dt, dd);
+  };
+  figure("games", `${number(run.games)} of ${number(run.target)}`, "games");
+  figure("games per second", run.status === "running" ? number(run.games_per_second) : "—", "rate");
+  if (run.mode === "distributed") figure("workers connected", String(run.workers), "workers");
+  figure("weights version", `${number(run.weights_version)} games`, "version");
+  figure("started", new Date(run.started_at).toLocaleTimeString(), "started");
+  const bar = document.createElement("progress");
+  bar.max = Math.max(1, run.target);
+  bar.value = Math.min(run.games, bar.max);
+  const curves = document.createElement("div");
+  curves.className = "curves";
+  curves.append(liveCurve(run));
+  card.append(title, figures, bar, curves);
+  return card;
+}
+
+// What, once changed, makes the model list worth reading again.
+let listedKey = "";
+function drawLive(runs) {
+  $("live-runs").replaceChildren(...(runs.length ? runs.map(liveCard)
+    : [Object.assign(document.createElement("p"), { className: "note", textContent: "No training is running on this server's database." })]));
+  $("live-runs").dataset.count = String(runs.length);
+  $("live-runs").dataset.messages = String(Number($("live-runs").dataset.messages ?? 0) + 1);
+  const key = runs.map((r) => `${r.model}:${r.status}:${r.weights_version}:${r.curve.length}`).join();
+  if (key !== listedKey) {
+    if (listedKey !== "") refresh();
+    listedKey = key;
+  }
+}
+
+const connection = new Connection();
+connection.on("training", ({ runs }) => drawLive(runs));
+connection.on("open", () => { $("connection").dataset.state = "open"; $("connection").textContent = "live"; });
+connection.on("close", () => { $("connection").dataset.state = "closed"; $("connection").textContent = "disconnected, reconnecting…"; });
+connection.on("ready", async () => {
+  try {
+    await connection.subscribe({ training: true });
+  } catch (error) {
+    showError(error);
+  }
+});
+connection.keepOpen();
 refresh();
-setInterval(refresh, 10000);
