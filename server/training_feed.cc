@@ -126,17 +126,34 @@ Result<std::vector<TrainingView>> TrainingFeed::read() {
     view.weights_version = run.report.weights_version;
     view.workers = run.report.workers;
     view.started_at = run.started_at;
-    if (view.value_model) {
-      auto checkpoints = models_->list_value_checkpoints(run.model_id);
-      if (!checkpoints) return checkpoints.failure();
-      view.curve = value_curve(*checkpoints);
-    } else {
-      auto runs = models_->list_runs(run.model_id);
-      if (!runs) return runs.failure();
-      view.curve = table_curve(*runs);
+    // A value model's curve gains a point when a checkpoint's matches end; a
+    // Q-table's with every checkpoint (its metrics).
+    Curve& curve = curves_[run.report.run_id];
+    if ((view.value_model ? curve.evaluations != run.report.evaluations
+                          : curve.weights_version != run.report.weights_version) ||
+        curve.status != run.status) {
+      if (view.value_model) {
+        auto checkpoints = models_->list_value_checkpoints(run.model_id);
+        if (!checkpoints) return checkpoints.failure();
+        curve.points = value_curve(*checkpoints);
+      } else {
+        auto runs = models_->list_runs(run.model_id);
+        if (!runs) return runs.failure();
+        curve.points = table_curve(*runs);
+      }
+      curve.weights_version = run.report.weights_version;
+      curve.evaluations = run.report.evaluations;
+      curve.status = run.status;
     }
+    view.curve = curve.points;
     views.push_back(std::move(view));
   }
+  // The curves of runs gone from the list are not kept.
+  std::erase_if(curves_, [&](const auto& entry) {
+    return std::none_of(live->begin(), live->end(), [&](const store::LiveTraining& run) {
+      return run.report.run_id == entry.first;
+    });
+  });
   return views;
 }
 

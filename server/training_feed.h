@@ -75,9 +75,19 @@ class TrainingFeed {
   bool stopping_ = false;
   std::vector<std::weak_ptr<Client>> subscribers_;
   std::vector<Welcome> welcomes_;  // subscribed, first message not sent yet
-  // The feed thread's own: what it sent last, whether models are value models.
+  // The feed thread's own: what it sent last, whether models are value
+  // models, and each run's curve, read again only when it may have changed:
+  // a value model's evaluations, a Q-table's version, or the run's status
+  // (reading a SQLite file's checkpoints walks past their weights: about
+  // 20 ms for a dozen checkers checkpoints).
+  struct Curve {
+    std::int64_t weights_version = -1, evaluations = -1;
+    RunStatus status = RunStatus::kRunning;
+    std::vector<protocol::TrainingCurvePoint> points;
+  };
   std::optional<std::string> sent_;
-  std::unordered_map<std::int64_t, bool> value_model_;
+  std::unordered_map<std::int64_t, bool> value_model_;  // by model id
+  std::unordered_map<std::int64_t, Curve> curves_;      // by run id
   std::thread thread_;
 };
 

@@ -180,6 +180,7 @@ const std::vector<TableInfo>& catalog() {
         {"games_per_second", K::kReal},
         {"weights_version", K::kInt},
         {"workers", K::kInt},
+        {"evaluations", K::kInt},
         {"updated_ms", K::kInt}},
        1},
   };

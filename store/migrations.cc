@@ -553,6 +553,7 @@ CREATE TABLE training_live (
   games_per_second REAL NOT NULL,    -- over the last seconds
   weights_version INTEGER NOT NULL,  -- the games of the weights played with
   workers INTEGER NOT NULL,          -- a learner's workers seen lately
+  evaluations INTEGER NOT NULL,      -- checkpoint matches ended this run
   updated_ms INTEGER NOT NULL
 );
 )sql";
@@ -566,6 +567,7 @@ CREATE TABLE training_live (
   games_per_second DOUBLE PRECISION NOT NULL,
   weights_version BIGINT NOT NULL,
   workers BIGINT NOT NULL,
+  evaluations BIGINT NOT NULL,
   updated_ms BIGINT NOT NULL
 );
 )sql";

@@ -215,9 +215,9 @@ TEST_P(ModelsTest, ALiveReportIsOneRowPerRunReadBackWithItsModelAndAge) {
   EXPECT_EQ(live.newest_run("v")->value(), *second);
   EXPECT_FALSE(live.newest_run("w")->has_value());
 
-  ASSERT_TRUE(live.report({*first, TrainingRole::kSingle, 10, 100, 5.0, 0, 0}).ok());
-  ASSERT_TRUE(live.report({*second, TrainingRole::kLearner, 20, 200, 7.5, 10, 2}).ok());
-  ASSERT_TRUE(live.report({*second, TrainingRole::kLearner, 40, 200, 12.5, 30, 3}).ok());
+  ASSERT_TRUE(live.report({*first, TrainingRole::kSingle, 10, 100, 5.0, 0, 0, 0}).ok());
+  ASSERT_TRUE(live.report({*second, TrainingRole::kLearner, 20, 200, 7.5, 10, 2, 1}).ok());
+  ASSERT_TRUE(live.report({*second, TrainingRole::kLearner, 40, 200, 12.5, 30, 3, 2}).ok());
   EXPECT_EQ(db_.query("SELECT count(*) FROM training_live"), "2");
   auto recent = ModelLibrary::at(db_.url())->live_trainings(60'000);
   ASSERT_TRUE(recent.ok()) << recent.error();
@@ -230,6 +230,7 @@ TEST_P(ModelsTest, ALiveReportIsOneRowPerRunReadBackWithItsModelAndAge) {
   EXPECT_EQ(learner.report.games_per_second, 12.5);
   EXPECT_EQ(learner.report.weights_version, 30);
   EXPECT_EQ(learner.report.workers, 3);
+  EXPECT_EQ(learner.report.evaluations, 2);
   EXPECT_EQ(learner.model, "v");
   EXPECT_EQ(learner.game, "checkers");
   EXPECT_EQ(learner.model_id, model->id);

@@ -35,11 +35,11 @@ Result<Unit> TrainingLiveRepository::report(const LiveReport& report) {
   if (!now) return now.failure();
   auto statement = db_.cached(
       "INSERT INTO training_live (run_id, role, games, target, games_per_second, "
-      "weights_version, workers, updated_ms) VALUES (?, ?, ?, ?, ?, ?, ?, ?) "
+      "weights_version, workers, evaluations, updated_ms) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?) "
       "ON CONFLICT (run_id) DO UPDATE SET role = excluded.role, games = excluded.games, "
       "target = excluded.target, games_per_second = excluded.games_per_second, "
       "weights_version = excluded.weights_version, workers = excluded.workers, "
-      "updated_ms = excluded.updated_ms");
+      "evaluations = excluded.evaluations, updated_ms = excluded.updated_ms");
   if (!statement) return statement.failure();
   Statement& s = **statement;
   s.bind(1, report.run_id);
@@ -49,7 +49,8 @@ Result<Unit> TrainingLiveRepository::report(const LiveReport& report) {
   s.bind(5, report.games_per_second);
   s.bind(6, report.weights_version);
   s.bind(7, report.workers);
-  s.bind(8, *now);
+  s.bind(8, report.evaluations);
+  s.bind(9, *now);
   return s.run();
 }
 
@@ -58,7 +59,7 @@ Result<std::vector<LiveTraining>> TrainingLiveRepository::recent(std::int64_t wi
   if (!now) return now.failure();
   auto statement = db_.cached(
       "SELECT l.run_id, l.role, l.games, l.target, l.games_per_second, l.weights_version, "
-      "l.workers, l.updated_ms, m.id, m.name, m.game, r.status, r.started_at "
+      "l.workers, l.evaluations, l.updated_ms, m.id, m.name, m.game, r.status, r.started_at "
       "FROM training_live l JOIN training_runs r ON r.id = l.run_id "
       "JOIN models m ON m.id = r.model_id WHERE l.updated_ms >= ? ORDER BY l.run_id");
   if (!statement) return statement.failure();
@@ -73,17 +74,20 @@ Result<std::vector<LiveTraining>> TrainingLiveRepository::recent(std::int64_t wi
     }
     if (!*row) break;
     LiveTraining run;
-    run.report = {
-        s.column_int(0),    parse_training_role(s.column_text(1)).value_or(TrainingRole::kSingle),
-        s.column_int(2),    s.column_int(3),
-        s.column_double(4), s.column_int(5),
-        s.column_int(6)};
-    run.age_ms = std::max<std::int64_t>(0, *now - s.column_int(7));
-    run.model_id = s.column_int(8);
-    run.model = s.column_text(9);
-    run.game = s.column_text(10);
-    run.status = run_status_of(s.column_text(11));
-    run.started_at = s.column_int(12);
+    run.report = {s.column_int(0),
+                  parse_training_role(s.column_text(1)).value_or(TrainingRole::kSingle),
+                  s.column_int(2),
+                  s.column_int(3),
+                  s.column_double(4),
+                  s.column_int(5),
+                  s.column_int(6),
+                  s.column_int(7)};
+    run.age_ms = std::max<std::int64_t>(0, *now - s.column_int(8));
+    run.model_id = s.column_int(9);
+    run.model = s.column_text(10);
+    run.game = s.column_text(11);
+    run.status = run_status_of(s.column_text(12));
+    run.started_at = s.column_int(13);
     runs.push_back(std::move(run));
   }
   s.reset();

@@ -30,6 +30,9 @@ struct LiveReport {
   double games_per_second = 0;
   std::int64_t weights_version = 0;  // the games of the weights the games are played with
   std::int64_t workers = 0;          // a learner's workers seen in the last seconds
+  // The checkpoint matches that have ended in this run: when it changes, the
+  // model's learning curve has a new point (a reader need not read it before).
+  std::int64_t evaluations = 0;
 };
 
 // A run as a server reads it: the report, its model and run, and its age.

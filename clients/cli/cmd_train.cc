@@ -170,10 +170,12 @@ void add_train_command(CLI::App& app) {
     std::optional<Progress> progress;
     TrainProgress last;
     LiveReporter live(options->db, train.model, store::TrainingRole::kSingle);
-    std::optional<std::int64_t> version;  // the episodes of the table last saved
+    store::LiveReport state;  // weights_version: the episodes of the table last saved
     auto report = train_model(*game, train, *sink, [&](const TrainProgress& p) {
-      if (!version || p.checkpoint) version = p.episodes;
-      live.update(p.episodes, p.target, *version, 0, p.checkpoint);
+      if (state.target == 0 || p.checkpoint) state.weights_version = p.episodes;
+      state.games = p.episodes;
+      state.target = p.target;
+      live.update(state, p.checkpoint);
       if (!progress) {
         progress.emplace(ProgressOptions{.unit = "episodes",
                                          .total = p.target,

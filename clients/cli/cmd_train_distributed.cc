@@ -78,9 +78,17 @@ void run_distributed_learner(const CLI::App& command, const DistributedFlags& di
   std::optional<Progress> progress;
   const std::int64_t target = options.train.games;
   LiveReporter live(db, train.model, store::TrainingRole::kLearner);
+  store::LiveReport state;
   auto report = tabula::run_distributed_learner(
       *game, options, *sink, *exchange, [&](const DistributedProgress& p) {
-        if (p.note.empty()) live.update(p.games, target, p.version, p.workers, p.checkpoint);
+        if (p.note.empty()) {
+          if (!p.evaluation.empty()) ++state.evaluations;
+          state.games = p.games;
+          state.target = target;
+          state.weights_version = p.version;
+          state.workers = p.workers;
+          live.update(state, p.checkpoint || !p.evaluation.empty());
+        }
         if (!progress) {
           progress.emplace(ProgressOptions{.unit = "games",
                                            .total = target,

@@ -107,10 +107,13 @@ void run_value_training(const CLI::App& command, const ValueTrainFlags& flags,
   auto sink = open_training_store(db);
   std::optional<Progress> progress;
   LiveReporter live(db, o.model, store::TrainingRole::kSingle);
-  std::optional<std::int64_t> version;  // the games of the weights it plays with
+  store::LiveReport state;  // weights_version: the games of the weights it plays with
   auto report = train_value_model(*game, o, *sink, [&](const ValueTrainProgress& p) {
-    if (!version || p.checkpoint) version = p.games;
-    live.update(p.games, p.target, *version, 0, p.checkpoint);
+    if (state.target == 0 || p.checkpoint) state.weights_version = p.games;
+    state.games = p.games;
+    state.target = p.target;
+    if (!p.evaluation.empty()) ++state.evaluations;
+    live.update(state, p.checkpoint || !p.evaluation.empty());
     if (!progress) {
       progress.emplace(ProgressOptions{.unit = "games",
                                        .total = p.target,

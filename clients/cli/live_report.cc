@@ -30,24 +30,23 @@ LiveReporter::LiveReporter(std::string db_url, std::string model, store::Trainin
 
 LiveReporter::~LiveReporter() = default;
 
-void LiveReporter::update(std::int64_t games, std::int64_t target, std::int64_t weights_version,
-                          std::int64_t workers, bool now) {
-  target_ = target;
-  workers_ = workers;
+void LiveReporter::update(const store::LiveReport& state, bool now) {
+  last_ = state;
   const auto at = RateWindow::Clock::now();
   if (!now && at < next_write_) return;
   next_write_ = at + kInterval;
-  rate_.add(at, games);
-  write({.run_id = run_id_,
-         .role = role_,
-         .games = games,
-         .target = target,
-         .games_per_second = rate_.per_second(),
-         .weights_version = weights_version,
-         .workers = workers});
+  rate_.add(at, state.games);
+  store::LiveReport report = state;
+  report.role = role_;
+  report.games_per_second = rate_.per_second();
+  write(report);
 }
 
-void LiveReporter::finish(std::int64_t games) { update(games, target_, games, workers_, true); }
+void LiveReporter::finish(std::int64_t games) {
+  store::LiveReport state = last_;
+  state.games = state.weights_version = games;
+  update(state, true);
+}
 
 void LiveReporter::write(const store::LiveReport& report) {
   const auto failed = [&](const std::string& error) {

@@ -34,10 +34,11 @@ class LiveReporter {
  public:
   LiveReporter(std::string db_url, std::string model, store::TrainingRole role);
   ~LiveReporter();
-  // The run's state now; written when the interval has passed since the last
-  // write, or at once with `now` (the run's end, a checkpoint).
-  void update(std::int64_t games, std::int64_t target, std::int64_t weights_version,
-              std::int64_t workers, bool now = false);
+  // The run's state now (`state`'s games, target, weights version, workers
+  // and evaluations; the rest is the reporter's); written when the interval
+  // has passed since the last write, or at once with `now` (a checkpoint, a
+  // checkpoint's matches ended).
+  void update(const store::LiveReport& state, bool now = false);
   // The run has ended with `games`, which its last checkpoint holds: written
   // at once (the last update may have been held back by the interval).
   void finish(std::int64_t games);
@@ -49,7 +50,7 @@ class LiveReporter {
   store::TrainingRole role_;
   std::unique_ptr<store::Connection> connection_;
   std::int64_t run_id_ = 0;
-  std::int64_t target_ = 0, workers_ = 0;  // as last updated
+  store::LiveReport last_;  // as last updated
   RateWindow rate_{std::chrono::seconds(5)};
   RateWindow::Clock::time_point next_write_{};
   bool warned_ = false;

@@ -46,7 +46,9 @@ main("training live", async (browser) => {
     check(/^[\d,]+$/.test(rate) && Number(rate.replace(/,/g, "")) > 0, `games per second shown: ${rate}`);
     await shot(page, "training-live");
     check(await trained === 0, `tabula train: ${trainerErr}`);
-    await page.waitForSelector(`${card}[data-status="finished"]`, { timeout: 30000 });
+    // The last checkpoint's matches end after its run is saved finished: the
+    // curve's last point may come a message later.
+    await page.waitForSelector(`${card}[data-status="finished"][data-points="${GAMES / EVERY + 1}"]`, { timeout: 30000 });
 
     const runs = pushed.map((p) => p.message.runs.find((r) => r.model === "live")).filter(Boolean);
     const running = runs.filter((r) => r.status === "running");
