@@ -275,6 +275,9 @@ class Lobby {
                        const protocol::RequestId& id);
   void subscribe_training(const std::shared_ptr<Client>& client, bool on,
                           const protocol::RequestId& id);
+  // game_started, unasked, to each seat's connection here (a tournament game
+  // started, or a game this instance adopted: `resumed`).
+  void tell_seats_started(const Game& game, bool resumed);
   // Hands a tournament request to the director, saying whether the client is an admin.
   void to_tournaments(const std::shared_ptr<Client>& client, const protocol::Request& request);
   // hello with a token the lobby does not know: a bot or admin made by the

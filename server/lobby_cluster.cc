@@ -310,19 +310,7 @@ void Lobby::apply_event(const cluster::GameEvent& event) {
     if (event.created && event.slot) {
       // A tournament game: its bots connected here get it unasked, as the
       // owner's own do (start_tournament_game).
-      std::array<std::shared_ptr<Client>, 2> clients;
-      {
-        std::lock_guard lock(mutex_);
-        for (int seat = 0; seat < 2; ++seat) {
-          if (game->players[seat]) clients[seat] = game->players[seat]->client.lock();
-        }
-      }
-      for (int seat = 0; seat < 2; ++seat) {
-        if (clients[seat]) {
-          clients[seat]->send(std::make_shared<const std::string>(
-              protocol::game_started(view(*game), seat, false, {})));
-        }
-      }
+      tell_seats_started(*game, /*resumed=*/false);
     } else if (changed) {
       // The connection whose request this was has had its reply from the owner.
       std::shared_ptr<Client> skip;
@@ -408,19 +396,7 @@ void Lobby::adopt(const std::vector<std::string>& game_ids) {
              " moves");
     // Its players connected here get it as after a resume: they may not have
     // heard of it from its former owner (a game started just before it went).
-    std::array<std::shared_ptr<Client>, 2> clients;
-    {
-      std::lock_guard lock(mutex_);
-      for (int seat = 0; seat < 2; ++seat) {
-        if (game->players[seat]) clients[seat] = game->players[seat]->client.lock();
-      }
-    }
-    for (int seat = 0; seat < 2; ++seat) {
-      if (clients[seat] && !game->over()) {
-        clients[seat]->send(std::make_shared<const std::string>(
-            protocol::game_started(view(*game), seat, true, {})));
-      }
-    }
+    if (!game->over()) tell_seats_started(*game, /*resumed=*/true);
     resume_game(game);
     // Its watchers here, and the other instances (a new owner).
     std::erase_if(game->watchers, [](const auto& weak) { return weak.expired(); });

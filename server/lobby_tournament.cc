@@ -66,15 +66,7 @@ Result<std::string> Lobby::start_tournament_game(const TournamentGameSpec& spec)
            game->seat_name(1));
   start_turn(game);
   // Both seats get the game unasked (the bots need not be watching for it).
-  std::array<std::shared_ptr<Client>, 2> clients;
-  {
-    std::lock_guard lock(mutex_);
-    for (int seat = 0; seat < 2; ++seat) clients[seat] = game->players[seat]->client.lock();
-  }
-  for (int seat = 0; seat < 2; ++seat) {
-    if (clients[seat])
-      clients[seat]->send(frame(protocol::game_started(view(*game), seat, false, {})));
-  }
+  tell_seats_started(*game, /*resumed=*/false);
   // A seat whose player is away has what is left of its grace period; when both
   // are past it, the one away longer loses.
   std::array<std::optional<SteadyClock::time_point>, 2> away;
@@ -239,6 +231,20 @@ void Lobby::disconnected(const std::shared_ptr<Client>& client) {
       game->clock.pause(SteadyClock::now());
     }
     arm_grace(game, seat);
+  }
+}
+
+void Lobby::tell_seats_started(const Game& game, bool resumed) {
+  std::array<std::shared_ptr<Client>, 2> clients;
+  {
+    std::lock_guard lock(mutex_);
+    for (int seat = 0; seat < 2; ++seat) {
+      if (game.players[seat]) clients[seat] = game.players[seat]->client.lock();
+    }
+  }
+  for (int seat = 0; seat < 2; ++seat) {
+    if (clients[seat])
+      clients[seat]->send(frame(protocol::game_started(view(game), seat, resumed, {})));
   }
 }
 

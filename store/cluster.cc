@@ -7,6 +7,26 @@
 
 namespace tabula::store {
 
+namespace {
+
+// The first column of every row `s` gives, as text; `s` is reset after.
+Result<std::vector<std::string>> texts_of_first_column(Statement& s) {
+  std::vector<std::string> texts;
+  for (;;) {
+    auto row = s.step();
+    if (!row) {
+      s.reset();
+      return row.failure();
+    }
+    if (!*row) break;
+    texts.emplace_back(s.column_text(0));
+  }
+  s.reset();
+  return texts;
+}
+
+}  // namespace
+
 Result<std::int64_t> ClusterRepository::now_ms() {
   return database_now_ms(db_);
 }
@@ -128,15 +148,8 @@ Result<std::vector<std::string>> ClusterRepository::take_over(std::string_view f
   s.bind_text(3, from);
   s.bind_text(4, from);
   s.bind(5, stale_before_ms);
-  std::vector<std::string> ids;
-  while (true) {
-    auto row = s.step();
-    if (!row) return row.failure();
-    if (!*row) break;
-    ids.emplace_back(s.column_text(0));
-  }
-  s.reset();
-  if (from.empty()) return ids;
+  auto ids = texts_of_first_column(s);
+  if (!ids || from.empty()) return ids;
   auto forgotten = db_.cached("DELETE FROM instances WHERE name = ? AND heartbeat_ms < ?");
   if (!forgotten) return forgotten.failure();
   (*forgotten)->bind_text(1, from);
@@ -177,14 +190,7 @@ Result<std::vector<std::string>> ClusterRepository::owned_games(std::string_view
   if (!statement) return statement.failure();
   Statement& s = **statement;
   s.bind_text(1, owner);
-  std::vector<std::string> ids;
-  while (true) {
-    auto row = s.step();
-    if (!row) return row.failure();
-    if (!*row) break;
-    ids.emplace_back(s.column_text(0));
-  }
-  return ids;
+  return texts_of_first_column(s);
 }
 
 Result<Unit> ClusterRepository::forget(std::string_view name) {
