@@ -1,24 +1,18 @@
 // The lobby's rules for tournament games (docs/protocol.md, "Tournaments"):
 // starting them for the director, the server's clock, the disconnect grace
-// period; and the lobby subscription. The rest of the lobby is lobby.cc.
+// period; and the lobby and training subscriptions. The rest of the lobby is
+// lobby.cc.
 #include <algorithm>
 
 #include "server/lobby.h"
 #include "server/lobby_state.h"
 #include "server/log.h"
+#include "server/training_feed.h"
 
 namespace tabula::server {
 
 using protocol::ErrorCode;
 using SteadyClock = std::chrono::steady_clock;
-
-namespace {
-
-std::shared_ptr<const std::string> frame(std::string text) {
-  return std::make_shared<const std::string>(std::move(text));
-}
-
-}  // namespace
 
 Result<std::string> Lobby::start_tournament_game(const TournamentGameSpec& spec) {
   const DynGame* game_rules = rules(spec.game);
@@ -72,15 +66,7 @@ Result<std::string> Lobby::start_tournament_game(const TournamentGameSpec& spec)
            game->seat_name(1));
   start_turn(game);
   // Both seats get the game unasked (the bots need not be watching for it).
-  std::array<std::shared_ptr<Client>, 2> clients;
-  {
-    std::lock_guard lock(mutex_);
-    for (int seat = 0; seat < 2; ++seat) clients[seat] = game->players[seat]->client.lock();
-  }
-  for (int seat = 0; seat < 2; ++seat) {
-    if (clients[seat])
-      clients[seat]->send(frame(protocol::game_started(view(*game), seat, false, {})));
-  }
+  tell_seats_started(*game, /*resumed=*/false);
   // A seat whose player is away has what is left of its grace period; when both
   // are past it, the one away longer loses.
   std::array<std::optional<SteadyClock::time_point>, 2> away;
@@ -245,6 +231,29 @@ void Lobby::disconnected(const std::shared_ptr<Client>& client) {
       game->clock.pause(SteadyClock::now());
     }
     arm_grace(game, seat);
+  }
+}
+
+void Lobby::tell_seats_started(const Game& game, bool resumed) {
+  std::array<std::shared_ptr<Client>, 2> clients;
+  {
+    std::lock_guard lock(mutex_);
+    for (int seat = 0; seat < 2; ++seat) {
+      if (game.players[seat]) clients[seat] = game.players[seat]->client.lock();
+    }
+  }
+  for (int seat = 0; seat < 2; ++seat) {
+    if (clients[seat])
+      clients[seat]->send(frame(protocol::game_started(view(game), seat, resumed, {})));
+  }
+}
+
+void Lobby::subscribe_training(const std::shared_ptr<Client>& client, bool on,
+                               const protocol::RequestId& id) {
+  if (TrainingFeed* feed = training_.load()) {
+    feed->subscribe(client, on, id);
+  } else {
+    client->send(frame(on ? protocol::training({}, id) : protocol::ok(id)));
   }
 }
 
