@@ -209,8 +209,10 @@ struct DistributedLearnerOptions {
   // the next published weights replace it: its policy then holds its own
   // games at once, as the single process's does, not only after the
   // learner's publication. Only the policy: what the model learns is the
-  // learner's alone, each game once.
-  bool workers_learn = false;
+  // learner's alone, each game once. On by default: without it 2 workers'
+  // model was 225 +- 31 Elo below the single process's at 200,000 games,
+  // with it 28 +- 39 (docs/benchmarks.md, "Distributed training").
+  bool workers_learn = true;
   int claim_batch = 64;
   std::chrono::milliseconds poll{20};  // between claims that found nothing
 };

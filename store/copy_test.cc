@@ -129,7 +129,9 @@ TEST_F(DatabaseCopyTest, SqliteToPostgresToSqliteGivesTheSameTables) {
   EXPECT_EQ(rows["bot_ratings"], 2);
   EXPECT_EQ(rows["distributed_runs"], 0);
   EXPECT_EQ(rows["training_live"], 2);  // each train command's last report
-  EXPECT_EQ(rows.size(), 17u);          // every table of the catalogue
+  ASSERT_EQ(rows.count("distributed_weights"), 1u);
+  EXPECT_EQ(rows.at("distributed_weights"), 0);
+  EXPECT_EQ(rows.size(), 18u);  // every table of the catalogue
   const auto again = run_process(tabula_binary(), {"db", "copy", postgres.url(), back.url()});
   ASSERT_EQ(again.exit_code, 0) << again.err;
   EXPECT_EQ(dump(back), dump(first));

@@ -348,13 +348,13 @@ TEST_F(DistributedTrainingTest, WorkersPlayWithWeightsPublishedBetweenTheVersion
   expect_every_game_learned_once(db, 600);
 }
 
-// --workers-learn: each worker also learns its own games into its copy of
-// the weights (its policy); the model is still the learner's, each game
-// learned once, and the setting reaches the workers through the run.
+// --workers-learn (on by default): each worker also learns its own games
+// into its copy of the weights (its policy); the model is still the
+// learner's, each game learned once, and the setting reaches the workers
+// through the run. With --workers-learn 0 they learn nothing.
 TEST_F(DistributedTrainingTest, WorkersThatLearnTheirOwnGamesLeaveTheModelTheLearners) {
   const TestDatabase db(Backend::kPostgres, dir_, "workers_learn");
-  const pid_t learner = spawn(
-      learner_args(db.url(), 400, {"--workers-learn", "1", "--publish-every", "50"}), "learner");
+  const pid_t learner = spawn(learner_args(db.url(), 400, {"--publish-every", "50"}), "learner");
   const pid_t a = spawn(worker_args(db.url(), "a"), "a");
   const pid_t b = spawn(worker_args(db.url(), "b"), "b");
   ASSERT_EQ(exit_code(learner, "learner"), 0);
@@ -370,6 +370,16 @@ TEST_F(DistributedTrainingTest, WorkersThatLearnTheirOwnGamesLeaveTheModelTheLea
   EXPECT_GE(played, 400);
   EXPECT_TRUE(workers_learn(db.query("SELECT hyperparams FROM distributed_runs")));
   expect_every_game_learned_once(db, 400);
+
+  const TestDatabase off(Backend::kPostgres, dir_, "workers_do_not_learn");
+  const pid_t plain =
+      spawn(learner_args(off.url(), 200, {"--workers-learn", "0"}), "plain_learner");
+  const pid_t c = spawn(worker_args(off.url(), "c"), "c");
+  ASSERT_EQ(exit_code(plain, "plain_learner"), 0);
+  ASSERT_EQ(exit_code(c, "c", 30), 0);
+  EXPECT_EQ(summary("c")["learned"], 0);
+  EXPECT_FALSE(workers_learn(off.query("SELECT hyperparams FROM distributed_runs")));
+  expect_every_game_learned_once(off, 200);
 }
 
 // One machine, one SQLite file: the learner and two workers take turns at

@@ -58,7 +58,8 @@ std::shared_ptr<DistributedFlags> add_distributed_flags(CLI::App& command) {
   command
       .add_option("--workers-learn", flags->workers_learn,
                   "learner: each worker also learns its own games into its copy of the weights "
-                  "until the next published ones (its policy only; the model is the learner's)")
+                  "until the next published ones (its policy only; the model is the learner's); 0: "
+                  "they play with the published weights as they are")
       ->capture_default_str();
   command.add_option("--worker-name", flags->worker_name,
                      "worker: its name in the database (default host:pid)");

@@ -24,7 +24,7 @@ struct DistributedFlags {
   std::int64_t max_staleness = 2;
   std::int64_t refresh_games = 20;
   std::int64_t publish_every = kDefaultPublishEvery;
-  bool workers_learn = false;
+  bool workers_learn = true;
   std::string worker_name;  // "": host:pid
 };
 
