@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <iomanip>
 #include <iostream>
 #include <optional>
@@ -99,7 +100,9 @@ void run_distributed_learner(const CLI::App& command, const DistributedFlags& di
           if (!p.evaluation.empty()) ++state.evaluations;
           state.games = p.games;
           state.target = target;
-          state.weights_version = p.version;
+          // The weights the workers play with: the newest publication
+          // (--publish-every) or, before one, the newest version.
+          state.weights_version = std::max(p.version, p.published);
           state.workers = p.workers;
           live.update(state, p.checkpoint || !p.evaluation.empty());
         }
