@@ -74,14 +74,14 @@ Result<std::vector<LiveTraining>> TrainingLiveRepository::recent(std::int64_t wi
     }
     if (!*row) break;
     LiveTraining run;
-    run.report = {s.column_int(0),
-                  parse_training_role(s.column_text(1)).value_or(TrainingRole::kSingle),
-                  s.column_int(2),
-                  s.column_int(3),
-                  s.column_double(4),
-                  s.column_int(5),
-                  s.column_int(6),
-                  s.column_int(7)};
+    run.report.run_id = s.column_int(0);
+    run.report.role = parse_training_role(s.column_text(1)).value_or(TrainingRole::kSingle);
+    run.report.games = s.column_int(2);
+    run.report.target = s.column_int(3);
+    run.report.games_per_second = s.column_double(4);
+    run.report.weights_version = s.column_int(5);
+    run.report.workers = s.column_int(6);
+    run.report.evaluations = s.column_int(7);
     run.age_ms = std::max<std::int64_t>(0, *now - s.column_int(8));
     run.model_id = s.column_int(9);
     run.model = s.column_text(10);

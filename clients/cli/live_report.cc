@@ -39,7 +39,7 @@ void LiveReporter::update(const store::LiveReport& state, bool now) {
   store::LiveReport report = state;
   report.role = role_;
   report.games_per_second = rate_.per_second();
-  write(report);
+  write(std::move(report));
 }
 
 void LiveReporter::finish(std::int64_t games) {
@@ -48,7 +48,7 @@ void LiveReporter::finish(std::int64_t games) {
   update(state, true);
 }
 
-void LiveReporter::write(const store::LiveReport& report) {
+void LiveReporter::write(store::LiveReport report) {
   const auto failed = [&](const std::string& error) {
     if (!warned_) std::cerr << "train: the live progress is not written: " << error << "\n";
     warned_ = true;
@@ -66,9 +66,8 @@ void LiveReporter::write(const store::LiveReport& report) {
     if (!*run) return;  // the run's row is not written yet
     run_id_ = **run;
   }
-  store::LiveReport row = report;
-  row.run_id = run_id_;
-  if (auto written = live.report(row); !written) return failed(written.error());
+  report.run_id = run_id_;
+  if (auto written = live.report(report); !written) return failed(written.error());
 }
 
 }  // namespace tabula::cli

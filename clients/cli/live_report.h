@@ -44,7 +44,8 @@ class LiveReporter {
   void finish(std::int64_t games);
 
  private:
-  void write(const store::LiveReport& report);
+  // Writes `report` as the run's row (its run id found on the first write).
+  void write(store::LiveReport report);
 
   std::string db_url_, model_;
   store::TrainingRole role_;
