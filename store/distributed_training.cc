@@ -74,10 +74,15 @@ Result<std::optional<DistributedRun>> DistributedTrainingStore::find_run(const s
   return read_run(kRunByName, 0, model);
 }
 
+// NO KEY UPDATE, not UPDATE: it serializes the learners (and a take-over's
+// UPDATE of the epoch) as well, but not the workers, whose every upload's
+// foreign key takes KEY SHARE on the same row. With FOR UPDATE each upload
+// waited for the learner's whole publication (a 4.6 MB write): measured, it
+// held the workers up for 63 s of a 42 s run with two of them.
 Result<std::int64_t> DistributedTrainingStore::locked_epoch(std::int64_t run_id) {
   auto statement =
       db_.cached(db_.backend() == Backend::kPostgres
-                     ? "SELECT learner_epoch FROM distributed_runs WHERE id = ? FOR UPDATE"
+                     ? "SELECT learner_epoch FROM distributed_runs WHERE id = ? FOR NO KEY UPDATE"
                      : "SELECT learner_epoch FROM distributed_runs WHERE id = ?");
   if (!statement) return statement.failure();
   (*statement)->bind(1, run_id);
@@ -107,9 +112,10 @@ Result<DistributedRun> DistributedTrainingStore::open_run(std::int64_t model_id,
   auto transaction = Transaction::begin(db_);
   if (!transaction) return transaction.failure();
   const std::int64_t now = unix_seconds();
-  auto existing = db_.cached(db_.backend() == Backend::kPostgres
-                                 ? "SELECT id FROM distributed_runs WHERE model_id = ? FOR UPDATE"
-                                 : "SELECT id FROM distributed_runs WHERE model_id = ?");
+  auto existing =
+      db_.cached(db_.backend() == Backend::kPostgres
+                     ? "SELECT id FROM distributed_runs WHERE model_id = ? FOR NO KEY UPDATE"
+                     : "SELECT id FROM distributed_runs WHERE model_id = ?");
   if (!existing) return existing.failure();
   (*existing)->bind(1, model_id);
   auto row = (*existing)->step();

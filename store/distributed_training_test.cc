@@ -272,6 +272,38 @@ TEST(DistributedStorePostgresTest, PublishedWeightsDoNotPileUpInTheTable) {
   EXPECT_LT(bytes, 4 << 20) << "the dead versions were not reclaimed";
 }
 
+// Schema step 9: the weights are compressed with lz4 (pglz took six times as
+// long for the same size: the learner writes them every few hundred games).
+TEST(DistributedStorePostgresTest, WeightsAreCompressedWithLz4) {
+  tabula::testing::ScratchDir dir{"tabula_distributed_pg_"};
+  TestDatabase db(Backend::kPostgres, dir, "lz4");
+  auto sink = TrainingStore::open(db.url());
+  ASSERT_TRUE(sink.ok()) << sink.error();
+  auto model = (*sink)->create_model("v", "checkers", "{}", R"({"learner":"ntuple"})");
+  ASSERT_TRUE(model.ok());
+  auto exchange = DistributedTrainingStore::open(db.url());
+  ASSERT_TRUE(exchange.ok()) << exchange.error();
+  DistributedRunSettings settings;
+  settings.game = "checkers";
+  settings.checkpoint_every = 10;
+  auto run = (*exchange)->open_run(model->id, settings);
+  ASSERT_TRUE(run.ok()) << run.error();
+  std::string weights(1 << 20, '\0');  // mostly zeros, as an n-tuple network's are
+  for (std::size_t i = 0; i < weights.size(); i += 97) weights[i] = static_cast<char>(i);
+  ASSERT_TRUE((*exchange)->publish_weights(run->id, run->learner_epoch, 5, weights).ok());
+  Publication version;
+  version.run_id = run->id;
+  version.learner_epoch = run->learner_epoch;
+  version.progress.model_id = model->id;
+  version.checkpoint.games = 10;
+  version.checkpoint.weights = weights;
+  version.num_weights = 1;
+  ASSERT_TRUE((*exchange)->publish(version).ok());
+  EXPECT_EQ(db.query("SELECT pg_column_compression(weights) FROM distributed_weights"), "lz4");
+  EXPECT_EQ(db.query("SELECT pg_column_compression(weights) FROM value_checkpoints"), "lz4");
+  EXPECT_EQ((**(*exchange)->published_weights(run->id, true)).weights, weights);
+}
+
 // FOR UPDATE SKIP LOCKED: a claim inside a transaction not yet committed holds
 // its games; another connection's claim takes the next ones without waiting
 // (without SKIP LOCKED it would wait for the first to commit: this test would
@@ -309,6 +341,57 @@ TEST(DistributedStorePostgresTest, AClaimSkipsTheGamesAnotherTransactionHolds) {
   EXPECT_EQ(next->size(), 3u);
   ASSERT_TRUE((*connection)->commit().ok());
   EXPECT_EQ(db.query("SELECT count(*) FROM distributed_games WHERE state = 'claimed'"), "6");
+}
+
+// A worker's upload not yet committed holds KEY SHARE on its run's row (the
+// foreign key); the learner's publications lock the same row against other
+// learners and must not wait for it. With FOR UPDATE they would: the learner
+// here gives up after lock_timeout and the test fails.
+TEST(DistributedStorePostgresTest, APublicationDoesNotWaitForAWorkersUpload) {
+  tabula::testing::ScratchDir dir{"tabula_distributed_pg_"};
+  TestDatabase db(Backend::kPostgres, dir, "nowait");
+  auto sink = TrainingStore::open(db.url());
+  ASSERT_TRUE(sink.ok()) << sink.error();
+  auto model = (*sink)->create_model("v", "checkers", "{}", R"({"learner":"ntuple"})");
+  ASSERT_TRUE(model.ok());
+  auto learner_connection = open_database(db.url(), Access::kWrite);
+  ASSERT_TRUE(learner_connection.ok()) << learner_connection.error();
+  ASSERT_TRUE((*learner_connection)->exec("SET lock_timeout = '2s'").ok());
+  DistributedTrainingStore learner(**learner_connection);
+  DistributedRunSettings settings;
+  settings.game = "checkers";
+  settings.checkpoint_every = 10;
+  auto run = learner.open_run(model->id, settings);
+  ASSERT_TRUE(run.ok()) << run.error();
+  auto worker = learner.register_worker(run->id, "w");
+  ASSERT_TRUE(worker.ok()) << worker.error();
+
+  auto worker_connection = open_database(db.url(), Access::kWrite);
+  ASSERT_TRUE(worker_connection.ok()) << worker_connection.error();
+  ASSERT_TRUE((*worker_connection)->begin().ok());
+  const std::string upload =
+      "INSERT INTO distributed_games (run_id, worker_id, sequence, weights_version, plies, "
+      "start, moves, state, created_at) VALUES (" +
+      std::to_string(run->id) + ", " + std::to_string(*worker) + ", 0, 0, 1, '', '1', 'new', 0)";
+  ASSERT_TRUE((*worker_connection)->exec(upload).ok());
+
+  auto published = learner.publish_weights(run->id, run->learner_epoch, 5, "weights 5");
+  EXPECT_TRUE(published.ok()) << published.error();
+  Publication version;
+  version.run_id = run->id;
+  version.learner_epoch = run->learner_epoch;
+  version.progress.model_id = model->id;
+  version.checkpoint.games = 10;
+  version.checkpoint.weights = "weights 10";
+  version.num_weights = 1;
+  auto kept = learner.publish(version);
+  EXPECT_TRUE(kept.ok()) << kept.error();
+  auto taken_over = learner.open_run(model->id, settings);
+  EXPECT_TRUE(taken_over.ok()) << taken_over.error();
+
+  ASSERT_TRUE((*worker_connection)->commit().ok());
+  EXPECT_EQ(db.query("SELECT count(*) FROM distributed_games"), "1");
+  EXPECT_EQ(db.query("SELECT games FROM value_checkpoints"), "10");
 }
 
 }  // namespace

@@ -582,6 +582,7 @@ const std::vector<Migration>& migrations() {
       {6, kDistributedSqlite, kDistributedPostgres},
       {7, kTrainingLiveSqlite, kTrainingLivePostgres},
       {8, kDistributedWeightsSqlite, kDistributedWeightsPostgres},
+      {9, kLz4WeightsSqlite, kLz4WeightsPostgres},
   };
   return list;
 }

@@ -12,7 +12,7 @@
 namespace tabula::store {
 
 // The schema version this build reads and writes.
-inline constexpr int kSchemaVersion = 8;
+inline constexpr int kSchemaVersion = 9;
 
 // Checks what `connection` holds and, for kWrite, brings it to kSchemaVersion.
 // Refused (nothing written): not a Tabula database, a newer version, a missing

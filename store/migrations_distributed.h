@@ -137,4 +137,25 @@ CREATE TABLE distributed_weights (
 );
 )sql";
 
+// 9: the weights columns PostgreSQL compresses with lz4 instead of its
+// default pglz: a checkers network (4.6 MB serialized, mostly zeros) takes
+// 20 ms to write with lz4 and 123 ms with pglz, for the same 0.4 MB stored,
+// and the learner writes one every `--publish-every` games (measured: pglz's
+// 0.1 s per publication capped a learner at 2,000 games a second). A server
+// built without lz4 keeps pglz (the step then changes nothing). Values
+// written before keep their compression; both read alike. SQLite stores
+// blobs as they are: nothing to do.
+inline constexpr const char* kLz4WeightsSqlite = "";
+
+inline constexpr const char* kLz4WeightsPostgres = R"sql(
+DO $$
+BEGIN
+  ALTER TABLE distributed_weights ALTER COLUMN weights SET COMPRESSION lz4;
+  ALTER TABLE value_checkpoints ALTER COLUMN weights SET COMPRESSION lz4;
+EXCEPTION WHEN feature_not_supported THEN
+  NULL;
+END
+$$;
+)sql";
+
 }  // namespace tabula::store
