@@ -76,14 +76,7 @@ Result<bool> AccountRepository::remove_bot(std::string_view name) {
 Result<std::vector<Account>> AccountRepository::load_all() {
   auto statement = db_.prepare(std::string("SELECT ") + kAccountColumns + " FROM players");
   if (!statement) return statement.failure();
-  std::vector<Account> accounts;
-  while (true) {
-    auto row = (*statement)->step();
-    if (!row) return row.failure();
-    if (!*row) break;
-    accounts.push_back(account_of(**statement));
-  }
-  return accounts;
+  return read_rows(**statement, account_of);
 }
 
 Result<std::optional<Account>> AccountRepository::find_by_token(std::string_view token_hash) {
@@ -109,20 +102,14 @@ Result<std::vector<BotListing>> AccountRepository::list_bots() {
       "r.volatility, r.tournaments FROM players p LEFT JOIN bot_ratings r ON r.player = p.id "
       "WHERE p.role = 'bot' ORDER BY p.name");
   if (!statement) return statement.failure();
-  std::vector<BotListing> bots;
-  while (true) {
-    auto row = (*statement)->step();
-    if (!row) return row.failure();
-    if (!*row) break;
-    const Statement& r = **statement;
+  return read_rows(**statement, [](const Statement& r) {
     BotListing bot{account_of(r), std::nullopt};
     if (r.column_int(8) > 0) {  // NULL (no rating yet) reads as 0
       bot.rating = BotRating{r.column_double(5), r.column_double(6), r.column_double(7),
                              static_cast<int>(r.column_int(8))};
     }
-    bots.push_back(std::move(bot));
-  }
-  return bots;
+    return bot;
+  });
 }
 
 Result<std::optional<BotRating>> AccountRepository::load_rating(std::string_view player) {

@@ -19,6 +19,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 #include "engine/result.h"
@@ -215,5 +216,39 @@ std::string statement_excerpt(std::string_view sql);
 // Runs `sql` with no parameters and returns the first column of its first row
 // (0 when there is none): counts, versions.
 Result<std::int64_t> query_int(Connection& connection, std::string_view sql);
+
+// Steps through every row of `s`, calling `visit(row)` on each; a `visit` that
+// returns Result<Unit> stops the walk with its error. `s` is reset at the end
+// and on an error, so a cached statement is ready to run again.
+template <class Visit>
+Result<Unit> for_each_row(Statement& s, Visit&& visit) {
+  for (;;) {
+    auto row = s.step();
+    if (!row) {
+      s.reset();
+      return row.failure();
+    }
+    if (!*row) break;
+    const Statement& current = s;
+    if constexpr (std::is_void_v<std::invoke_result_t<Visit&, const Statement&>>) {
+      visit(current);
+    } else if (Result<Unit> visited = visit(current); !visited) {
+      s.reset();
+      return visited;
+    }
+  }
+  s.reset();
+  return Unit{};
+}
+
+// Every row of `s` made into a value by `make(row)`, in order.
+template <class Make>
+auto read_rows(Statement& s, Make&& make)
+    -> Result<std::vector<std::invoke_result_t<Make&, const Statement&>>> {
+  std::vector<std::invoke_result_t<Make&, const Statement&>> rows;
+  auto read = for_each_row(s, [&](const Statement& row) { rows.push_back(make(row)); });
+  if (!read) return read.failure();
+  return rows;
+}
 
 }  // namespace tabula::store

@@ -11,18 +11,7 @@ namespace {
 
 // The first column of every row `s` gives, as text; `s` is reset after.
 Result<std::vector<std::string>> texts_of_first_column(Statement& s) {
-  std::vector<std::string> texts;
-  for (;;) {
-    auto row = s.step();
-    if (!row) {
-      s.reset();
-      return row.failure();
-    }
-    if (!*row) break;
-    texts.emplace_back(s.column_text(0));
-  }
-  s.reset();
-  return texts;
+  return read_rows(s, [](const Statement& row) { return std::string(row.column_text(0)); });
 }
 
 }  // namespace
@@ -123,15 +112,10 @@ Result<std::vector<InstanceRow>> ClusterRepository::instances(std::int64_t* now)
       db_.cached("SELECT name, heartbeat_ms, started_ms, director FROM instances ORDER BY name");
   if (!statement) return statement.failure();
   Statement& s = **statement;
-  std::vector<InstanceRow> rows;
-  while (true) {
-    auto row = s.step();
-    if (!row) return row.failure();
-    if (!*row) break;
-    rows.push_back(
-        {std::string(s.column_text(0)), s.column_int(1), s.column_int(2), s.column_int(3) != 0});
-  }
-  return rows;
+  return read_rows(s, [](const Statement& r) {
+    return InstanceRow{std::string(r.column_text(0)), r.column_int(1), r.column_int(2),
+                       r.column_int(3) != 0};
+  });
 }
 
 Result<std::vector<std::string>> ClusterRepository::take_over(std::string_view from,

@@ -102,14 +102,12 @@ Result<TableSummary> summarize_table(Connection& connection, const TableInfo& ta
   summary.table = table.name;
   TableDigest digest;
   std::string row;
-  while (true) {
-    auto next = (*statement)->step();
-    if (!next) return next.failure();
-    if (!*next) break;
-    encode_row(**statement, table, row);
+  auto read = for_each_row(**statement, [&](const Statement& r) {
+    encode_row(r, table, row);
     digest.add(row);
     ++summary.rows;
-  }
+  });
+  if (!read) return read.failure();
   summary.checksum = digest.hex();
   return summary;
 }
@@ -121,11 +119,7 @@ Result<Unit> copy_table(Connection& from, Connection& to, const TableInfo& table
   auto bulk = to.bulk({table.name, table.columns, table.key_columns, BulkSpec::OnConflict::kFail});
   if (!bulk) return bulk.failure();
   BulkWriter& out = **bulk;
-  while (true) {
-    auto next = (*rows)->step();
-    if (!next) return next.failure();
-    if (!*next) break;
-    const Statement& row = **rows;
+  auto copied = for_each_row(**rows, [&](const Statement& row) {
     for (std::size_t c = 0; c < table.columns.size(); ++c) {
       const int column = static_cast<int>(c);
       if (row.column_is_null(column)) {
@@ -147,8 +141,9 @@ Result<Unit> copy_table(Connection& from, Connection& to, const TableInfo& table
           break;
       }
     }
-    if (auto ended = out.end_row(); !ended) return ended;
-  }
+    return out.end_row();
+  });
+  if (!copied) return copied;
   return out.finish();
 }
 
@@ -159,12 +154,10 @@ Result<Unit> collect(Connection& connection, const std::string& what, const std:
   auto statement = connection.prepare(sql);
   if (!statement) return statement.failure();
   std::size_t found = 0;
-  while (true) {
-    auto row = (*statement)->step();
-    if (!row) return row.failure();
-    if (!*row) break;
-    if (++found <= limit) problems.push_back(what + std::string((*statement)->column_text(0)));
-  }
+  auto read = for_each_row(**statement, [&](const Statement& row) {
+    if (++found <= limit) problems.push_back(what + std::string(row.column_text(0)));
+  });
+  if (!read) return read;
   if (found > limit) {
     problems.push_back(what + "... and " + std::to_string(found - limit) + " more");
   }
@@ -252,13 +245,11 @@ Result<CheckReport> check_database(const std::string& url_text) {
   if (db.backend() == Backend::kSqlite) {
     auto integrity = db.prepare("PRAGMA integrity_check");
     if (!integrity) return integrity.failure();
-    while (true) {
-      auto row = (*integrity)->step();
-      if (!row) return row.failure();
-      if (!*row) break;
-      const std::string line((*integrity)->column_text(0));
+    auto integrity_read = for_each_row(**integrity, [&](const Statement& row) {
+      const std::string line(row.column_text(0));
       if (line != "ok") problems.push_back("integrity_check: " + line);
-    }
+    });
+    if (!integrity_read) return integrity_read.failure();
     if (auto checked =
             collect(db, "foreign key: ",
                     "SELECT \"table\" || ' row ' || rowid || ' refers to a missing ' || parent "

@@ -180,8 +180,7 @@ Result<DistributedRun> DistributedTrainingStore::open_run(std::int64_t model_id,
 
 Result<std::vector<ClaimedGame>> DistributedTrainingStore::claim_games(const DistributedRun& run,
                                                                        int limit) {
-  std::vector<ClaimedGame> games;
-  if (limit <= 0) return games;
+  if (limit <= 0) return std::vector<ClaimedGame>();
   // The epoch test makes a learner that was taken over claim nothing.
   auto claim = db_.cached(
       db_.backend() == Backend::kPostgres
@@ -199,14 +198,10 @@ Result<std::vector<ClaimedGame>> DistributedTrainingStore::claim_games(const Dis
   (*claim)->bind(3, limit);
   (*claim)->bind(4, run.id);
   (*claim)->bind(5, run.learner_epoch);
-  for (;;) {
-    auto row = (*claim)->step();
-    if (!row) return row.failure();
-    if (!*row) break;
-    games.push_back({(*claim)->column_int(0), (*claim)->column_int(1),
-                     std::string((*claim)->column_text(2)), std::string((*claim)->column_text(3))});
-  }
-  return games;
+  return read_rows(**claim, [](const Statement& r) {
+    return ClaimedGame{r.column_int(0), r.column_int(1), std::string(r.column_text(2)),
+                       std::string(r.column_text(3))};
+  });
 }
 
 Result<Unit> DistributedTrainingStore::write_weights(std::int64_t run_id,

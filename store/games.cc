@@ -28,12 +28,8 @@ Result<std::vector<StoredGame>> GameRepository::load_where(std::string_view cond
   if (!games) return games.failure();
   if (!parameter.empty()) (*games)->bind_text(1, parameter);
   std::vector<StoredGame> result;
-  while (true) {
-    auto row = (*games)->step();
-    if (!row) return row.failure();
-    if (!*row) break;
+  auto read = for_each_row(**games, [&](const Statement& r) {
     StoredGame game;
-    const Statement& r = **games;
     game.id = r.column_text(0);
     game.game = r.column_text(1);
     game.model = r.column_text(2);
@@ -52,7 +48,8 @@ Result<std::vector<StoredGame>> GameRepository::load_where(std::string_view cond
     game.winner = static_cast<int>(r.column_int(17));
     game.reason = r.column_text(18);
     result.push_back(std::move(game));
-  }
+  });
+  if (!read) return read.failure();
   for (StoredGame& game : result) {
     auto moves = load_moves(game.id);
     if (!moves) return moves.failure();
@@ -75,16 +72,11 @@ Result<std::vector<StoredMove>> GameRepository::load_moves(std::string_view game
   if (!statement) return statement.failure();
   Statement& s = **statement;
   s.bind_text(1, game_id);
-  std::vector<StoredMove> moves;
-  while (true) {
-    auto row = s.step();
-    if (!row) return row.failure();
-    if (!*row) break;
-    moves.push_back({std::string(game_id), static_cast<int>(s.column_int(0)),
-                     std::string(s.column_text(1)), s.column_optional_int(2),
-                     s.column_optional_int(3)});
-  }
-  return moves;
+  return read_rows(s, [&](const Statement& r) {
+    return StoredMove{std::string(game_id), static_cast<int>(r.column_int(0)),
+                      std::string(r.column_text(1)), r.column_optional_int(2),
+                      r.column_optional_int(3)};
+  });
 }
 
 Result<std::string> GameRepository::max_game_id() {

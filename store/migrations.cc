@@ -389,14 +389,8 @@ Result<std::vector<std::string>> sqlite_columns(Connection& connection, const st
   auto statement = connection.prepare("SELECT name FROM pragma_table_info(?)");
   if (!statement) return statement.failure();
   (*statement)->bind_text(1, table);
-  std::vector<std::string> columns;
-  while (true) {
-    auto row = (*statement)->step();
-    if (!row) return row.failure();
-    if (!*row) break;
-    columns.emplace_back((*statement)->column_text(0));
-  }
-  return columns;
+  return read_rows(**statement,
+                   [](const Statement& row) { return std::string(row.column_text(0)); });
 }
 
 // Step 3 on SQLite. Servers before the list kept their tables in the same file

@@ -44,14 +44,7 @@ Result<std::vector<ModelInfo>> ModelRepository::list() {
   auto statement =
       db_.prepare(std::string("SELECT ") + kModelColumns + " FROM models ORDER BY name");
   if (!statement) return statement.failure();
-  std::vector<ModelInfo> models;
-  for (;;) {
-    auto row = (*statement)->step();
-    if (!row) return row.failure();
-    if (!*row) break;
-    models.push_back(read_model(**statement));
-  }
-  return models;
+  return read_rows(**statement, read_model);
 }
 
 Result<ModelInfo> ModelRepository::create(const std::string& name, const std::string& game,
@@ -127,20 +120,18 @@ Result<Unit> ModelRepository::load_table(std::int64_t model_id, QTable& table) {
     entries.clear();
     return Unit{};
   };
-  for (;;) {
-    auto row = (*statement)->step();
-    if (!row) return row.failure();
-    if (!*row) break;
-    const std::string_view state = (*statement)->column_blob(0);
-    const auto row_hash = static_cast<std::uint64_t>((*statement)->column_int(4));
+  auto read = for_each_row(**statement, [&](const Statement& r) -> Result<Unit> {
+    const std::string_view state = r.column_blob(0);
+    const auto row_hash = static_cast<std::uint64_t>(r.column_int(4));
     if (entries.empty() || state != key) {
       if (auto flushed = flush(); !flushed) return flushed;
       key.assign(state);
       hash = row_hash;
     }
-    entries.push_back({static_cast<Move>((*statement)->column_int(1)), (*statement)->column_int(3),
-                       (*statement)->column_double(2)});
-  }
+    entries.push_back({static_cast<Move>(r.column_int(1)), r.column_int(3), r.column_double(2)});
+    return Unit{};
+  });
+  if (!read) return read;
   if (auto flushed = flush(); !flushed) return flushed;
   table.clear_dirty();
   return Unit{};
@@ -153,15 +144,9 @@ Result<std::vector<QEntry>> ModelRepository::load_state(std::int64_t model_id,
   if (!statement) return statement.failure();
   (*statement)->bind(1, model_id);
   (*statement)->bind_blob(2, key);
-  std::vector<QEntry> entries;
-  for (;;) {
-    auto row = (*statement)->step();
-    if (!row) return row.failure();
-    if (!*row) break;
-    entries.push_back({static_cast<Move>((*statement)->column_int(0)), (*statement)->column_int(2),
-                       (*statement)->column_double(1)});
-  }
-  return entries;
+  return read_rows(**statement, [](const Statement& r) {
+    return QEntry{static_cast<Move>(r.column_int(0)), r.column_int(2), r.column_double(1)};
+  });
 }
 
 Result<std::int64_t> ModelRepository::begin_run(const RunStart& run) {
@@ -188,17 +173,16 @@ Result<std::vector<TrainingRun>> ModelRepository::list_runs(std::int64_t model_i
       "FROM training_runs WHERE model_id = ? ORDER BY id");
   if (!statement) return statement.failure();
   (*statement)->bind(1, model_id);
-  std::vector<TrainingRun> runs;
-  for (;;) {
-    auto row = (*statement)->step();
-    if (!row) return row.failure();
-    if (!*row) break;
-    const Statement& r = **statement;
-    runs.push_back({r.column_int(0), r.column_int(1), r.column_optional_int(2), r.column_int(3),
-                    r.column_int(4), std::string(r.column_text(5)), run_status_of(r.column_text(6)),
-                    std::string(r.column_text(7))});
-  }
-  return runs;
+  return read_rows(**statement, [](const Statement& r) {
+    return TrainingRun{r.column_int(0),
+                       r.column_int(1),
+                       r.column_optional_int(2),
+                       r.column_int(3),
+                       r.column_int(4),
+                       std::string(r.column_text(5)),
+                       run_status_of(r.column_text(6)),
+                       std::string(r.column_text(7))};
+  });
 }
 
 Result<Unit> ModelRepository::save_checkpoint(const Checkpoint& checkpoint, QTable& table) {
@@ -338,16 +322,10 @@ Result<std::vector<ValueCheckpoint>> ModelRepository::list_value_checkpoints(
       "ORDER BY games");
   if (!statement) return statement.failure();
   (*statement)->bind(1, model_id);
-  std::vector<ValueCheckpoint> out;
-  for (;;) {
-    auto row = (*statement)->step();
-    if (!row) return row.failure();
-    if (!*row) break;
-    const Statement& s = **statement;
-    out.push_back(
-        {s.column_int(0), s.column_double(1), std::string(s.column_text(2)), {}, s.column_int(3)});
-  }
-  return out;
+  return read_rows(**statement, [](const Statement& r) {
+    return ValueCheckpoint{
+        r.column_int(0), r.column_double(1), std::string(r.column_text(2)), {}, r.column_int(3)};
+  });
 }
 
 Result<Unit> ModelRepository::set_checkpoint_evaluation(std::int64_t model_id, std::int64_t games,

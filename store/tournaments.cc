@@ -91,11 +91,7 @@ Result<std::vector<StoredTournament>> TournamentRepository::load_all() {
       "SELECT id, name, game, format, config, status, created_at, started_at, finished_at "
       "FROM tournaments ORDER BY id");
   if (!tournaments) return tournaments.failure();
-  while (true) {
-    auto row = (*tournaments)->step();
-    if (!row) return row.failure();
-    if (!*row) break;
-    const Statement& r = **tournaments;
+  auto read = for_each_row(**tournaments, [&](const Statement& r) -> Result<Unit> {
     StoredTournament t;
     t.record.id = r.column_int(0);
     t.record.name = r.column_text(1);
@@ -115,20 +111,20 @@ Result<std::vector<StoredTournament>> TournamentRepository::load_all() {
     t.record.finished_at = r.column_int(8);
     by_id[t.record.id] = all.size();
     all.push_back(std::move(t));
-  }
+    return Unit{};
+  });
+  if (!read) return read.failure();
   auto entrants = db_.prepare(
       "SELECT tournament, entrant, player, name FROM tournament_entrants ORDER BY "
       "tournament, entrant");
   if (!entrants) return entrants.failure();
-  while (true) {
-    auto row = (*entrants)->step();
-    if (!row) return row.failure();
-    if (!*row) break;
-    const auto it = by_id.find((*entrants)->column_int(0));
-    if (it == by_id.end()) continue;
+  read = for_each_row(**entrants, [&](const Statement& r) {
+    const auto it = by_id.find(r.column_int(0));
+    if (it == by_id.end()) return;
     all[it->second].record.entrants.push_back(
-        {std::string((*entrants)->column_text(3)), std::string((*entrants)->column_text(2))});
-  }
+        {std::string(r.column_text(3)), std::string(r.column_text(2))});
+  });
+  if (!read) return read.failure();
   // Slots in order, so a slot's place in `slots` is found by binary search.
   auto slots = db_.prepare(
       "SELECT s.tournament, s.round, s.pairing, s.game_index, s.first, s.second, s.opening, "
@@ -136,13 +132,9 @@ Result<std::vector<StoredTournament>> TournamentRepository::load_all() {
       "FROM tournament_games s LEFT JOIN games g ON g.id = s.game "
       "ORDER BY s.tournament, s.round, s.pairing, s.game_index");
   if (!slots) return slots.failure();
-  while (true) {
-    auto row = (*slots)->step();
-    if (!row) return row.failure();
-    if (!*row) break;
-    const Statement& r = **slots;
+  read = for_each_row(**slots, [&](const Statement& r) {
     const auto it = by_id.find(r.column_int(0));
-    if (it == by_id.end()) continue;
+    if (it == by_id.end()) return;
     SlotRecord slot;
     slot.round = static_cast<int>(r.column_int(1));
     slot.pairing = static_cast<int>(r.column_int(2));
@@ -157,7 +149,8 @@ Result<std::vector<StoredTournament>> TournamentRepository::load_all() {
     slot.started_at = r.column_int(11);  // NULL (not started, not finished): 0
     slot.finished_at = r.column_int(12);
     all[it->second].slots.push_back(std::move(slot));
-  }
+  });
+  if (!read) return read.failure();
   // The finished games' records, for exports.
   auto moves = db_.prepare(
       "SELECT s.tournament, s.round, s.pairing, s.game_index, m.move, m.ms, m.bot_ms "
@@ -168,13 +161,9 @@ Result<std::vector<StoredTournament>> TournamentRepository::load_all() {
   const auto before = [](const SlotRecord& s, const std::array<int, 3>& key) {
     return std::array<int, 3>{s.round, s.pairing, s.index} < key;
   };
-  while (true) {
-    auto row = (*moves)->step();
-    if (!row) return row.failure();
-    if (!*row) break;
-    const Statement& r = **moves;
+  read = for_each_row(**moves, [&](const Statement& r) {
     const auto it = by_id.find(r.column_int(0));
-    if (it == by_id.end()) continue;
+    if (it == by_id.end()) return;
     auto& list = all[it->second].slots;
     const std::array<int, 3> key = {static_cast<int>(r.column_int(1)),
                                     static_cast<int>(r.column_int(2)),
@@ -182,12 +171,13 @@ Result<std::vector<StoredTournament>> TournamentRepository::load_all() {
     const auto slot = std::lower_bound(list.begin(), list.end(), key, before);
     if (slot == list.end() || slot->round != key[0] || slot->pairing != key[1] ||
         slot->index != key[2]) {
-      continue;
+      return;
     }
     slot->moves.emplace_back(r.column_text(4));
     slot->move_ms.push_back(r.column_int(5));
     slot->bot_ms.push_back(r.column_optional_int(6));
-  }
+  });
+  if (!read) return read.failure();
   return all;
 }
 

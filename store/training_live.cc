@@ -65,33 +65,24 @@ Result<std::vector<LiveTraining>> TrainingLiveRepository::recent(std::int64_t wi
   if (!statement) return statement.failure();
   Statement& s = **statement;
   s.bind(1, *now - within_ms);
-  std::vector<LiveTraining> runs;
-  for (;;) {
-    auto row = s.step();
-    if (!row) {
-      s.reset();
-      return row.failure();
-    }
-    if (!*row) break;
+  return read_rows(s, [&](const Statement& r) {
     LiveTraining run;
-    run.report.run_id = s.column_int(0);
-    run.report.role = parse_training_role(s.column_text(1)).value_or(TrainingRole::kSingle);
-    run.report.games = s.column_int(2);
-    run.report.target = s.column_int(3);
-    run.report.games_per_second = s.column_double(4);
-    run.report.weights_version = s.column_int(5);
-    run.report.workers = s.column_int(6);
-    run.report.evaluations = s.column_int(7);
-    run.age_ms = std::max<std::int64_t>(0, *now - s.column_int(8));
-    run.model_id = s.column_int(9);
-    run.model = s.column_text(10);
-    run.game = s.column_text(11);
-    run.status = run_status_of(s.column_text(12));
-    run.started_at = s.column_int(13);
-    runs.push_back(std::move(run));
-  }
-  s.reset();
-  return runs;
+    run.report.run_id = r.column_int(0);
+    run.report.role = parse_training_role(r.column_text(1)).value_or(TrainingRole::kSingle);
+    run.report.games = r.column_int(2);
+    run.report.target = r.column_int(3);
+    run.report.games_per_second = r.column_double(4);
+    run.report.weights_version = r.column_int(5);
+    run.report.workers = r.column_int(6);
+    run.report.evaluations = r.column_int(7);
+    run.age_ms = std::max<std::int64_t>(0, *now - r.column_int(8));
+    run.model_id = r.column_int(9);
+    run.model = r.column_text(10);
+    run.game = r.column_text(11);
+    run.status = run_status_of(r.column_text(12));
+    run.started_at = r.column_int(13);
+    return run;
+  });
 }
 
 }  // namespace tabula::store
