@@ -38,6 +38,7 @@ namespace tabula {
 namespace {
 
 using store::Backend;
+using testing::spawn_process;
 using testing::tabula_binary;
 using testing::TestDatabase;
 using testing::wait_exit;
@@ -45,24 +46,6 @@ using testing::wait_exit;
 std::string read_file(const std::string& path) {
   std::ifstream in(path);
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-// `tabula ARGS` in the background, stdout and stderr to files.
-pid_t spawn_tabula(const std::vector<std::string>& args, const std::string& out,
-                   const std::string& err) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    std::vector<char*> argv;
-    const std::string binary = tabula_binary();
-    argv.push_back(const_cast<char*>(binary.c_str()));
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    if (FILE* file = std::fopen(err.c_str(), "w")) dup2(fileno(file), STDERR_FILENO);
-    if (FILE* file = std::fopen(out.c_str(), "w")) dup2(fileno(file), STDOUT_FILENO);
-    execv(binary.c_str(), argv.data());
-    _exit(127);
-  }
-  return pid;
 }
 
 void sigkill(pid_t pid) {
@@ -148,7 +131,8 @@ class DistributedTrainingTest : public ::testing::Test {
   }
   std::string path(const std::string& name) const { return dir_.file(name); }
   pid_t spawn(const std::vector<std::string>& args, const std::string& name) {
-    const pid_t pid = spawn_tabula(args, path(name + ".out"), path(name + ".err"));
+    const pid_t pid =
+        spawn_process(tabula_binary(), args, path(name + ".out"), path(name + ".err"));
     spawned_.push_back(pid);
     return pid;
   }

@@ -19,6 +19,20 @@ void make_pipe(int fds[2]) {
   if (pipe2(fds, O_CLOEXEC) != 0) throw std::runtime_error("pipe failed");
 }
 
+// In the child after fork(): becomes `program` with `args`.
+[[noreturn]] void exec_program(const std::string& program, const std::vector<std::string>& args) {
+  std::vector<char*> argv;
+  argv.push_back(const_cast<char*>(program.c_str()));
+  for (const auto& arg : args) argv.push_back(const_cast<char*>(arg.c_str()));
+  argv.push_back(nullptr);
+  execv(program.c_str(), argv.data());
+  _exit(127);
+}
+
+int open_output(const std::string& path) {
+  return open(path.empty() ? "/dev/null" : path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+}
+
 }  // namespace
 
 ProcessResult run_process(const std::string& program, const std::vector<std::string>& args,
@@ -33,12 +47,7 @@ ProcessResult run_process(const std::string& program, const std::vector<std::str
     dup2(in[0], STDIN_FILENO);
     dup2(out[1], STDOUT_FILENO);
     dup2(err[1], STDERR_FILENO);
-    std::vector<char*> argv;
-    argv.push_back(const_cast<char*>(program.c_str()));
-    for (const auto& arg : args) argv.push_back(const_cast<char*>(arg.c_str()));
-    argv.push_back(nullptr);
-    execv(program.c_str(), argv.data());
-    _exit(127);
+    exec_program(program, args);
   }
   close(in[0]);
   close(out[1]);
@@ -89,17 +98,10 @@ ServeProcess spawn_server(const std::string& program, const std::vector<std::str
   if (process.pid < 0) throw std::runtime_error("fork failed");
   if (process.pid == 0) {
     dup2(out[1], STDOUT_FILENO);
-    const int err =
-        open(log.empty() ? "/dev/null" : log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(err, STDERR_FILENO);
+    dup2(open_output(log), STDERR_FILENO);
     if (!cwd.empty() && chdir(cwd.c_str()) != 0) _exit(126);
     for (const std::string& assignment : env) putenv(const_cast<char*>(assignment.c_str()));
-    std::vector<char*> argv;
-    argv.push_back(const_cast<char*>(program.c_str()));
-    for (const auto& arg : args) argv.push_back(const_cast<char*>(arg.c_str()));
-    argv.push_back(nullptr);
-    execv(program.c_str(), argv.data());
-    _exit(127);
+    exec_program(program, args);
   }
   close(out[1]);
   char c;
@@ -114,6 +116,19 @@ ServeProcess spawn_server(const std::string& program, const std::vector<std::str
   // Nothing more is read: a server prints its URL last on stdout.
   close(out[0]);
   return process;
+}
+
+pid_t spawn_process(const std::string& program, const std::vector<std::string>& args,
+                    const std::string& out, const std::string& err) {
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("fork failed");
+  if (pid == 0) {
+    const int out_fd = open_output(out);
+    dup2(out_fd, STDOUT_FILENO);
+    dup2(err.empty() ? out_fd : open_output(err), STDERR_FILENO);
+    exec_program(program, args);
+  }
+  return pid;
 }
 
 int wait_exit(pid_t pid, double seconds) {

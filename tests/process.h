@@ -37,6 +37,11 @@ ServeProcess spawn_server(const std::string& program, const std::vector<std::str
                           const std::string& cwd = "", const std::vector<std::string>& env = {},
                           const std::string& log = "");
 
+// `program` with `args` left running in the background, its stdout written to
+// the file `out` and its stderr to `err` ("": into `out` as well).
+pid_t spawn_process(const std::string& program, const std::vector<std::string>& args,
+                    const std::string& out, const std::string& err = "");
+
 // Waits up to `seconds` for `pid` to exit: its exit code, or -1 (then it is
 // killed with SIGKILL).
 int wait_exit(pid_t pid, double seconds);

@@ -33,23 +33,6 @@ using tabula::testing::TestDatabase;
 using SteadyClock = std::chrono::steady_clock;
 
 // `tabula ARGS` in the background, its output to `log`.
-pid_t spawn_tabula(const std::vector<std::string>& args, const std::string& log) {
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    if (FILE* file = std::fopen(log.c_str(), "w")) {
-      ::dup2(::fileno(file), STDOUT_FILENO);
-      ::dup2(::fileno(file), STDERR_FILENO);
-    }
-    const std::string binary = tabula::testing::tabula_binary();
-    std::vector<char*> argv{const_cast<char*>(binary.c_str())};
-    for (const auto& arg : args) argv.push_back(const_cast<char*>(arg.c_str()));
-    argv.push_back(nullptr);
-    ::execv(binary.c_str(), argv.data());
-    ::_exit(127);
-  }
-  return pid;
-}
-
 class TrainingFeedTest : public ::testing::Test {
  protected:
   void start_server(const std::string& db) {
@@ -73,7 +56,8 @@ class TrainingFeedTest : public ::testing::Test {
     }
   }
   pid_t spawn(const std::vector<std::string>& args, const std::string& name) {
-    spawned_.push_back(spawn_tabula(args, scratch_.file(name + ".log")));
+    spawned_.push_back(tabula::testing::spawn_process(tabula::testing::tabula_binary(), args,
+                                                      scratch_.file(name + ".log")));
     return spawned_.back();
   }
   // The run of `model` in a training message, null when it has none.
