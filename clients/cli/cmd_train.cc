@@ -173,7 +173,8 @@ void add_train_command(CLI::App& app) {
     LiveReporter live(options->db, train.model, store::TrainingRole::kSingle);
     store::LiveReport state;  // weights_version: the episodes of the table last saved
     auto report = train_model(*game, train, *sink, [&](const TrainProgress& p) {
-      if (state.target == 0 || p.checkpoint) state.weights_version = p.episodes;
+      // The weights it plays with: those it starts from (the first tick), then each saved.
+      if (!progress || p.checkpoint) state.weights_version = p.episodes;
       state.games = p.episodes;
       state.target = p.target;
       live.update(state, p.checkpoint);

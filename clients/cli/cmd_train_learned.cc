@@ -109,7 +109,8 @@ void run_value_training(const CLI::App& command, const ValueTrainFlags& flags,
   LiveReporter live(db, o.model, store::TrainingRole::kSingle);
   store::LiveReport state;  // weights_version: the games of the weights it plays with
   auto report = train_value_model(*game, o, *sink, [&](const ValueTrainProgress& p) {
-    if (state.target == 0 || p.checkpoint) state.weights_version = p.games;
+    // The weights it plays with: those it starts from (the first tick), then each saved.
+    if (!progress || p.checkpoint) state.weights_version = p.games;
     state.games = p.games;
     state.target = p.target;
     if (!p.evaluation.empty()) ++state.evaluations;
