@@ -22,6 +22,21 @@ namespace {
 
 using tabula::testing::TestDatabase;
 
+// The version of `games` games of `run` (model `model_id`): its checkpoint
+// with `weights`, and the claimed games `learned` marked learned into it.
+Publication version_of(const DistributedRun& run, std::int64_t model_id, std::int64_t games,
+                       std::string weights, std::vector<std::int64_t> learned = {}) {
+  Publication p;
+  p.run_id = run.id;
+  p.learner_epoch = run.learner_epoch;
+  p.progress.model_id = model_id;
+  p.checkpoint.games = games;
+  p.checkpoint.weights = std::move(weights);
+  p.num_weights = 1;
+  p.learned = std::move(learned);
+  return p;
+}
+
 class DistributedStoreTest : public ::testing::TestWithParam<Backend> {
  protected:
   void SetUp() override {
@@ -66,15 +81,8 @@ class DistributedStoreTest : public ::testing::TestWithParam<Backend> {
 
   Publication version(std::int64_t games, std::vector<std::int64_t> learned,
                       const DistributedRun& run) const {
-    Publication p;
-    p.run_id = run.id;
-    p.learner_epoch = run.learner_epoch;
-    p.progress.model_id = model_.id;
-    p.checkpoint.games = games;
-    p.checkpoint.weights = "weights " + std::to_string(games);
-    p.num_weights = 1;
-    p.learned = std::move(learned);
-    return p;
+    return version_of(run, model_.id, games, "weights " + std::to_string(games),
+                      std::move(learned));
   }
 
   tabula::testing::ScratchDir dir_{"tabula_distributed_"};
@@ -243,22 +251,34 @@ TEST_P(DistributedStoreTest, TheWorkersWeightsAreOneRowReplacedAndFencedByTheEpo
   EXPECT_EQ((*now)->weights, "weights 25");
 }
 
+// PostgreSQL alone: a model and the settings of a run (not yet opened).
+class DistributedStorePostgresTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto sink = TrainingStore::open(db_.url());
+    ASSERT_TRUE(sink.ok()) << sink.error();
+    sink_ = std::move(sink).value();
+    auto model = sink_->create_model("v", "checkers", "{}", R"({"learner":"ntuple"})");
+    ASSERT_TRUE(model.ok()) << model.error();
+    model_ = *model;
+    settings_.game = "checkers";
+    settings_.checkpoint_every = 10;
+  }
+
+  tabula::testing::ScratchDir dir_{"tabula_distributed_pg_"};
+  TestDatabase db_{Backend::kPostgres, dir_};
+  std::unique_ptr<TrainingStore> sink_;
+  ModelInfo model_;
+  DistributedRunSettings settings_;
+};
+
 // Each publication replaces the row; the versions it leaves dead are
 // vacuumed at once, so the table stays the size of a few rows, not of every
 // publication (20 incompressible MiB written here).
-TEST(DistributedStorePostgresTest, PublishedWeightsDoNotPileUpInTheTable) {
-  tabula::testing::ScratchDir dir{"tabula_distributed_pg_"};
-  TestDatabase db(Backend::kPostgres, dir, "reclaim");
-  auto sink = TrainingStore::open(db.url());
-  ASSERT_TRUE(sink.ok()) << sink.error();
-  auto model = (*sink)->create_model("v", "checkers", "{}", R"({"learner":"ntuple"})");
-  ASSERT_TRUE(model.ok());
-  auto exchange = DistributedTrainingStore::open(db.url());
+TEST_F(DistributedStorePostgresTest, PublishedWeightsDoNotPileUpInTheTable) {
+  auto exchange = DistributedTrainingStore::open(db_.url());
   ASSERT_TRUE(exchange.ok()) << exchange.error();
-  DistributedRunSettings settings;
-  settings.game = "checkers";
-  settings.checkpoint_every = 10;
-  auto run = (*exchange)->open_run(model->id, settings);
+  auto run = (*exchange)->open_run(model_.id, settings_);
   ASSERT_TRUE(run.ok()) << run.error();
   std::mt19937_64 random(7);
   std::string weights(1 << 20, '\0');
@@ -268,39 +288,23 @@ TEST(DistributedStorePostgresTest, PublishedWeightsDoNotPileUpInTheTable) {
   }
   EXPECT_EQ((**(*exchange)->published_weights(run->id, true)).weights, weights);
   const std::int64_t bytes =
-      std::stoll(db.query("SELECT pg_total_relation_size('distributed_weights')"));
+      std::stoll(db_.query("SELECT pg_total_relation_size('distributed_weights')"));
   EXPECT_LT(bytes, 4 << 20) << "the dead versions were not reclaimed";
 }
 
 // Schema step 9: the weights are compressed with lz4 (pglz took six times as
 // long for the same size: the learner writes them every few hundred games).
-TEST(DistributedStorePostgresTest, WeightsAreCompressedWithLz4) {
-  tabula::testing::ScratchDir dir{"tabula_distributed_pg_"};
-  TestDatabase db(Backend::kPostgres, dir, "lz4");
-  auto sink = TrainingStore::open(db.url());
-  ASSERT_TRUE(sink.ok()) << sink.error();
-  auto model = (*sink)->create_model("v", "checkers", "{}", R"({"learner":"ntuple"})");
-  ASSERT_TRUE(model.ok());
-  auto exchange = DistributedTrainingStore::open(db.url());
+TEST_F(DistributedStorePostgresTest, WeightsAreCompressedWithLz4) {
+  auto exchange = DistributedTrainingStore::open(db_.url());
   ASSERT_TRUE(exchange.ok()) << exchange.error();
-  DistributedRunSettings settings;
-  settings.game = "checkers";
-  settings.checkpoint_every = 10;
-  auto run = (*exchange)->open_run(model->id, settings);
+  auto run = (*exchange)->open_run(model_.id, settings_);
   ASSERT_TRUE(run.ok()) << run.error();
   std::string weights(1 << 20, '\0');  // mostly zeros, as an n-tuple network's are
   for (std::size_t i = 0; i < weights.size(); i += 97) weights[i] = static_cast<char>(i);
   ASSERT_TRUE((*exchange)->publish_weights(run->id, run->learner_epoch, 5, weights).ok());
-  Publication version;
-  version.run_id = run->id;
-  version.learner_epoch = run->learner_epoch;
-  version.progress.model_id = model->id;
-  version.checkpoint.games = 10;
-  version.checkpoint.weights = weights;
-  version.num_weights = 1;
-  ASSERT_TRUE((*exchange)->publish(version).ok());
-  EXPECT_EQ(db.query("SELECT pg_column_compression(weights) FROM distributed_weights"), "lz4");
-  EXPECT_EQ(db.query("SELECT pg_column_compression(weights) FROM value_checkpoints"), "lz4");
+  ASSERT_TRUE((*exchange)->publish(version_of(*run, model_.id, 10, weights)).ok());
+  EXPECT_EQ(db_.query("SELECT pg_column_compression(weights) FROM distributed_weights"), "lz4");
+  EXPECT_EQ(db_.query("SELECT pg_column_compression(weights) FROM value_checkpoints"), "lz4");
   EXPECT_EQ((**(*exchange)->published_weights(run->id, true)).weights, weights);
 }
 
@@ -308,20 +312,11 @@ TEST(DistributedStorePostgresTest, WeightsAreCompressedWithLz4) {
 // its games; another connection's claim takes the next ones without waiting
 // (without SKIP LOCKED it would wait for the first to commit: this test would
 // hang to its timeout).
-TEST(DistributedStorePostgresTest, AClaimSkipsTheGamesAnotherTransactionHolds) {
-  tabula::testing::ScratchDir dir{"tabula_distributed_pg_"};
-  TestDatabase db(Backend::kPostgres, dir, "skip");
-  auto sink = TrainingStore::open(db.url());
-  ASSERT_TRUE(sink.ok()) << sink.error();
-  auto model = (*sink)->create_model("v", "checkers", "{}", R"({"learner":"ntuple"})");
-  ASSERT_TRUE(model.ok());
-  auto connection = open_database(db.url(), Access::kWrite);
+TEST_F(DistributedStorePostgresTest, AClaimSkipsTheGamesAnotherTransactionHolds) {
+  auto connection = open_database(db_.url(), Access::kWrite);
   ASSERT_TRUE(connection.ok()) << connection.error();
   DistributedTrainingStore holder(**connection);
-  DistributedRunSettings settings;
-  settings.game = "checkers";
-  settings.checkpoint_every = 10;
-  auto run = holder.open_run(model->id, settings);
+  auto run = holder.open_run(model_.id, settings_);
   ASSERT_TRUE(run.ok()) << run.error();
   auto worker = holder.register_worker(run->id, "w");
   for (int i = 0; i < 6; ++i) {
@@ -331,7 +326,7 @@ TEST(DistributedStorePostgresTest, AClaimSkipsTheGamesAnotherTransactionHolds) {
   auto held = holder.claim_games(*run, 3);
   ASSERT_TRUE(held.ok()) << held.error();
   ASSERT_EQ(held->size(), 3u);
-  auto other = DistributedTrainingStore::open(db.url());
+  auto other = DistributedTrainingStore::open(db_.url());
   ASSERT_TRUE(other.ok());
   auto next = (*other)->claim_games(*run, 6);
   ASSERT_TRUE(next.ok()) << next.error();
@@ -340,33 +335,24 @@ TEST(DistributedStorePostgresTest, AClaimSkipsTheGamesAnotherTransactionHolds) {
   for (const auto& g : *next) EXPECT_TRUE(seen.insert(g.id).second) << "game " << g.id;
   EXPECT_EQ(next->size(), 3u);
   ASSERT_TRUE((*connection)->commit().ok());
-  EXPECT_EQ(db.query("SELECT count(*) FROM distributed_games WHERE state = 'claimed'"), "6");
+  EXPECT_EQ(db_.query("SELECT count(*) FROM distributed_games WHERE state = 'claimed'"), "6");
 }
 
 // A worker's upload not yet committed holds KEY SHARE on its run's row (the
 // foreign key); the learner's publications lock the same row against other
 // learners and must not wait for it. With FOR UPDATE they would: the learner
 // here gives up after lock_timeout and the test fails.
-TEST(DistributedStorePostgresTest, APublicationDoesNotWaitForAWorkersUpload) {
-  tabula::testing::ScratchDir dir{"tabula_distributed_pg_"};
-  TestDatabase db(Backend::kPostgres, dir, "nowait");
-  auto sink = TrainingStore::open(db.url());
-  ASSERT_TRUE(sink.ok()) << sink.error();
-  auto model = (*sink)->create_model("v", "checkers", "{}", R"({"learner":"ntuple"})");
-  ASSERT_TRUE(model.ok());
-  auto learner_connection = open_database(db.url(), Access::kWrite);
+TEST_F(DistributedStorePostgresTest, APublicationDoesNotWaitForAWorkersUpload) {
+  auto learner_connection = open_database(db_.url(), Access::kWrite);
   ASSERT_TRUE(learner_connection.ok()) << learner_connection.error();
   ASSERT_TRUE((*learner_connection)->exec("SET lock_timeout = '2s'").ok());
   DistributedTrainingStore learner(**learner_connection);
-  DistributedRunSettings settings;
-  settings.game = "checkers";
-  settings.checkpoint_every = 10;
-  auto run = learner.open_run(model->id, settings);
+  auto run = learner.open_run(model_.id, settings_);
   ASSERT_TRUE(run.ok()) << run.error();
   auto worker = learner.register_worker(run->id, "w");
   ASSERT_TRUE(worker.ok()) << worker.error();
 
-  auto worker_connection = open_database(db.url(), Access::kWrite);
+  auto worker_connection = open_database(db_.url(), Access::kWrite);
   ASSERT_TRUE(worker_connection.ok()) << worker_connection.error();
   ASSERT_TRUE((*worker_connection)->begin().ok());
   const std::string upload =
@@ -377,21 +363,14 @@ TEST(DistributedStorePostgresTest, APublicationDoesNotWaitForAWorkersUpload) {
 
   auto published = learner.publish_weights(run->id, run->learner_epoch, 5, "weights 5");
   EXPECT_TRUE(published.ok()) << published.error();
-  Publication version;
-  version.run_id = run->id;
-  version.learner_epoch = run->learner_epoch;
-  version.progress.model_id = model->id;
-  version.checkpoint.games = 10;
-  version.checkpoint.weights = "weights 10";
-  version.num_weights = 1;
-  auto kept = learner.publish(version);
+  auto kept = learner.publish(version_of(*run, model_.id, 10, "weights 10"));
   EXPECT_TRUE(kept.ok()) << kept.error();
-  auto taken_over = learner.open_run(model->id, settings);
+  auto taken_over = learner.open_run(model_.id, settings_);
   EXPECT_TRUE(taken_over.ok()) << taken_over.error();
 
   ASSERT_TRUE((*worker_connection)->commit().ok());
-  EXPECT_EQ(db.query("SELECT count(*) FROM distributed_games"), "1");
-  EXPECT_EQ(db.query("SELECT games FROM value_checkpoints"), "10");
+  EXPECT_EQ(db_.query("SELECT count(*) FROM distributed_games"), "1");
+  EXPECT_EQ(db_.query("SELECT games FROM value_checkpoints"), "10");
 }
 
 }  // namespace
