@@ -363,18 +363,26 @@ class LearnerSession {
 
 }  // namespace
 
+std::optional<std::string> check_distributed_learner_options(
+    const DistributedLearnerOptions& options) {
+  ValueTrainOptions train = options.train;
+  train.threads = 1;  // the learner's own: it learns the games one by one
+  if (auto problem = check_value_train_options(train)) return problem;
+  if (options.max_staleness < 0) return "--max-staleness must be >= 0";
+  if (options.refresh_games < 1) return "--refresh-games must be >= 1";
+  if (options.publish_every < 0) return "--publish-every must be >= 0";
+  if (options.claim_batch < 1) return "the claim batch must be >= 1";
+  return std::nullopt;
+}
+
 Result<DistributedLearnerReport> run_distributed_learner(const DynGame& game,
                                                          const DistributedLearnerOptions& options,
                                                          CheckpointSink& sink,
                                                          TrainingExchange& exchange,
                                                          const DistributedProgressFn& progress) {
+  if (auto problem = check_distributed_learner_options(options)) return make_error(*problem);
   ValueTrainOptions train = options.train;
   train.threads = 1;
-  if (auto problem = check_value_train_options(train)) return make_error(*problem);
-  if (options.max_staleness < 0) return make_error("--max-staleness must be >= 0");
-  if (options.refresh_games < 1) return make_error("--refresh-games must be >= 1");
-  if (options.publish_every < 0) return make_error("--publish-every must be >= 0");
-  if (options.claim_batch < 1) return make_error("the claim batch must be >= 1");
   DistributedLearnerOptions effective = options;
   effective.train = train;
 

@@ -242,6 +242,11 @@ struct DistributedLearnerReport {
   double seconds = 0, eval_seconds = 0;
 };
 
+// What is wrong with `options` for a learner (nullopt: nothing), as
+// check_value_train_options says it of the single process's: the flag to mend.
+std::optional<std::string> check_distributed_learner_options(
+    const DistributedLearnerOptions& options);
+
 // Runs the learner until the model has options.train.games games learned
 // (or `stop`): the run ends and the workers with it.
 Result<DistributedLearnerReport> run_distributed_learner(

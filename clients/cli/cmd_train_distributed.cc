@@ -82,10 +82,7 @@ void run_distributed_learner(const CLI::App& command, const DistributedFlags& di
   options.refresh_games = distributed.refresh_games;
   options.publish_every = distributed.publish_every;
   options.workers_learn = distributed.workers_learn;
-  if (auto problem = check_value_train_options(options.train)) throw UsageError(*problem);
-  if (options.max_staleness < 0) throw UsageError("--max-staleness must be >= 0");
-  if (options.refresh_games < 1) throw UsageError("--refresh-games must be >= 1");
-  if (options.publish_every < 0) throw UsageError("--publish-every must be >= 0");
+  if (auto problem = check_distributed_learner_options(options)) throw UsageError(*problem);
   auto game = require_game(game_name, params);
   options.train.stop = stop;
   auto sink = open_training_store(db);
