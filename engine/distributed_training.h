@@ -195,8 +195,9 @@ bool workers_learn(const std::string& json);
 
 // --- The learner and the workers ---------------------------------------------
 
-// 200 games: about a tenth of a second of the learner on this project's
-// 2-core machine; see docs/benchmarks.md, "Distributed training (issue 28)".
+// 200 games: the interval the strength was measured with (400-game matches
+// against the single process, docs/benchmarks.md, "Distributed training
+// (issue 28)"); a publication's write took 8 ms in PostgreSQL's log there.
 inline constexpr std::int64_t kDefaultPublishEvery = 200;
 
 struct DistributedLearnerOptions {
@@ -211,7 +212,8 @@ struct DistributedLearnerOptions {
   // learner's publication. Only the policy: what the model learns is the
   // learner's alone, each game once. On by default: without it 2 workers'
   // model was 225 +- 31 Elo below the single process's at 200,000 games,
-  // with it 28 +- 39 (docs/benchmarks.md, "Distributed training").
+  // with it +52 +- 24 (4 workers: -4 +- 26; docs/benchmarks.md,
+  // "Distributed training").
   bool workers_learn = true;
   int claim_batch = 64;
   std::chrono::milliseconds poll{20};  // between claims that found nothing

@@ -1,7 +1,8 @@
-// Distributed training's tables (migration steps 6 and 8): distributed_runs,
-// distributed_workers, distributed_games, distributed_weights. DistributedTrainingStore is the
-// engine's TrainingExchange (engine/distributed_training.h) on a database
-// opened for writing, one per learner or worker process.
+// Distributed training's tables (migration steps 6, 8 and 9): distributed_runs,
+// distributed_workers, distributed_games, distributed_weights.
+// DistributedTrainingStore is the engine's TrainingExchange
+// (engine/distributed_training.h) on a database opened for writing, one per
+// learner or worker process.
 //
 // Claiming is one statement: an UPDATE of the oldest unclaimed games, chosen
 // on PostgreSQL with `SELECT ... FOR UPDATE SKIP LOCKED` (a claim never waits

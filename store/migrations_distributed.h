@@ -1,5 +1,6 @@
-// Schema steps 6 and 8 (store/migrations.cc keeps the list): the tables of
-// distributed training, apart to keep migrations.cc small.
+// Schema steps 6, 8 and 9 (store/migrations.cc keeps the list): the tables of
+// distributed training and how PostgreSQL compresses their weights, apart to
+// keep migrations.cc small.
 #pragma once
 
 namespace tabula::store {
@@ -111,8 +112,8 @@ CREATE INDEX distributed_games_by_state ON distributed_games (run_id, state, id)
 
 // 8: the weights the workers play with (`--publish-every`), one row per run,
 // replaced by each publication: published far more often than the kept
-// checkpoints, so the workers' policy stays fresh without a 1.2 MB
-// checkpoint per version. `learner_epoch` and `games` name the weights (a
+// checkpoints, so the workers' policy stays fresh without a kept
+// checkpoint per publication. `learner_epoch` and `games` name the weights (a
 // worker loads them when the pair changes); a learner that takes the run
 // over deletes the row (its predecessor's weights hold games it will learn
 // again) until it publishes its own. The store vacuums the table after each
