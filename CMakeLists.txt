@@ -39,6 +39,7 @@ option(TABULA_FUZZ "Build tests/fuzz as libFuzzer programs (clang; scripts/fuzz)
 
 find_package(Threads REQUIRED)
 find_package(SQLite3 REQUIRED)
+find_package(zstd REQUIRED)  # Debian libzstd-dev: the compressed endgame databases
 find_package(PostgreSQL REQUIRED)  # libpq (Debian libpq-dev): the store's PostgreSQL backend
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)

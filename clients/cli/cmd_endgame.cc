@@ -3,6 +3,9 @@
 //       position of up to N pieces; resumable (finished signatures are kept in
 //       FILE.parts/ until the file is written).
 //   probe [--fen FEN] [--db FILE|DIR]              values for the side to move.
+//   verify [--db FILE|DIR]                         reads every block of the file.
+//   compress --db FILE [--out FILE]                rewrites a packed (version 1)
+//       file compressed (version 2), as build writes them now.
 // Probe lines: `FEN win|draw|loss PLIES` (PLIES 0 for a draw). Read from stdin
 // (no --fen), a line that is not a position inside the database prints
 // `FEN error: WHY` in its place on stdout, so output lines stay paired with
@@ -27,6 +30,30 @@ namespace {
 
 using checkers::EndgameDb;
 
+double bytes_per_position(std::uint64_t bytes, std::uint64_t positions) {
+  return positions ? static_cast<double>(bytes) / static_cast<double>(positions) : 0;
+}
+
+void add_level_option(CLI::App& command, int& level) {
+  command.add_option("--level", level, "zstd level of the compressed file (1 fast .. 22 small)")
+      ->check(CLI::Range(1, 22))
+      ->capture_default_str();
+}
+
+// The database at `path` (a file, or the largest in a directory), or a usage
+// error saying how to make one.
+std::shared_ptr<const EndgameDb> open_database(const std::string& path) {
+  std::error_code ignored;
+  auto db = std::filesystem::is_directory(path, ignored) ? EndgameDb::open_in(path)
+                                                         : EndgameDb::open(path);
+  if (!db) throw RunError(db.error());
+  if (!*db) {
+    throw RunError("no endgame database in " + (path.empty() ? endgame_search_dirs_text() : path) +
+                   " (build one: tabula endgame build --pieces 4)");
+  }
+  return *db;
+}
+
 std::atomic<bool> g_stop{false};
 extern "C" void stop_build(int) {
   g_stop.store(true);
@@ -37,10 +64,12 @@ void add_build(CLI::App& endgame) {
     int pieces = 4;
     std::string out;
     int threads = 0;
+    int level = checkers::EndgameWriteOptions{}.level;
   };
   auto options = std::make_shared<Options>();
   auto* command = endgame.add_subcommand(
       "build", "Solve every checkers position of up to N pieces (retrograde analysis)");
+  add_level_option(*command, options->level);
   command->add_option("--pieces", options->pieces, "Largest number of pieces on the board")
       ->check(CLI::Range(1, 6))
       ->capture_default_str();
@@ -78,7 +107,7 @@ void add_build(CLI::App& endgame) {
     build.stop = &g_stop;
     std::signal(SIGINT, stop_build);
     std::signal(SIGTERM, stop_build);
-    auto report = checkers::build_endgame_file(path, build);
+    auto report = checkers::build_endgame_file(path, build, {.level = options->level});
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
     if (report) progress.finish();
@@ -91,8 +120,10 @@ void add_build(CLI::App& endgame) {
     }
     std::cout << "wrote " << report->path << ": " << options->pieces << " pieces, "
               << report->signatures << " signatures, " << report->positions << " positions, "
-              << report->bytes << " bytes, " << std::fixed << std::setprecision(1)
-              << report->seconds << " s"
+              << report->bytes << " bytes (" << std::fixed << std::setprecision(3)
+              << bytes_per_position(report->bytes, report->positions) << " a position), "
+              << std::setprecision(1) << report->seconds << " s (" << report->compress_seconds
+              << " s compressing)"
               << (report->resumed
                       ? " (" + std::to_string(report->resumed) + " signatures from an earlier run)"
                       : "")
@@ -107,6 +138,10 @@ Result<std::string> probe_line(const EndgameDb& db, const std::string& fen,
   if (!parsed) return make_error(parsed.error());
   board = *parsed;
   const auto value = db.probe(board);
+  if (!value && checkers::signature_of(board).pieces() <= db.max_pieces()) {
+    return make_error("position '" + fen + "' lies in a damaged block of " + db.path() +
+                      " (tabula endgame verify names it)");
+  }
   if (!value) {
     return make_error(
         "position '" + fen + "' has " + std::to_string(checkers::signature_of(board).pieces()) +
@@ -127,22 +162,14 @@ void add_probe(CLI::App& endgame) {
   command->add_option("--db", options->db, "Database file, or a directory with checkers-N.edb")
       ->capture_default_str();
   command->callback([options] {
-    std::error_code ignored;
-    auto db = std::filesystem::is_directory(options->db, ignored) ? EndgameDb::open_in(options->db)
-                                                                  : EndgameDb::open(options->db);
-    if (!db) throw RunError(db.error());
-    if (!*db) {
-      throw RunError("no endgame database in " +
-                     (options->db.empty() ? endgame_search_dirs_text() : options->db) +
-                     " (build one: tabula endgame build --pieces 4)");
-    }
+    const auto db = open_database(options->db);
     checkers::Board board;
     if (!options->fen.empty()) {
-      auto line = probe_line(**db, options->fen, board);
+      auto line = probe_line(*db, options->fen, board);
       if (!line) throw RunError(line.error());
       std::cout << *line << "\n";
       std::string moves;
-      for (const auto& move : (*db)->best_moves(board))
+      for (const auto& move : db->best_moves(board))
         moves += " " + checkers::move_text_in(board, move);
       std::cout << "best moves:" << (moves.empty() ? " none (no legal move)" : moves) << "\n";
       return;
@@ -151,7 +178,7 @@ void add_probe(CLI::App& endgame) {
     for (std::string text; std::getline(std::cin, text);) {
       const std::string fen = trim(text);
       if (fen.empty()) continue;
-      auto line = probe_line(**db, fen, board);
+      auto line = probe_line(*db, fen, board);
       if (line) {
         std::cout << *line << "\n";
       } else {
@@ -164,11 +191,68 @@ void add_probe(CLI::App& endgame) {
   });
 }
 
+const char* format_name(checkers::EndgameFormat format) {
+  return format == checkers::EndgameFormat::kPacked ? "packed (version 1)"
+                                                    : "compressed (version 2)";
+}
+
+void add_verify(CLI::App& endgame) {
+  auto db_path = std::make_shared<std::string>(find_endgame_dir());
+  auto* command = endgame.add_subcommand(
+      "verify", "Read every block of an endgame database and say what it holds or what is damaged");
+  command->add_option("--db", *db_path, "Database file, or a directory with checkers-N.edb")
+      ->capture_default_str();
+  command->callback([db_path] {
+    const auto db = open_database(*db_path);
+    auto positions = db->verify();
+    if (!positions) throw RunError(positions.error());
+    std::cout << db->path() << ": " << db->max_pieces() << " pieces, " << *positions
+              << " positions, " << format_name(db->format()) << ", " << db->bytes() << " bytes ("
+              << std::fixed << std::setprecision(3) << bytes_per_position(db->bytes(), *positions)
+              << " a position), every value sound\n";
+  });
+}
+
+void add_compress(CLI::App& endgame) {
+  struct Options {
+    std::string db, out;
+    int level = checkers::EndgameWriteOptions{}.level;
+    int threads = 0;
+  };
+  auto options = std::make_shared<Options>();
+  auto* command = endgame.add_subcommand(
+      "compress", "Rewrite a packed endgame database (version 1) as a compressed one (version 2)");
+  command->add_option("--db", options->db, "The packed database file")->required();
+  command->add_option("--out", options->out, "The compressed file (default: in place)");
+  add_level_option(*command, options->level);
+  command->add_option("--threads", options->threads, "Compressing threads (0: one per core)")
+      ->check(CLI::Range(0, 256))
+      ->capture_default_str();
+  command->callback([options] {
+    auto db = EndgameDb::open(options->db);
+    if (!db) throw RunError(db.error());
+    if (auto sound = (*db)->verify(); !sound) throw RunError(sound.error());
+    const std::string out = options->out.empty() ? options->db : options->out;
+    const int threads = options->threads > 0
+                            ? options->threads
+                            : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    auto bytes =
+        checkers::write_endgame_file(out, checkers::solved_signatures(**db), (*db)->max_pieces(),
+                                     {.level = options->level, .threads = threads});
+    if (!bytes) throw RunError(bytes.error());
+    std::cout << "wrote " << out << ": " << (*db)->bytes() << " bytes "
+              << format_name((*db)->format()) << ", " << *bytes << " bytes compressed\n";
+  });
+}
+
 void add_endgame_command(CLI::App& app) {
-  auto* endgame = app.add_subcommand("endgame", "Checkers endgame databases: build, probe");
+  auto* endgame =
+      app.add_subcommand("endgame", "Checkers endgame databases: build, probe, verify, compress");
   endgame->require_subcommand(1);
   add_build(*endgame);
   add_probe(*endgame);
+  add_verify(*endgame);
+  add_compress(*endgame);
 }
 
 }  // namespace

@@ -1,7 +1,7 @@
 # English draughts: see games/checkers/checkers.h (issue 4).
 add_library(tabula_checkers STATIC checkers.cc movegen.cc notation.cc pdn.cc
-  endgame_index.cc endgame_build.cc endgame_db.cc endgame_eval.cc features.cc)
-target_link_libraries(tabula_checkers PUBLIC tabula_engine)
+  endgame_index.cc endgame_build.cc endgame_blocks.cc endgame_db.cc endgame_eval.cc features.cc)
+target_link_libraries(tabula_checkers PUBLIC tabula_engine PRIVATE zstd::libzstd_shared)
 
 tabula_test(checkers_movegen_test SOURCES movegen_test.cc LIBS tabula_checkers)
 tabula_test(checkers_test SOURCES checkers_test.cc LIBS tabula_checkers GTest::gmock)
@@ -15,6 +15,7 @@ target_compile_definitions(checkers_pdn_test PRIVATE
 # Drives the real `tabula` binary (tests/process.h).
 tabula_test(checkers_cli_test SOURCES cli_test.cc LIBS tabula_test_process nlohmann_json::nlohmann_json)
 add_dependencies(checkers_cli_test tabula)
+target_compile_definitions(checkers_cli_test PRIVATE TABULA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # Endgame databases (issue 13): the index against Schaeffer et al.'s counts, the
 # values against an independent forward search.
 tabula_test(checkers_endgame_test SOURCES endgame_test.cc LIBS tabula_checkers)

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <regex>
 #include <sstream>
 #include <string>
@@ -141,6 +142,60 @@ TEST(CheckersCli, EndgameBuildWritesTheFileAndProbeReadsFensFromStdin) {
   const auto one = tabula({"endgame", "probe", "--db", dir.file("eg"), "--fen", "W:WK29:BK22"});
   ASSERT_EQ(one.exit_code, 0) << one.err;
   EXPECT_EQ(one.out, "W:WK29:BK22 loss 2\nbest moves: 29-25\n");
+}
+
+// A packed file (format 1, as builds before the compressed format wrote it:
+// the fuzz corpus's 2-piece seed) is rewritten compressed and probes the same;
+// verify reads every block, and names the damaged one of a file whose last
+// bytes were overwritten; compress refuses to rewrite a damaged file.
+TEST(CheckersCli, EndgameCompressRewritesAPackedFileAndVerifyFindsDamage) {
+  ScratchDir dir("endgame_cli_compress");
+  const std::string packed =
+      std::string(TABULA_SOURCE_DIR) + "/tests/fuzz/corpus/endgame_file_fuzz/checkers-2.edb";
+  const std::string compressed = dir.file("compressed/checkers-2.edb");
+  std::filesystem::create_directories(dir.file("compressed"));
+  const auto before = tabula({"endgame", "verify", "--db", packed});
+  ASSERT_EQ(before.exit_code, 0) << before.err;
+  EXPECT_EQ(before.out, packed +
+                            ": 2 pieces, 7092 positions, packed (version 1), 9416 bytes "
+                            "(1.328 a position), every value sound\n");
+
+  const auto rewritten =
+      tabula({"endgame", "compress", "--db", packed, "--out", compressed, "--level", "3"});
+  ASSERT_EQ(rewritten.exit_code, 0) << rewritten.err;
+  const auto after = tabula({"endgame", "verify", "--db", compressed});
+  ASSERT_EQ(after.exit_code, 0) << after.err;
+  EXPECT_NE(after.out.find(compressed + ": 2 pieces, 7092 positions, compressed (version 2)"),
+            std::string::npos)
+      << after.out;
+  // Every 2-piece king ending and a few with men, both sides to move.
+  std::string fens;
+  for (int a = 1; a <= 32; ++a) {
+    for (int b = 1; b <= 32; b += 3) {
+      if (a == b) continue;
+      fens += "W:WK" + std::to_string(a) + ":BK" + std::to_string(b) + "\n";
+      fens += "B:WK" + std::to_string(a) + ":BK" + std::to_string(b) + "\n";
+    }
+  }
+  fens += "B:W:BK5\nW:W18:B10\nB:W18:B10\n";
+  const auto from_packed = tabula({"endgame", "probe", "--db", packed}, fens);
+  ASSERT_EQ(from_packed.exit_code, 0) << from_packed.out;
+  EXPECT_EQ(tabula({"endgame", "probe", "--db", compressed}, fens).out, from_packed.out);
+
+  // Overwrite bytes of the last block (the last signature's, 1M1M).
+  const auto size = std::filesystem::file_size(compressed);
+  {
+    std::fstream file(compressed, std::ios::in | std::ios::out | std::ios::binary);
+    file.seekp(static_cast<std::streamoff>(size - 40));
+    file.write("damage", 6);
+  }
+  const auto damaged = tabula({"endgame", "verify", "--db", compressed});
+  EXPECT_EQ(damaged.exit_code, 1);
+  EXPECT_NE(damaged.err.find(compressed + ": signature 1M1M block 0 is damaged"), std::string::npos)
+      << damaged.err;
+  const auto refused = tabula({"endgame", "compress", "--db", compressed});
+  EXPECT_EQ(refused.exit_code, 1) << "a damaged file is not rewritten";
+  EXPECT_NE(refused.err.find("is damaged"), std::string::npos) << refused.err;
 }
 
 TEST(CheckersCli, EndgameProbeWithoutADatabaseOrWithABadFenFails) {

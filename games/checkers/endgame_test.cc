@@ -280,6 +280,16 @@ TEST(CheckersEndgameBuild, ABadPartFileIsAnErrorNamingIt) {
 
 // --- the file ---
 
+// Every position of up to 3 pieces (a stride through them: 3,800 positions)
+// probes in `db` as in the database built in memory.
+void expect_probes_like_the_build(const EndgameDb& db) {
+  for (const Signature& s : signatures_up_to(3)) {
+    const SignatureIndex index(s);
+    for (std::uint64_t i = 0; i < index.size(); i += 7)
+      ASSERT_EQ(db.probe(index.board(i)), database(3).probe(index.board(i))) << to_string(s) << i;
+  }
+}
+
 TEST(CheckersEndgameFile, AWrittenFileProbesLikeTheBuild) {
   tabula::testing::ScratchDir dir("endgame_file");
   const std::string path = dir.file(endgame_file_name(3));
@@ -289,44 +299,131 @@ TEST(CheckersEndgameFile, AWrittenFileProbesLikeTheBuild) {
   auto db = EndgameDb::open(path);
   ASSERT_TRUE(db.ok()) << db.error();
   EXPECT_EQ((*db)->max_pieces(), 3);
+  EXPECT_EQ((*db)->format(), EndgameFormat::kCompressed);
   auto in_dir = EndgameDb::open_in(dir.file(""));
   ASSERT_TRUE(in_dir.ok() && *in_dir);
-  for (const Signature& s : signatures_up_to(3)) {
-    const SignatureIndex index(s);
-    for (std::uint64_t i = 0; i < index.size(); i += 7)
-      ASSERT_EQ((*db)->probe(index.board(i)), database(3).probe(index.board(i)));
-  }
+  expect_probes_like_the_build(**db);
+  auto verified = (*db)->verify();
+  ASSERT_TRUE(verified.ok()) << verified.error();
+  EXPECT_EQ(*verified, 268'316u);  // every position up to 3 pieces (Schaeffer et al.)
+}
+
+TEST(CheckersEndgameFile, TheCompressedFileIsSmallerThanAQuarterOfThePackedOne) {
+  const auto solved = solve(3);
+  const auto packed = endgame_image(solved, 3, {.format = EndgameFormat::kPacked});
+  const auto compressed = endgame_image(solved, 3);
+  EXPECT_LT(compressed.size() * 4, packed.size()) << compressed.size() << " " << packed.size();
+}
+
+// Blocks of 7 positions straddle nothing (each signature starts a block) but
+// leave most signatures a short last block; a cache of one block evicts at
+// nearly every probe. Neither changes a value.
+TEST(CheckersEndgameFile, ShortBlocksAndATinyCacheProbeTheSame) {
+  tabula::testing::ScratchDir dir("endgame_blocks");
+  const std::string path = dir.file(endgame_file_name(3));
+  auto bytes = write_endgame_file(path, solve(3), 3, {.level = 1, .block_positions = 7});
+  ASSERT_TRUE(bytes.ok()) << bytes.error();
+  auto db = EndgameDb::open(path, 7);
+  ASSERT_TRUE(db.ok()) << db.error();
+  expect_probes_like_the_build(**db);
+}
+
+TEST(CheckersEndgameFile, AnOldPackedFileStillOpensAndProbes) {
+  tabula::testing::ScratchDir dir("endgame_packed");
+  const std::string path = dir.file(endgame_file_name(3));
+  auto bytes = write_endgame_file(path, solve(3), 3, {.format = EndgameFormat::kPacked});
+  ASSERT_TRUE(bytes.ok()) << bytes.error();
+  auto db = EndgameDb::open(path);
+  ASSERT_TRUE(db.ok()) << db.error();
+  EXPECT_EQ((*db)->format(), EndgameFormat::kPacked);
+  expect_probes_like_the_build(**db);
+}
+
+std::string write_bytes(const tabula::testing::ScratchDir& dir, const std::string& name,
+                        const std::vector<std::uint8_t>& bytes) {
+  const std::string path = dir.file(name);
+  std::ofstream(path, std::ios::binary)
+      .write(reinterpret_cast<const char*>(bytes.data()), static_cast<long>(bytes.size()));
+  return path;
+}
+
+void expect_open_error(const std::string& path, const std::string& what) {
+  auto db = EndgameDb::open(path);
+  ASSERT_FALSE(db.ok()) << path;
+  EXPECT_NE(db.error().find(path), std::string::npos) << db.error();
+  EXPECT_NE(db.error().find(what), std::string::npos) << db.error();
 }
 
 TEST(CheckersEndgameFile, BadFilesAreErrorsNamingTheFileAndTheProblem) {
   tabula::testing::ScratchDir dir("endgame_bad_file");
-  const std::vector<std::uint8_t> image = endgame_image(solve(2), 2);
   const auto write = [&](const std::string& name, const std::vector<std::uint8_t>& bytes) {
-    const std::string path = dir.file(name);
-    std::ofstream(path, std::ios::binary)
-        .write(reinterpret_cast<const char*>(bytes.data()), static_cast<long>(bytes.size()));
-    return path;
+    return write_bytes(dir, name, bytes);
   };
-  const auto expect_error = [&](const std::string& path, const std::string& what) {
-    auto db = EndgameDb::open(path);
-    ASSERT_FALSE(db.ok()) << path;
-    EXPECT_NE(db.error().find(path), std::string::npos) << db.error();
-    EXPECT_NE(db.error().find(what), std::string::npos) << db.error();
-  };
-  expect_error(dir.file("missing.edb"), "cannot open");
-  expect_error(write("empty.edb", {}), "too short");
+  expect_open_error(dir.file("missing.edb"), "cannot open");
+  expect_open_error(write("empty.edb", {}), "too short");
   std::vector<std::uint8_t> text(100, 'x');
-  expect_error(write("text.edb", text), "not a Tabula endgame database");
-  std::vector<std::uint8_t> truncated(image.begin(), image.begin() + image.size() / 2);
-  expect_error(write("truncated.edb", truncated), "truncated");
-  // The first distance of the last signature, one ply off: a draw with plies,
-  // or a win or loss of the wrong parity.
+  expect_open_error(write("text.edb", text), "not a Tabula endgame database");
+  for (const EndgameFormat format : {EndgameFormat::kPacked, EndgameFormat::kCompressed}) {
+    const std::vector<std::uint8_t> image = endgame_image(solve(2), 2, {.format = format});
+    std::vector<std::uint8_t> truncated(image.begin(), image.begin() + image.size() / 2);
+    expect_open_error(write("truncated.edb", truncated), "truncated");
+    std::vector<std::uint8_t> future = image;
+    future[8] = 3;
+    expect_open_error(write("future.edb", future), "format version 3");
+  }
+  // The first distance of the last signature of a packed file, one ply off: a
+  // draw with plies, or a win or loss of the wrong parity.
+  const std::vector<std::uint8_t> image =
+      endgame_image(solve(2), 2, {.format = EndgameFormat::kPacked});
   const std::size_t last_entry = 24 + 32 * (signatures_up_to(2).size() - 1);
   std::size_t distances = 0;
   for (int b = 0; b < 8; ++b) distances |= std::size_t{image[last_entry + 24 + b]} << (8 * b);
   std::vector<std::uint8_t> bad_value = image;
   bad_value[distances] ^= 1;
-  expect_error(write("bad_value.edb", bad_value), "impossible value");
+  expect_open_error(write("bad_value.edb", bad_value), "impossible value");
+}
+
+// A compressed file is checked block by block as it is read: a damaged block
+// leaves its positions without a value (the search goes on without them) and
+// every other block's values as they were; verify() names it.
+TEST(CheckersEndgameFile, ADamagedBlockIsNamedAndLosesOnlyItsPositions) {
+  tabula::testing::ScratchDir dir("endgame_damaged");
+  constexpr std::uint32_t kBlock = 1000;  // the last signature (3M0, 3,276 positions): 4 blocks
+  std::vector<std::uint8_t> image = endgame_image(solve(3), 3, {.block_positions = kBlock});
+  // The last block (the last signature's, 3 pieces) ends the file: damage its middle.
+  const Signature last = signatures_up_to(3).back();
+  const std::size_t blocks = 24 + 32 * signatures_up_to(3).size();
+  std::uint64_t block_count = 0;
+  for (const Signature& s : signatures_up_to(3))
+    block_count += (SignatureIndex(s).size() + kBlock - 1) / kBlock;
+  std::size_t last_start = 0;
+  for (int b = 0; b < 8; ++b)
+    last_start |= std::size_t{image[blocks + 8 * (block_count - 1) + b]} << (8 * b);
+  image[(last_start + image.size()) / 2] ^= 0x5A;
+  const std::string path = write_bytes(dir, "damaged.edb", image);
+
+  auto db = EndgameDb::open(path);
+  ASSERT_TRUE(db.ok()) << db.error();  // the header and the block table are sound
+  auto verified = (*db)->verify();
+  ASSERT_FALSE(verified.ok());
+  EXPECT_NE(verified.error().find(path), std::string::npos) << verified.error();
+  const std::uint64_t last_blocks = (SignatureIndex(last).size() + kBlock - 1) / kBlock;
+  EXPECT_NE(verified.error().find("signature " + to_string(last) + " block " +
+                                  std::to_string(last_blocks - 1) + " is damaged"),
+            std::string::npos)
+      << verified.error();
+
+  const SignatureIndex index(last);
+  const Board damaged = index.board(index.size() - 1);
+  EXPECT_FALSE((*db)->probe(damaged).has_value());
+  const Board sound = index.board(0);  // the signature's first block
+  ASSERT_GT(index.size(), kBlock);
+  EXPECT_EQ((*db)->probe(sound), database(3).probe(sound));
+  for (const Signature& s : signatures_up_to(2)) {
+    const SignatureIndex two(s);
+    for (std::uint64_t i = 0; i < two.size(); i += 5)
+      ASSERT_EQ((*db)->probe(two.board(i)), database(3).probe(two.board(i)));
+  }
 }
 
 }  // namespace
