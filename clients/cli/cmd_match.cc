@@ -49,6 +49,8 @@ AgentOptions with_settings(AgentOptions options, const std::vector<std::string>&
       options.book = value == "1";
     } else if (key == "depth") {
       options.depth = number(0, 64);
+    } else if (key == "endgame" && eq != std::string::npos) {
+      options.oracle_dir = value;  // "" plays without a database
     } else if (key == "movetime") {
       try {
         options.movetime = std::stod(value);
@@ -56,9 +58,10 @@ AgentOptions with_settings(AgentOptions options, const std::vector<std::string>&
         throw UsageError(flag + " " + setting + ": movetime takes seconds");
       }
     } else {
-      throw UsageError(flag + " '" + setting +
-                       "': use search=pvs|baseline, hash-mb=N, search-threads=N, book=0|1, depth=N "
-                       "or movetime=SECONDS");
+      throw UsageError(
+          flag + " '" + setting +
+          "': use search=pvs|baseline, hash-mb=N, search-threads=N, book=0|1, depth=N, "
+          "endgame=DIR or movetime=SECONDS");
     }
   }
   return options;
@@ -87,7 +90,8 @@ void add_match_command(CLI::App& app) {
   command->add_option("--b", options->b, "Second agent")->capture_default_str();
   command->add_option("--a-set", options->a_set,
                       "KEY=VALUE for the first agent only: search=pvs|baseline, hash-mb=N, "
-                      "search-threads=N, book=0|1, depth=N, movetime=SECONDS");
+                      "search-threads=N, book=0|1, depth=N, endgame=DIR (none: endgame=), "
+                      "movetime=SECONDS");
   command->add_option("--b-set", options->b_set, "KEY=VALUE for the second agent only");
   command->add_option("--depth", options->agent.depth, "Search depth of both (0: by time)")
       ->capture_default_str();

@@ -20,6 +20,8 @@ target_compile_definitions(checkers_cli_test PRIVATE TABULA_SOURCE_DIR="${PROJEC
 # values against an independent forward search.
 tabula_test(checkers_endgame_test SOURCES endgame_test.cc LIBS tabula_checkers)
 tabula_test(checkers_endgame_slow_test SOURCES endgame_slow_test.cc LIBS tabula_checkers LABELS slow)
+# The 6-piece file, when one is built (TABULA_ENDGAME6 or the data folder).
+tabula_test(checkers_endgame6_slow_test SOURCES endgame6_slow_test.cc LIBS tabula_checkers LABELS slow)
 # The Q-learner from endgame starts against the database (through the registry).
 tabula_test(checkers_endgame_learning_test SOURCES endgame_learning_test.cc LIBS tabula_games tabula_store)
 tabula_test(checkers_endgame_learning_slow_test SOURCES endgame_learning_slow_test.cc
