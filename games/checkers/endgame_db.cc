@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <thread>
 
 namespace tabula::checkers {
@@ -110,11 +111,41 @@ Result<std::shared_ptr<const EndgameDb>> EndgameDb::open(const std::string& path
   return read(std::move(db), "endgame database " + path, cache_bytes);
 }
 
+namespace {
+
+// Every search of a process that opens the same file shares one mapping and
+// one cache of blocks (a server's games, a match's games): a new game's search
+// finds the blocks the last one read, and the memory is spent once. A file
+// rebuilt in place (another size or modification time) is opened afresh.
+Result<std::shared_ptr<const EndgameDb>> open_shared(const std::string& path) {
+  struct Opened {
+    std::uintmax_t size = 0;
+    std::filesystem::file_time_type modified;
+    std::weak_ptr<const EndgameDb> db;
+  };
+  static std::mutex mutex;
+  static std::map<std::string, Opened> opened;
+  std::error_code error;
+  const std::uintmax_t size = std::filesystem::file_size(path, error);
+  const auto modified = std::filesystem::last_write_time(path, error);
+  std::lock_guard lock(mutex);  // held while opening: a second caller waits for the first's
+  Opened& known = opened[path];
+  if (auto db = known.db.lock(); db && !error && known.size == size && known.modified == modified) {
+    return db;
+  }
+  auto db = EndgameDb::open(path);
+  if (!db) return make_error(db.error());
+  known = {size, modified, *db};
+  return *db;
+}
+
+}  // namespace
+
 Result<std::shared_ptr<const EndgameDb>> EndgameDb::open_in(const std::string& dir) {
   for (int pieces = 6; pieces >= 1; --pieces) {
     const std::filesystem::path path = std::filesystem::path(dir) / endgame_file_name(pieces);
     std::error_code error;
-    if (std::filesystem::exists(path, error)) return open(path.string());
+    if (std::filesystem::exists(path, error)) return open_shared(path.string());
   }
   return std::shared_ptr<const EndgameDb>();
 }

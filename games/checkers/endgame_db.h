@@ -95,6 +95,8 @@ class EndgameDb {
   static Result<std::shared_ptr<const EndgameDb>> open(
       const std::string& path, std::size_t cache_bytes = kEndgameCacheBytes);
   // The largest checkers-N.edb in `dir`; nullptr (not an error) if there is none.
+  // Shared: while one caller holds it, another opening the same unchanged file
+  // gets the same database (its mapping and its cache of blocks).
   static Result<std::shared_ptr<const EndgameDb>> open_in(const std::string& dir);
   // A database of freshly built values (no file).
   static std::shared_ptr<const EndgameDb> from_solved(const std::vector<SolvedSignature>& solved,

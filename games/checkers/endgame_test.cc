@@ -308,6 +308,25 @@ TEST(CheckersEndgameFile, AWrittenFileProbesLikeTheBuild) {
   EXPECT_EQ(*verified, 268'316u);  // every position up to 3 pieces (Schaeffer et al.)
 }
 
+// The searches of one process share a file's mapping and cache while it is
+// open; a file rebuilt in place is read afresh.
+TEST(CheckersEndgameFile, OpeningADirectoryTwiceSharesTheDatabaseUntilTheFileChanges) {
+  tabula::testing::ScratchDir dir("endgame_shared");
+  const std::string path = dir.file(endgame_file_name(3));
+  const auto solved = solve(3);
+  ASSERT_TRUE(write_endgame_file(path, solved, 3).ok());
+  auto first = EndgameDb::open_in(dir.file(""));
+  auto second = EndgameDb::open_in(dir.file(""));
+  ASSERT_TRUE(first.ok() && *first && second.ok() && *second);
+  EXPECT_EQ(first->get(), second->get());
+  ASSERT_TRUE(write_endgame_file(path, solved, 3, {.block_positions = 1000}).ok());
+  auto rebuilt = EndgameDb::open_in(dir.file(""));
+  ASSERT_TRUE(rebuilt.ok() && *rebuilt);
+  EXPECT_NE(rebuilt->get(), first->get());
+  expect_probes_like_the_build(**rebuilt);
+  expect_probes_like_the_build(**first);  // the old one still reads its own mapping
+}
+
 TEST(CheckersEndgameFile, TheCompressedFileIsSmallerThanAQuarterOfThePackedOne) {
   const auto solved = solve(3);
   const auto packed = endgame_image(solved, 3, {.format = EndgameFormat::kPacked});
