@@ -65,6 +65,20 @@ Result<NTupleNetwork> NTupleNetwork::create(NTupleLayout layout) {
   }
   if (total >= (std::uint64_t{1} << 31)) return make_error("n-tuple layout: too many weights");
   net.weights_.assign(total, 0.0f);
+  net.cell_first_.assign(cells + 1, 0);
+  for (const auto& tuple : layout.tuples)
+    for (int cell : tuple) ++net.cell_first_[cell + 1];
+  for (int c = 0; c < cells; ++c) net.cell_first_[c + 1] += net.cell_first_[c];
+  net.cell_tuple_.resize(net.strides_.size());
+  net.cell_stride_.resize(net.strides_.size());
+  std::vector<std::uint32_t> next(net.cell_first_.begin(), net.cell_first_.end() - 1);
+  std::size_t k = 0;
+  for (std::size_t t = 0; t < layout.tuples.size(); ++t) {
+    for (int cell : layout.tuples[t]) {
+      net.cell_tuple_[next[cell]] = static_cast<std::uint32_t>(t);
+      net.cell_stride_[next[cell]++] = net.strides_[k++];
+    }
+  }
   net.layout_ = std::move(layout);
   return net;
 }

@@ -58,6 +58,20 @@ class NTupleNetwork {
   // The weight index each tuple reads for `cells` (num_cells() values), into
   // `out` (num_tuples() entries).
   void indices(const std::uint8_t* cells, std::uint32_t* out) const;
+  // Moves the `indices` of a position from cell `cell` holding `from` to it
+  // holding `to`: each tuple reading the cell moves by (to - from) times its
+  // stride there, so an update costs the tuples a change touches, not all of
+  // them (the incremental evaluation of engine/accumulator.h). Cells past the
+  // layout's are no change (a game may encode more cells than an older
+  // network reads: layout_fits).
+  void change(std::uint32_t* indices, int cell, int from, int to) const {
+    if (cell >= num_cells()) return;
+    // Unsigned: a move down wraps, and the sum is exact modulo 2^32.
+    const auto delta = static_cast<std::uint32_t>(to - from);
+    const std::uint32_t end = cell_first_[cell + 1];  // once: `indices` may alias it
+    for (std::uint32_t k = cell_first_[cell]; k < end; ++k)
+      indices[cell_tuple_[k]] += delta * cell_stride_[k];
+  }
   // The sum of the weights at `indices` (before tanh).
   float sum(const std::uint32_t* indices) const {
     float total = 0;
@@ -85,6 +99,9 @@ class NTupleNetwork {
   NTupleLayout layout_;
   std::vector<std::uint32_t> offsets_;  // first weight of each tuple
   std::vector<std::uint32_t> strides_;  // per tuple cell, flattened in tuple order
+  // The same strides by cell: cell c is read at cell_tuple_[k] with stride
+  // cell_stride_[k] for k in [cell_first_[c], cell_first_[c + 1]).
+  std::vector<std::uint32_t> cell_first_, cell_tuple_, cell_stride_;
   std::vector<float> weights_;
 };
 

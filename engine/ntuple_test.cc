@@ -106,6 +106,28 @@ TEST(NTupleNetwork, SerializeRoundTripsBitForBit) {
   EXPECT_EQ(loaded->serialize(), bytes);
 }
 
+TEST(NTupleNetwork, ChangingACellMovesTheIndicesToThoseOfTheNewCells) {
+  // Cells read by several tuples, twice by one, by none, and past the layout
+  // (an older network reads a prefix of a game's cells): after each change
+  // the updated indices are those computed from scratch.
+  auto net = NTupleNetwork::create({{5, 3, 13, 4, 2}, {{0, 1, 3}, {3, 2}, {1}, {0, 3, 0}}});
+  ASSERT_TRUE(net.ok());
+  const int sizes[6] = {5, 3, 13, 4, 2, 7};
+  std::uint8_t cells[6] = {4, 0, 12, 1, 1, 0};
+  std::uint32_t updated[4], fresh[4];
+  net->indices(cells, updated);
+  Rng rng(5);
+  for (int step = 0; step < 1000; ++step) {
+    const int cell = static_cast<int>(rng.below(6));
+    const auto to = static_cast<std::uint8_t>(rng.below(static_cast<std::uint32_t>(sizes[cell])));
+    net->change(updated, cell, cells[cell], to);
+    cells[cell] = to;
+    net->indices(cells, fresh);
+    for (int t = 0; t < 4; ++t)
+      ASSERT_EQ(updated[t], fresh[t]) << "step " << step << " tuple " << t;
+  }
+}
+
 TEST(NTupleNetwork, DamagedBytesAreErrorsThatSayWhat) {
   auto net = NTupleNetwork::create({{3, 3}, {{0, 1}}});
   ASSERT_TRUE(net.ok());
