@@ -11,6 +11,9 @@
 //    forced) has them searched on at the depth limit until one is quiet;
 //  - late quiet moves reduced by a ply (re-searched at full depth when they
 //    turn out better than the best so far);
+//  - an evaluation that keeps state along the path (PathEvaluation: the
+//    n-tuple network's indices, updated by the cells each move changes,
+//    engine/accumulator.h) is given each move as the search makes it;
 //  - a transposition table sized in MiB (engine/transposition.h), shared by
 //    `threads` searching the same root at once (Lazy SMP: the helpers start at
 //    staggered depths and fill the table the main thread reads; its result is
@@ -30,6 +33,7 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -40,6 +44,32 @@
 #include "engine/transposition.h"
 
 namespace tabula {
+
+// An evaluation with state along the search path: path(plies) makes one for a
+// worker; the search sets ply 0 to the root, pushes each position it enters
+// at ply + 1 (the positions stay alive while the search is below them), and
+// reads a leaf's value at its ply. The values are those of the evaluation's
+// operator() (engine/accumulator.h).
+template <class E, class State>
+concept PathEvaluation = requires(const E& e) {
+  e.path(1);
+}
+&&requires(decltype(std::declval<const E&>().path(1)) path, const State& s, int ply) {
+  path.set(s);
+  path.push(ply, s);
+  { path.value(ply) } -> std::convertible_to<double>;
+};
+
+// The type of E's path, or an empty one without.
+template <class E, class State>
+struct EvaluationPath {
+  struct type {};
+};
+template <class E, class State>
+requires PathEvaluation<E, State>
+struct EvaluationPath<E, State> {
+  using type = decltype(std::declval<const E&>().path(1));
+};
 
 struct SearchConfig {
   int hash_mb = 16;        // the transposition table
@@ -54,6 +84,7 @@ class PvsSearch {
   static constexpr double kWinScore = kSearchWinScore;
   static constexpr int kMaxDepth = 64;
   static constexpr int kMaxPly = 128;  // depth plus the quiescence's forced lines
+  static constexpr bool kIncremental = PathEvaluation<Evaluation, State>;
 
   PvsSearch(const G& game, Evaluation evaluation, SearchConfig config = {})
       : game_(game), evaluation_(std::move(evaluation)), config_(config), table_(config.hash_mb) {}
@@ -74,7 +105,10 @@ class PvsSearch {
     const int helpers = std::max(0, config_.threads - 1);
     workers_.resize(helpers + 1);
     for (auto& worker : workers_) {
-      if (!worker) worker = std::make_unique<Worker>();
+      if (!worker) {
+        worker = std::make_unique<Worker>();
+        if constexpr (kIncremental) worker->path.emplace(evaluation_.path(kMaxPly));
+      }
       worker->reset();
     }
     std::vector<std::thread> threads;
@@ -117,6 +151,8 @@ class PvsSearch {
     bool has_deadline = false;
     Clock::time_point deadline{};
   };
+  using Path = typename EvaluationPath<Evaluation, State>::type;
+
   struct RootResult {
     Move best = kNoMove;
     double score = 0;
@@ -127,7 +163,8 @@ class PvsSearch {
     bool may_stop = true;
     Move killers[kMaxPly][2];
     std::int32_t history[2][1 << kHistoryBits];
-    Rng rng{0};  // deterministic games ignore it
+    Rng rng{0};                // deterministic games ignore it
+    std::optional<Path> path;  // kIncremental: the evaluation's, ply by ply
     void reset() {
       nodes = 0;
       stopped = false;
@@ -152,6 +189,7 @@ class PvsSearch {
       alpha = *around - delta;
       beta = *around + delta;
     }
+    if constexpr (kIncremental) w.path->set(root);
     for (;;) {
       Move best = kNoMove;
       const double score = negamax(w, shared, root, depth, alpha, beta, 0, true, &best);
@@ -188,7 +226,7 @@ class PvsSearch {
     }
     bool quiet = true;
     if constexpr (HasQuietness<G>) quiet = game_.is_quiet(s);
-    if ((depth <= 0 && quiet) || ply >= kMaxPly - 1) return evaluation_(s);
+    if ((depth <= 0 && quiet) || ply >= kMaxPly - 1) return evaluate(w, s, ply);
     depth = std::max(depth, 0);
 
     const std::uint64_t hash = game_.hash(s);
@@ -219,6 +257,7 @@ class PvsSearch {
       const double reward = game_.apply(next, move, w.rng) * (kWinScore - ply);
       double value = reward;
       if (!game_.is_terminal(next)) {
+        if constexpr (kIncremental) w.path->push(ply, next);
         const bool same = game_.current_player(next) == mover;
         // The child's value for this node's mover in the window (a, b).
         const auto child = [&](int child_depth, double a, double b, bool child_pv) {
@@ -275,6 +314,14 @@ class PvsSearch {
                  : best >= beta   ? Bound::kLower
                                   : Bound::kExact);
     return best;
+  }
+
+  double evaluate(Worker& w, const State& s, int ply) {
+    if constexpr (kIncremental) {
+      return w.path->value(ply);
+    } else {
+      return evaluation_(s);
+    }
   }
 
   // The table's move, then the killers, then the rest by history score.

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/accumulator.h"
 #include "engine/agent.h"
 #include "engine/model.h"
 #include "engine/ntuple.h"
@@ -31,6 +32,12 @@ struct NetworkEvaluation {
   const G* game;
   const NTupleNetwork* net;
   double operator()(const typename G::State& s) const { return network_value(*game, *net, s); }
+  // Where the game says which cells a move changes, the search keeps the
+  // indices along its path instead (PathEvaluation, engine/pvs.h): the same
+  // values, bit for bit, without encoding every leaf.
+  auto path(int plies) const requires HasIncrementalFeatures<G> {
+    return NTupleAccumulator<G>(*game, *net, plies);
+  }
 };
 
 // Search limits of a value model when none are given: what the benchmarks and

@@ -34,3 +34,7 @@ target_compile_definitions(checkers_agent_oracle_test PRIVATE
 # The committed opening book (issue 27): reachable from the ballots, legal moves.
 tabula_test(checkers_book_test SOURCES book_test.cc LIBS tabula_checkers)
 target_compile_definitions(checkers_book_test PRIVATE TABULA_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+# The incremental n-tuple evaluation (issue 27) against the from-scratch one.
+tabula_test(checkers_incremental_eval_test SOURCES incremental_eval_test.cc LIBS tabula_checkers)
+target_compile_definitions(checkers_incremental_eval_test PRIVATE
+  TABULA_DATA_DIR="${PROJECT_SOURCE_DIR}/data")

@@ -134,6 +134,10 @@ class Checkers {
   // and tuples of features.cc, from the view of the side to move.
   NTupleLayout ntuple_layout() const;
   void encode_cells(const State& s, std::uint8_t* cells) const;
+  // The same from `player`'s view, and the cells a move changes in it
+  // (HasIncrementalFeatures: the search updates the tuples they touch).
+  void encode_cells_as(const State& s, int player, std::uint8_t* cells) const;
+  int cell_changes(const State& before, const State& after, int player, CellChange* out) const;
 
   // The endgame database in `dir` (the largest checkers-N.edb, endgame_db.h) as
   // the search's oracle: its values under the board rules, used as exact even
@@ -165,6 +169,7 @@ static_assert(Game<Checkers> && HasEndReason<Checkers>);
 static_assert(HasOracle<Checkers>);
 static_assert(HasRandomStart<Checkers>);
 static_assert(HasFeatures<Checkers>);
+static_assert(HasIncrementalFeatures<Checkers>);
 static_assert(HasQuietness<Checkers>);
 
 }  // namespace tabula::checkers

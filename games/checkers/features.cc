@@ -21,6 +21,11 @@
 // The layout of issue 14 (the same tuples without the phase, 309,811 weights)
 // reads a prefix of these cells, so its networks still load and play
 // (layout_fits, engine/ntuple.h).
+//
+// For the search's incremental evaluation (HasIncrementalFeatures,
+// engine/accumulator.h) either side's view is encoded, and cell_changes()
+// lists the cells a move changed: its squares, and the counts and the phase
+// when it captured or crowned.
 #include "games/checkers/checkers.h"
 
 namespace tabula::checkers {
@@ -33,6 +38,29 @@ constexpr int kPhases = 4;
 
 constexpr std::uint8_t phase_of(int pieces) {
   return pieces >= 19 ? 0 : pieces >= 13 ? 1 : pieces >= 8 ? 2 : 3;
+}
+
+// A board's pieces as one player sees them: its own and the other side's.
+struct Sides {
+  Mask own, other, kings;
+};
+Sides sides(const Board& b, int player) {
+  return player == kBlack ? Sides{b.black, b.white, b.kings} : Sides{b.white, b.black, b.kings};
+}
+
+std::uint8_t square_cell(const Sides& v, int i) {
+  const Mask m = bit(i);
+  const bool king = (v.kings & m) != 0;
+  return (v.own & m) ? (king ? 2 : 1) : (v.other & m) ? (king ? 4 : 3) : 0;
+}
+
+// The four counts and the phase, cells 32-36.
+void count_cells(const Sides& v, std::uint8_t* cells) {
+  cells[0] = static_cast<std::uint8_t>(std::popcount(v.own & ~v.kings));
+  cells[1] = static_cast<std::uint8_t>(std::popcount(v.own & v.kings));
+  cells[2] = static_cast<std::uint8_t>(std::popcount(v.other & ~v.kings));
+  cells[3] = static_cast<std::uint8_t>(std::popcount(v.other & v.kings));
+  cells[4] = phase_of(std::popcount(v.own | v.other));
 }
 }  // namespace
 
@@ -57,17 +85,47 @@ NTupleLayout Checkers::ntuple_layout() const {
 }
 
 void Checkers::encode_cells(const State& s, std::uint8_t* cells) const {
-  const Board b = s.board.side == kBlack ? s.board : flip(s.board);
-  for (int i = 0; i < kNumSquares; ++i) {
-    const Mask m = bit(i);
-    const bool king = (b.kings & m) != 0;
-    cells[i] = (b.black & m) ? (king ? 2 : 1) : (b.white & m) ? (king ? 4 : 3) : 0;
+  encode_cells_as(s, s.board.side, cells);
+}
+
+void Checkers::encode_cells_as(const State& s, int player, std::uint8_t* cells) const {
+  // The colour-flipped, rotated image for White: its pieces move toward 29-32.
+  const Board b = player == kBlack ? s.board : flip(s.board);
+  const Sides v = sides(b, kBlack);
+  for (int i = 0; i < kNumSquares; ++i) cells[i] = square_cell(v, i);
+  count_cells(v, cells + kSquareCells);
+}
+
+// The squares a move changed (from, to, the captured, a crowning), then the
+// counts and the phase where a capture or a crowning changed them: a few
+// cells, where encoding is 37. In real squares, without flipping the boards:
+// `player`'s view of square i is cell i for Black, 31 - i for White, with the
+// colours exchanged.
+int Checkers::cell_changes(const State& before, const State& after, int player,
+                           CellChange* out) const {
+  const Sides a = sides(before.board, player), b = sides(after.board, player);
+  int n = 0;
+  int moved[5] = {};  // the change in the number of each cell value
+  for (Mask changed = (a.own ^ b.own) | (a.other ^ b.other) | (a.kings ^ b.kings); changed;
+       changed &= changed - 1) {
+    const int i = std::countr_zero(changed);
+    const std::uint8_t from = square_cell(a, i), to = square_cell(b, i);
+    out[n++] = {player == kBlack ? i : kNumSquares - 1 - i, from, to};
+    --moved[from];
+    ++moved[to];
   }
-  cells[32] = static_cast<std::uint8_t>(std::popcount(b.black & ~b.kings));
-  cells[33] = static_cast<std::uint8_t>(std::popcount(b.black & b.kings));
-  cells[34] = static_cast<std::uint8_t>(std::popcount(b.white & ~b.kings));
-  cells[35] = static_cast<std::uint8_t>(std::popcount(b.white & b.kings));
-  cells[kPhaseCell] = phase_of(std::popcount(b.black | b.white));
+  if (moved[1] == 0 && moved[2] == 0 && moved[3] == 0 && moved[4] == 0) return n;
+  std::uint8_t counts[kCountCells + 1];
+  count_cells(a, counts);
+  int pieces = 0;
+  for (int k = 0; k < kCountCells; ++k) {
+    const int now = counts[k] + moved[k + 1];
+    pieces += now;
+    if (moved[k + 1] != 0) out[n++] = {kSquareCells + k, counts[k], static_cast<std::uint8_t>(now)};
+  }
+  if (phase_of(pieces) != counts[kCountCells])
+    out[n++] = {kPhaseCell, counts[kCountCells], phase_of(pieces)};
+  return n;
 }
 
 }  // namespace tabula::checkers
