@@ -3,6 +3,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
+#include <ctime>
 #include <fstream>
 #include <iterator>
 #include <stdexcept>
@@ -95,7 +96,10 @@ BENCHMARK(BM_LegalMovesCodes);
 // wall time too), "depth" the mean depth of the last finished iteration.
 // Arguments: the search (0 the baseline alpha-beta of engine/search.h, 1 the
 // principal-variation search of engine/pvs.h, 2 the same on two threads, Lazy
-// SMP), then the limit: a depth, or 0 for 100 ms per position.
+// SMP, 3 the same on one thread with the network encoded and summed from
+// scratch at every leaf, as before the incremental evaluation of
+// engine/accumulator.h: 1 against 3 is its gain in one binary), then the
+// limit: a depth, or 0 for 100 ms per position.
 
 std::string data_file(const char* name) {
   return std::string(TABULA_DATA_DIR) + "/" + name;
@@ -154,10 +158,22 @@ void search_ballots(benchmark::State& state, const Checkers& game, Search make) 
   state.counters["nodes"] = static_cast<double>(nodes) / static_cast<double>(searches);
 }
 
+// The network's value without a path: PvsSearch encodes every leaf.
+struct FromScratch {
+  const Checkers* game;
+  const tabula::NTupleNetwork* net;
+  double operator()(const State& s) const { return tabula::network_value(*game, *net, s); }
+};
+
 void BM_SearchBallots(benchmark::State& state) {
   const Checkers game;
   const tabula::NetworkEvaluation<Checkers> evaluation{&game, &default_network()};
-  if (state.range(0) == 0) {
+  if (state.range(0) == 3) {
+    search_ballots(state, game, [&] {
+      return std::make_unique<tabula::PvsSearch<Checkers, FromScratch>>(
+          game, FromScratch{&game, &default_network()});
+    });
+  } else if (state.range(0) == 0) {
     search_ballots(state, game, [&] {
       return std::make_unique<tabula::AlphaBeta<Checkers, tabula::NetworkEvaluation<Checkers>>>(
           game, evaluation, 18);
@@ -171,10 +187,51 @@ void BM_SearchBallots(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_SearchBallots)
-    ->ArgsProduct({{0, 1, 2}, {0}})
-    ->ArgsProduct({{0, 1}, {10}})
+    ->ArgsProduct({{0, 1, 2, 3}, {0}})
+    ->ArgsProduct({{0, 1, 3}, {10}})
     ->Iterations(1)
     ->Unit(benchmark::kSecond);
+
+// The incremental evaluation's gain where SearchBallots under load cannot
+// resolve it: every ballot to depth 10 with the network from scratch and
+// incremental, interleaved position by position (the order swapped each time)
+// so that both meet the same load, each with one search throughout, so both
+// search the same trees. "gain" is the incremental search's nodes per second
+// of thread CPU time over the other's, minus 1.
+double thread_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + static_cast<double>(t.tv_nsec) * 1e-9;
+}
+
+void BM_IncrementalGain(benchmark::State& state) {
+  const Checkers game;
+  const tabula::NTupleNetwork& net = default_network();
+  tabula::PvsSearch<Checkers, FromScratch> scratch(game, {&game, &net});
+  tabula::PvsSearch<Checkers, tabula::NetworkEvaluation<Checkers>> incremental(game, {&game, &net});
+  double seconds[2] = {0, 0};  // from scratch, incremental
+  std::uint64_t nodes[2] = {0, 0};
+  const auto timed = [&](int which, auto& search, const State& position) {
+    const double start = thread_seconds();
+    nodes[which] += search.search(position, {10, 0.0}).nodes;
+    seconds[which] += thread_seconds() - start;
+  };
+  bool scratch_first = true;
+  for (auto _ : state) {
+    for (const State& position : ballots()) {
+      if (scratch_first) timed(0, scratch, position);
+      timed(1, incremental, position);
+      if (!scratch_first) timed(0, scratch, position);
+      scratch_first = !scratch_first;
+    }
+  }
+  const double rate[2] = {static_cast<double>(nodes[0]) / seconds[0],
+                          static_cast<double>(nodes[1]) / seconds[1]};
+  state.counters["scratch_nps"] = rate[0];
+  state.counters["incremental_nps"] = rate[1];
+  state.counters["gain"] = rate[1] / rate[0] - 1;
+}
+BENCHMARK(BM_IncrementalGain)->Iterations(2)->Unit(benchmark::kSecond);
 
 }  // namespace
 
