@@ -23,7 +23,7 @@
 //     (endgame_blocks.h). A block is checked when it is first read: a probe
 //     into a damaged one has no value (the search goes on without it) and
 //     verify() names it.
-// 6 pieces: 2.66 billion positions in about the size docs/benchmarks.md says.
+// 6 pieces: 2.66 billion positions in 1.03 GB, 0.39 bytes a position (zstd level 9).
 //
 // Version 1, packed (EndgameFormat::kPacked; what earlier builds wrote):
 //   bytes 0-23 as above with version 1 and bytes 20-23 zero; then n entries of
@@ -65,8 +65,8 @@ enum class EndgameOutcome : std::uint8_t { kDraw = 0, kWin = 1, kLoss = 2 };
 // The file formats (the file comment); the number is the version in the header.
 enum class EndgameFormat : std::uint32_t { kPacked = 1, kCompressed = 2 };
 
-// Positions of a compressed block: 4,096 codes decompress in a few microseconds
-// and compress 6-piece positions to under a fifth (docs/benchmarks.md).
+// Positions of a compressed block: a missed block costs about 12 microseconds
+// (docs/benchmarks.md), and the 6-piece file is under a third of its packed size.
 inline constexpr std::uint32_t kEndgameBlockPositions = 4096;
 // Decompressed blocks kept by an open compressed database, by default.
 inline constexpr std::size_t kEndgameCacheBytes = std::size_t{64} << 20;

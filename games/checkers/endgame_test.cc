@@ -335,8 +335,8 @@ TEST(CheckersEndgameFile, TheCompressedFileIsSmallerThanAQuarterOfThePackedOne) 
 }
 
 // Blocks of 7 positions straddle nothing (each signature starts a block) but
-// leave most signatures a short last block; a cache of one block evicts at
-// nearly every probe. Neither changes a value.
+// leave most signatures a short last block; a cache of one block a shard (64
+// of about 38,000 blocks) evicts at nearly every probe. Neither changes a value.
 TEST(CheckersEndgameFile, ShortBlocksAndATinyCacheProbeTheSame) {
   tabula::testing::ScratchDir dir("endgame_blocks");
   const std::string path = dir.file(endgame_file_name(3));
