@@ -7,26 +7,33 @@
 
 namespace tabula::checkers {
 
+namespace {
+// One context per thread and direction: creating one (at level 9, megabytes
+// of tables) costs more than compressing or decoding a small block.
+struct CompressContext {
+  ZSTD_CCtx* cctx = ZSTD_createCCtx();
+  ~CompressContext() { ZSTD_freeCCtx(cctx); }
+};
+struct DecompressContext {
+  ZSTD_DCtx* dctx = ZSTD_createDCtx();
+  ~DecompressContext() { ZSTD_freeDCtx(dctx); }
+};
+}  // namespace
+
 std::vector<std::uint8_t> compress_block(std::span<const std::uint8_t> codes, int level) {
+  thread_local CompressContext context;
   std::vector<std::uint8_t> frame(ZSTD_compressBound(codes.size()));
-  ZSTD_CCtx* context = ZSTD_createCCtx();
-  ZSTD_CCtx_setParameter(context, ZSTD_c_compressionLevel, level);
-  ZSTD_CCtx_setParameter(context, ZSTD_c_checksumFlag, 1);
+  ZSTD_CCtx_setParameter(context.cctx, ZSTD_c_compressionLevel, level);
+  ZSTD_CCtx_setParameter(context.cctx, ZSTD_c_checksumFlag, 1);
   const std::size_t size =
-      ZSTD_compress2(context, frame.data(), frame.size(), codes.data(), codes.size());
-  ZSTD_freeCCtx(context);
+      ZSTD_compress2(context.cctx, frame.data(), frame.size(), codes.data(), codes.size());
   // Compressing into a buffer of ZSTD_compressBound cannot fail.
   frame.resize(ZSTD_isError(size) ? 0 : size);
   return frame;
 }
 
 Result<bool> decompress_block(std::span<const std::uint8_t> frame, std::span<std::uint8_t> out) {
-  // One context per thread: creating one costs more than a small block's decoding.
-  struct Context {
-    ZSTD_DCtx* dctx = ZSTD_createDCtx();
-    ~Context() { ZSTD_freeDCtx(dctx); }
-  };
-  thread_local Context context;
+  thread_local DecompressContext context;
   const std::uint64_t declared = ZSTD_getFrameContentSize(frame.data(), frame.size());
   if (declared != out.size()) {
     return make_error("the block does not hold " + std::to_string(out.size()) + " positions");
