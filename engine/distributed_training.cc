@@ -74,6 +74,7 @@ std::string distributed_settings_json(const ValueTrainOptions& o, bool workers_l
   nlohmann::json j{{"alpha", p.alpha},         {"lambda", p.lambda},
                    {"epsilon", p.epsilon},     {"epsilon_min", p.epsilon_min},
                    {"max_plies", p.max_plies}, {"seed", o.seed}};
+  if (p.alpha_min) j["alpha_min"] = *p.alpha_min;
   if (workers_learn) j["workers_learn"] = true;
   return j.dump();
 }
@@ -91,6 +92,7 @@ Result<ValueTrainOptions> parse_distributed_settings(const std::string& json) {
   ValueTrainOptions o;
   try {
     o.learner.alpha = j.at("alpha").get<double>();
+    if (j.contains("alpha_min")) o.learner.alpha_min = j.at("alpha_min").get<double>();
     o.learner.lambda = j.at("lambda").get<double>();
     o.learner.epsilon = j.at("epsilon").get<double>();
     o.learner.epsilon_min = j.at("epsilon_min").get<double>();
@@ -253,8 +255,8 @@ class LearnerSession {
         }
         auto record = decode_moves(g.moves);
         if (record) record->start = g.start;
-        auto learned =
-            record ? trainer_.learn_game(*net, *record) : Result<ValueRoundStats>(record.failure());
+        auto learned = record ? trainer_.learn_game(*net, *record, games_)
+                              : Result<ValueRoundStats>(record.failure());
         if (!learned) {
           rejected_.push_back(g.id);
           if (++rejected_said_ <= 3 && progress_) {  // why, for the first few

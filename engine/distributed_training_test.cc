@@ -128,7 +128,7 @@ TEST_F(ReplayTest, LearningARecordedGameEqualsLearningThePlayedOne) {
     ASSERT_FALSE(record.moves.empty());
     for (bool e : record.explored) explored += e;
     const ValueRoundStats single = trainer_->run_round(played, g, 1);
-    auto learned = trainer_->learn_game(replayed, record);
+    auto learned = trainer_->learn_game(replayed, record, g);
     ASSERT_TRUE(learned.ok()) << learned.error();
     EXPECT_EQ(learned->plies, single.plies) << "game " << g;
     EXPECT_EQ(learned->first_player_score, single.first_player_score) << "game " << g;
@@ -143,7 +143,7 @@ TEST_F(ReplayTest, ARecordThatIsNotAGameIsRefusedAndLearnsNothing) {
   const RecordedGame record = trainer_->play_game(net, 3, 0.1);
   const std::string before = net.serialize();
   const auto refused = [&](RecordedGame bad, const std::string& why) {
-    auto learned = trainer_->learn_game(net, bad);
+    auto learned = trainer_->learn_game(net, bad, 3);
     ASSERT_FALSE(learned.ok()) << why;
     EXPECT_NE(learned.error().find(why), std::string::npos) << learned.error();
     EXPECT_EQ(net.serialize(), before);

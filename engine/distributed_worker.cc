@@ -237,7 +237,8 @@ class Worker {
       ++since_refresh;
       // The worker's own policy only: the learner learns the game for the model.
       if (learns) {
-        if (auto learned = (*trainer)->learn_game(*net_, record); learned) ++report_.learned;
+        if (auto learned = (*trainer)->learn_game(*net_, record, version_); learned)
+          ++report_.learned;
       }
       if (!*running) {
         report_.finished = true;

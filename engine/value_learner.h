@@ -12,7 +12,8 @@
 // G_t stops at the one-step target (lambda = 0 there), and a random move's own
 // position learns the greedy one-step value instead (Watkins' Q(lambda) cut), so
 // exploration does not teach the value of bad moves. Each weight of s_t's tuples
-// then moves by alpha (G_t - V(s_t)) (1 - V(s_t)^2), the gradient through tanh.
+// then moves by alpha (G_t - V(s_t)) (1 - V(s_t)^2), the gradient through tanh
+// (alpha constant, or decaying over the run: alpha_at, engine/value_trainer.h).
 //
 // Self-play is the only teacher: no human games, nothing hand-tuned beyond the
 // board the game's encoding describes (Tesauro, "Temporal difference learning
@@ -71,9 +72,10 @@ class ValueTrainerOf final : public DynValueTrainer {
       for (auto& thread : pool) thread.join();
     }
     ValueRoundStats stats;
-    for (const Trajectory& game : games) {
+    for (std::int64_t i = 0; i < count; ++i) {
+      const Trajectory& game = games[i];
       if (game.steps.empty()) break;  // stopped: the rest was not played
-      learn(net, game);
+      learn(net, game, alpha_at(config_.params, first_game + i, config_.horizon));
       ++stats.games;
       stats.plies += static_cast<std::int64_t>(game.steps.size());
       stats.first_player_score += game.first_player_result;
@@ -88,10 +90,11 @@ class ValueTrainerOf final : public DynValueTrainer {
     return record;
   }
 
-  Result<ValueRoundStats> learn_game(NTupleNetwork& net, const RecordedGame& game) const override {
+  Result<ValueRoundStats> learn_game(NTupleNetwork& net, const RecordedGame& game,
+                                     std::int64_t number) const override {
     auto replayed = replay(net, game);
     if (!replayed) return replayed.failure();
-    learn(net, *replayed);
+    learn(net, *replayed, alpha_at(config_.params, number, config_.horizon));
     ValueRoundStats stats;
     stats.games = 1;
     stats.plies = static_cast<std::int64_t>(replayed->steps.size());
@@ -239,7 +242,7 @@ class ValueTrainerOf final : public DynValueTrainer {
     return reward + (game_->current_player(next) == mover ? v : -v);
   }
 
-  void learn(NTupleNetwork& net, const Trajectory& game) const {
+  void learn(NTupleNetwork& net, const Trajectory& game, double alpha) const {
     const ValueLearnerParams& p = config_.params;
     const int tuples = net.num_tuples();
     const int n = static_cast<int>(game.steps.size());
@@ -260,7 +263,7 @@ class ValueTrainerOf final : public DynValueTrainer {
     }
     for (int t = 0; t < n; ++t) {
       const double v = values[t];
-      const auto delta = static_cast<float>(p.alpha * (targets[t] - v) * (1 - v * v));
+      const auto delta = static_cast<float>(alpha * (targets[t] - v) * (1 - v * v));
       net.add(game.indices.data() + t * tuples, delta);
     }
   }

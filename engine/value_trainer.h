@@ -5,8 +5,10 @@
 // by round and keeps the weights in the store; it knows nothing of SQLite.
 #pragma once
 
+#include <algorithm>
 #include <atomic>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,6 +21,11 @@ namespace tabula {
 // learned evaluation"):
 //  - alpha: step size per weight; every position moves each of its tuples'
 //    weights by alpha * error, so the value moves by about alpha * tuples.
+//    With alpha_min, it decays linearly from alpha at the first game to
+//    alpha_min at the last (alpha_at): a constant step keeps the weights
+//    jumping about the values they learn, a shrinking one lets them settle
+//    (issue 27: the default model trained on at a quarter of its step gained
+//    +39 Elo at equal depth).
 //  - lambda 0.8: TD(lambda) (Sutton 1988) with offline lambda-returns at the end
 //    of each game: a game's result reaches the opening in one game, not in one
 //    ply per game as with TD(0).
@@ -28,17 +35,26 @@ namespace tabula {
 //    move (Watkins), so exploration does not teach the value of bad moves.
 struct ValueLearnerParams {
   double alpha = 0.002;
+  std::optional<double> alpha_min;  // none: alpha throughout
   double lambda = 0.8;
   double epsilon = 0.1;
   double epsilon_min = 0.02;
   int max_plies = 400;  // a game this long stops as a draw (the draw rules end most sooner)
 };
 
+// The step size of game `game` of a run of `horizon` games.
+inline double alpha_at(const ValueLearnerParams& p, std::int64_t game, std::int64_t horizon) {
+  if (!p.alpha_min || horizon <= 0) return p.alpha;
+  const double progress =
+      std::clamp(static_cast<double>(game) / static_cast<double>(horizon), 0.0, 1.0);
+  return p.alpha + (*p.alpha_min - p.alpha) * progress;
+}
+
 struct ValueTrainerConfig {
   ValueLearnerParams params;
   std::uint64_t seed = 1;
   int threads = 1;
-  std::int64_t horizon = 0;                 // games over which epsilon decays
+  std::int64_t horizon = 0;                 // games over which epsilon (and alpha) decay
   const std::atomic<bool>* stop = nullptr;  // ends a round early when set
 };
 
@@ -77,14 +93,14 @@ class DynValueTrainer {
   virtual RecordedGame play_game(const NTupleNetwork& net, std::uint64_t stream,
                                  double epsilon) const = 0;
   // Replays `game` through the rules from the start and learns it into `net`
-  // as run_round learns a game it played with `net`: the same update, bit for
-  // bit, except that a random move's greedy value is the one of `net` rather
-  // than of the weights it was played with. An error naming the ply when a
-  // move is not legal, the game goes on past its end or stops before it (not
+  // as run_round learns its game number `number` when it played it with `net`
+  // (the step size of that number, alpha_at): the same update, bit for bit, except that a random
+  // move's greedy value is the one of `net` rather than of the weights it was played with. An error
+  // naming the ply when a move is not legal, the game goes on past its end or stops before it (not
   // at max_plies); `net` is then unchanged. A game whose moves have random
   // effects (a slippery grid world) is not replayed faithfully.
-  virtual Result<ValueRoundStats> learn_game(NTupleNetwork& net,
-                                             const RecordedGame& game) const = 0;
+  virtual Result<ValueRoundStats> learn_game(NTupleNetwork& net, const RecordedGame& game,
+                                             std::int64_t number) const = 0;
 };
 
 }  // namespace tabula

@@ -26,17 +26,21 @@ double seconds_since(Clock::time_point start) {
 }
 
 // What fixes the learned weights: a resumed model must be trained with the same.
+// alpha_min only when the step decays (a constant one is stored as before it
+// could: a model without the key was trained with a constant step).
 nlohmann::json learner_json(const ValueTrainOptions& o) {
   const ValueLearnerParams& p = o.learner;
-  return {{"learner", "ntuple"},
-          {"alpha", p.alpha},
-          {"lambda", p.lambda},
-          {"epsilon", p.epsilon},
-          {"epsilon_min", p.epsilon_min},
-          {"max_plies", p.max_plies},
-          {"seed", o.seed},
-          {"threads", o.threads},
-          {"checkpoint_every", o.checkpoint_every}};
+  nlohmann::json j = {{"learner", "ntuple"},
+                      {"alpha", p.alpha},
+                      {"lambda", p.lambda},
+                      {"epsilon", p.epsilon},
+                      {"epsilon_min", p.epsilon_min},
+                      {"max_plies", p.max_plies},
+                      {"seed", o.seed},
+                      {"threads", o.threads},
+                      {"checkpoint_every", o.checkpoint_every}};
+  if (p.alpha_min) j["alpha_min"] = *p.alpha_min;
+  return j;
 }
 
 std::string hyperparams(const ValueTrainOptions& o) {
@@ -52,7 +56,13 @@ std::optional<std::string> changed_parameter(const ModelInfo& model, const Value
                                              bool ignore_threads = false) {
   const auto stored = nlohmann::json::parse(model.hyperparams, nullptr, false);
   if (!stored.is_object()) return std::nullopt;
-  const nlohmann::json current = learner_json(o);
+  nlohmann::json current = learner_json(o);
+  // Decaying or not is a parameter too, whichever of the two has no alpha_min.
+  const bool decays = current.contains("alpha_min");
+  if (decays != stored.contains("alpha_min") && stored.contains("alpha")) {
+    return std::string("alpha_min ") + (decays ? "none" : stored["alpha_min"].dump()) +
+           " (this run: " + (decays ? current["alpha_min"].dump() : "none") + ")";
+  }
   for (const auto& [key, value] : current.items()) {
     if (ignore_threads && key == "threads") continue;
     if (stored.contains(key) && stored[key] != value) {
@@ -91,6 +101,9 @@ std::optional<std::string> check_value_train_options(const ValueTrainOptions& o)
   if (o.threads < 1 || o.threads > 64) return "--threads must be in 1..64";
   if (o.checkpoint_every < 1) return "--checkpoint-every must be >= 1";
   if (!(p.alpha > 0 && p.alpha <= 1)) return "--alpha must be in (0, 1]";
+  if (p.alpha_min && !(*p.alpha_min >= 0 && *p.alpha_min <= p.alpha)) {
+    return "--alpha-min must be in [0, --alpha]";
+  }
   if (!(p.lambda >= 0 && p.lambda <= 1)) return "--lambda must be in [0, 1]";
   if (!(p.epsilon >= 0 && p.epsilon <= 1)) return "--epsilon must be in [0, 1]";
   if (!(p.epsilon_min >= 0 && p.epsilon_min <= p.epsilon)) {

@@ -200,11 +200,12 @@ class DistributedTrainingTest : public ::testing::Test {
         "SELECT start, moves FROM distributed_games WHERE state = 'learned' "
         "ORDER BY learned_version, learned_order");
     ASSERT_EQ(static_cast<std::int64_t>(rows.size()), games);
+    std::int64_t number = 0;
     for (const std::string& row : rows) {
       auto record = decode_moves(field(db, row, 1));
       ASSERT_TRUE(record.ok()) << record.error();
       record->start = field(db, row, 0);
-      ASSERT_TRUE((*trainer)->learn_game(*net, *record).ok());
+      ASSERT_TRUE((*trainer)->learn_game(*net, *record, number++).ok());
     }
     EXPECT_TRUE(net->serialize() == (*last)->weights)
         << "the last version is not its games learned once each, in order";

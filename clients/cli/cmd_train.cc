@@ -81,7 +81,10 @@ void add_train_command(CLI::App& app) {
   add_db_option(*command, options->db, "Database of the model");
   command->add_option("--opponent", t.opponent, "self, random, minimax, or a model name")
       ->capture_default_str();
-  command->add_option("--alpha", t.learner.alpha, "Constant step size")->capture_default_str();
+  command
+      ->add_option("--alpha", t.learner.alpha,
+                   "Constant step size (ntuple: the first game's, with --alpha-min)")
+      ->capture_default_str();
   command
       ->add_option("--omega", t.learner.omega,
                    "Step size 1/n(s,a)^omega instead of --alpha (0: off)")

@@ -53,6 +53,9 @@ std::shared_ptr<ValueTrainFlags> add_value_train_flags(CLI::App& command) {
       .add_option("--openings", flags->openings,
                   "ntuple: openings of the checkpoint matches (\"\": the start position)")
       ->capture_default_str();
+  command.add_option("--alpha-min", flags->alpha_min,
+                     "ntuple: the step size at the last game, decaying linearly from --alpha "
+                     "(default: --alpha throughout)");
   command.add_option("--endgame-dir,--endgame", flags->endgame,
                      "ntuple: endgame databases for the checkpoint matches' searches (\"\": none)");
   return flags;
@@ -75,6 +78,7 @@ ValueTrainOptions value_train_options(const CLI::App& command, const ValueTrainF
   // Checkpoints by games only: each is a point of the learning curve.
   if (given("--checkpoint-every")) o.checkpoint_every = train.checkpoint_every;
   if (given("--alpha")) o.learner.alpha = train.learner.alpha;
+  o.learner.alpha_min = flags.alpha_min;
   if (given("--lambda")) o.learner.lambda = train.learner.lambda;
   if (given("--epsilon")) o.learner.epsilon = train.learner.epsilon;
   if (given("--epsilon-min")) o.learner.epsilon_min = train.learner.epsilon_min;

@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,7 @@ struct ValueTrainFlags {
   int eval_depth = 4;
   std::string openings;  // the CLI: the shipped three-move ballots
   std::string endgame;
+  std::optional<double> alpha_min;  // none: a constant --alpha
 };
 
 // Adds the flags only the value learner reads (--eval-pairs, ...).

@@ -6,11 +6,16 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <optional>
+#include <utility>
+#include <vector>
 
 #include "engine/agent.h"
 #include "engine/ntuple.h"
 #include "engine/opening_match.h"
 #include "engine/registry.h"
+#include "engine/trainer.h"
+#include "engine/value_trainer.h"
 #include "engine/value_training.h"
 #include "store/models.h"
 #include "tests/scratch_dir.h"
@@ -123,6 +128,55 @@ TEST_F(ValueLearningTest, ResumingWithOtherLearnerSettingsIsRefused) {
   auto refused = train("a.db", other);
   ASSERT_FALSE(refused.ok());
   EXPECT_NE(refused.error().find("alpha"), std::string::npos) << refused.error();
+  // A decaying step is a setting too, either way round.
+  ValueTrainOptions decaying = options("a.db", 16);
+  decaying.learner.alpha_min = 0.001;
+  refused = train("a.db", decaying);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().find("alpha_min none (this run: 0.001)"), std::string::npos)
+      << refused.error();
+  decaying.model = "decaying";
+  ASSERT_TRUE(train("a.db", decaying).ok());
+  ValueTrainOptions constant = options("a.db", 24);
+  constant.model = "decaying";
+  refused = train("a.db", constant);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().find("alpha_min 0.001 (this run: none)"), std::string::npos)
+      << refused.error();
+  decaying.games = 24;
+  EXPECT_TRUE(train("a.db", decaying).ok());
+}
+
+// With --alpha-min, game g of a run of H games is learned with the step
+// alpha + (alpha_min - alpha) g / H, as a constant step of that size would
+// learn it: the same weights, bit for bit, whether played or replayed.
+TEST_F(ValueLearningTest, ADecayingStepLearnsEachGameWithItsOwnStep) {
+  const auto trainer = [&](double alpha, std::optional<double> alpha_min) {
+    ValueTrainerConfig config;
+    config.params.alpha = alpha;
+    config.params.alpha_min = alpha_min;
+    config.seed = 3;
+    config.horizon = 100;  // also the epsilon schedule's: the same for both
+    auto made = game_->make_value_trainer(config);
+    EXPECT_TRUE(made.ok());
+    return std::move(made).value();
+  };
+  const auto decaying = trainer(0.5, 0.25);
+  const auto fresh = [&] { return NTupleNetwork::create(decaying->layout()).value(); };
+  // The steps at games 0, 50 (half way), 100 and past the horizon.
+  for (const auto& [game, step] : std::vector<std::pair<std::int64_t, double>>{
+           {0, 0.5}, {50, 0.375}, {100, 0.25}, {150, 0.25}}) {
+    NTupleNetwork a = fresh(), b = fresh(), c = fresh();
+    decaying->run_round(a, game, 1);
+    trainer(step, std::nullopt)->run_round(b, game, 1);
+    EXPECT_EQ(a.serialize(), b.serialize()) << "game " << game;
+    EXPECT_NE(a.serialize(), fresh().serialize()) << "game " << game;
+    const double epsilon =
+        epsilon_at(LearnerParams{.epsilon = 0.1, .epsilon_min = 0.02}, game, 100);
+    const RecordedGame record = decaying->play_game(c, static_cast<std::uint64_t>(game), epsilon);
+    ASSERT_TRUE(decaying->learn_game(c, record, game).ok());
+    EXPECT_EQ(c.serialize(), a.serialize()) << "game " << game << ", replayed";
+  }
 }
 
 // The committed default model (data/checkers-ntuple.weights, installed by
