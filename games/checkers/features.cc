@@ -12,15 +12,19 @@
 // 19-24, 1 with 13-18, 2 with 8-12, 3 with 7 or fewer.
 //
 // Tuples (issue 27): every block of three consecutive rows by two neighbouring
-// squares of each row, with the phase (18 tuples of 6 squares, 4 x 5^6 weights
-// each: a pattern's worth is learned per phase, as the strongest pattern
-// evaluations and per-phase networks do); they overlap, so every square's
-// neighbourhood is seen by several; and the four counts together (13^4
-// weights), a learned material table. 1,153,561 weights, 4.6 MB.
+// squares of each row, and every block of two rows by three, each with the
+// phase (18 + 14 tuples of 6 squares, 4 x 5^6 weights each: a pattern's worth
+// is learned per phase, as the strongest pattern evaluations and per-phase
+// networks do); they overlap, so every square's neighbourhood is seen by
+// several, tall and wide; and the four counts together (13^4 weights), a
+// learned material table. 2,028,561 weights, 8.1 MB. The wide blocks were
+// measured (docs/benchmarks.md, "A stronger learned evaluation"): 1,500,000
+// games with them beat 3,000,000 without them by +89 +- 27 Elo at equal depth,
+// where the 18 tall blocks alone had stopped gaining from more games.
 //
-// The layout of issue 14 (the same tuples without the phase, 309,811 weights)
-// reads a prefix of these cells, so its networks still load and play
-// (layout_fits, engine/ntuple.h).
+// A network keeps its own tuples (NTupleNetwork::serialize), so those trained
+// with fewer (issue 14's without the phase; the 18 with it) still load and
+// play: their cells are a prefix of these (layout_fits, engine/ntuple.h).
 //
 // For the search's incremental evaluation (HasIncrementalFeatures,
 // engine/accumulator.h) either side's view is encoded, and cell_changes()
@@ -76,6 +80,15 @@ NTupleLayout Checkers::ntuple_layout() const {
         tuple.push_back(4 * r + column);
         tuple.push_back(4 * r + column + 1);
       }
+      tuple.push_back(kPhaseCell);
+      layout.tuples.push_back(std::move(tuple));
+    }
+  }
+  for (int row = 0; row + 1 < 8; ++row) {
+    for (int column = 0; column + 2 < 4; ++column) {
+      std::vector<int> tuple;
+      for (int r = row; r < row + 2; ++r)
+        for (int c = column; c < column + 3; ++c) tuple.push_back(4 * r + c);
       tuple.push_back(kPhaseCell);
       layout.tuples.push_back(std::move(tuple));
     }
