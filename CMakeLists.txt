@@ -43,6 +43,7 @@ find_package(zstd REQUIRED)  # Debian libzstd-dev: the compressed endgame databa
 find_package(PostgreSQL REQUIRED)  # libpq (Debian libpq-dev): the store's PostgreSQL backend
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)  # Debian libeigen3-dev: the MLP (engine/mlp.cc)
 find_package(GTest REQUIRED)
 if(TABULA_BUILD_SERVER)
   find_package(Boost 1.81 REQUIRED)

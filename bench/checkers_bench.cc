@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/mlp.h"
 #include "engine/pvs.h"
 #include "engine/search.h"
 #include "engine/value_search.h"
@@ -121,16 +122,21 @@ const std::vector<State>& ballots() {
   return states;
 }
 
+// A network of type Net from the file the environment variable `variable`
+// names, else data/`file`.
+template <class Net>
+Net load_network(const char* variable, const char* file) {
+  const char* path = std::getenv(variable);
+  std::ifstream in(path ? std::string(path) : data_file(file), std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto loaded = Net::deserialize(bytes);
+  if (!loaded) throw std::runtime_error(loaded.error());
+  return *std::move(loaded);
+}
+
 const tabula::NTupleNetwork& default_network() {
-  static const tabula::NTupleNetwork net = [] {
-    const char* path = std::getenv("TABULA_WEIGHTS");
-    std::ifstream in(path ? std::string(path) : data_file("checkers-ntuple.weights"),
-                     std::ios::binary);
-    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    auto loaded = tabula::NTupleNetwork::deserialize(bytes);
-    if (!loaded) throw std::runtime_error(loaded.error());
-    return *std::move(loaded);
-  }();
+  static const auto net =
+      load_network<tabula::NTupleNetwork>("TABULA_WEIGHTS", "checkers-ntuple.weights");
   return net;
 }
 
@@ -189,6 +195,30 @@ void BM_SearchBallots(benchmark::State& state) {
 BENCHMARK(BM_SearchBallots)
     ->ArgsProduct({{0, 1, 2, 3}, {0}})
     ->ArgsProduct({{0, 1, 3}, {10}})
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond);
+
+// The same for the small neural network of --learner mlp (engine/mlp.h), one
+// thread, incremental: its weights from TABULA_MLP_WEIGHTS, else the committed
+// data/checkers-mlp.weights (docs/benchmarks.md, "The small neural network
+// against the n-tuple network"); then the limit as above.
+const tabula::Mlp& mlp_network() {
+  static const auto net = load_network<tabula::Mlp>("TABULA_MLP_WEIGHTS", "checkers-mlp.weights");
+  return net;
+}
+
+void BM_SearchBallotsMlp(benchmark::State& state) {
+  const Checkers game;
+  const tabula::NetworkEvaluation<Checkers, tabula::Mlp> evaluation{&game, &mlp_network()};
+  search_ballots(state, game, [&] {
+    return std::make_unique<
+        tabula::PvsSearch<Checkers, tabula::NetworkEvaluation<Checkers, tabula::Mlp>>>(game,
+                                                                                       evaluation);
+  });
+}
+BENCHMARK(BM_SearchBallotsMlp)
+    ->Args({1, 0})
+    ->Args({1, 10})
     ->Iterations(1)
     ->Unit(benchmark::kSecond);
 

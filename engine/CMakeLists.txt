@@ -13,6 +13,7 @@ add_library(tabula_engine STATIC
   pairing.cc
   standings.cc
   ntuple.cc
+  mlp.cc
   model_source.cc
   value_training.cc
   distributed_training.cc
@@ -25,6 +26,8 @@ target_include_directories(tabula_engine PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(tabula_engine PUBLIC ${PROJECT_BINARY_DIR}/generated)
 
 target_link_libraries(tabula_engine PUBLIC Threads::Threads nlohmann_json::nlohmann_json)
+# Eigen (Debian libeigen3-dev): the MLP's dense layers, in engine/mlp.cc only.
+target_link_libraries(tabula_engine PRIVATE Eigen3::Eigen)
 
 tabula_test(value_iteration_test SOURCES value_iteration_test.cc LIBS tabula_engine)
 
@@ -47,6 +50,9 @@ tabula_test(pairing_test SOURCES pairing_test.cc LIBS tabula_engine)
 tabula_test(standings_test SOURCES standings_test.cc LIBS tabula_engine)
 # The n-tuple value function and its TD(lambda) learner on a game defined in the test.
 tabula_test(ntuple_test SOURCES ntuple_test.cc LIBS tabula_engine)
+# The small neural network (issue 27): its gradient against finite differences,
+# its bytes, and its TD(lambda) learner on the same game.
+tabula_test(mlp_test SOURCES mlp_test.cc LIBS tabula_engine)
 # Distributed training's pure parts and the learner's replay of a recorded game
 # (checkers through the registry).
 tabula_test(distributed_training_test SOURCES distributed_training_test.cc LIBS tabula_games)

@@ -1,17 +1,23 @@
-// Incremental n-tuple evaluation: every player's weight indices for the
-// positions along a search path, one ply each, each derived from its parent's
-// by the cells the move changed (HasIncrementalFeatures, engine/features.h),
-// as NNUE keeps its first layer's accumulator for both sides (Y. Nasu,
-// "Efficiently updatable neural-network-based evaluation functions for
-// computer shogi", 2018). A move changes a few cells and each cell is read by
-// a few tuples, so a ply costs those tuples, where encoding a leaf from
-// scratch costs every cell and every tuple. A cell read by many tuples (the
-// checkers phase, in 18 of 19) costs one addition per tuple when it changes,
-// still less than encoding, so no change falls back to a refresh.
+// Incremental evaluation of a value network: every player's first-layer
+// state for the positions along a search path, one ply each, each derived
+// from its parent's by the cells the move changed (HasIncrementalFeatures,
+// engine/features.h), as NNUE keeps its first layer's accumulator for both
+// sides (Y. Nasu, "Efficiently updatable neural-network-based evaluation
+// functions for computer shogi", 2018). A move changes a few cells, so a ply
+// costs those cells, where encoding a leaf from scratch costs every cell.
 //
-// Indices, not a running sum of weights: a leaf's value sums the mover's
-// indices' weights in tuple order, as network_value does, so it is the same
-// float, bit for bit (a running sum would round differently move by move).
+// The network says what it keeps (its Accumulation, engine/ntuple.h and
+// engine/mlp.h): an n-tuple network the weight indices of its tuples (a cell
+// read by many tuples, the checkers phase in 18 of 19, costs one addition per
+// tuple when it changes, still less than encoding); an MLP its first layer's
+// sums (a changed cell costs a column subtracted and one added).
+//
+// Indices, not a running sum of weights, for the n-tuple network: a leaf's
+// value sums the mover's indices' weights in tuple order, as network_value
+// does, so it is the same float, bit for bit (a running sum would round
+// differently move by move). The MLP's sums are a running sum: their value
+// differs from network_value's by float rounding, a few ulps per ply of the
+// path (games/checkers/incremental_eval_test.cc bounds it).
 #pragma once
 
 #include <algorithm>
@@ -23,18 +29,19 @@
 
 namespace tabula {
 
-template <HasIncrementalFeatures G>
-class NTupleAccumulator {
+template <HasIncrementalFeatures G, class Net = NTupleNetwork>
+class NetworkAccumulator {
  public:
   using State = typename G::State;
+  using Accumulation = typename Net::Accumulation;
 
   // Room for plies 0 .. plies - 1.
-  NTupleAccumulator(const G& game, const NTupleNetwork& net, int plies)
+  NetworkAccumulator(const G& game, const Net& net, int plies)
       : game_(&game),
         net_(&net),
-        tuples_(net.num_tuples()),
+        size_(net.accumulation_size()),
         states_(plies),
-        indices_(static_cast<std::size_t>(plies) * G::kNumPlayers * tuples_) {}
+        indices_(static_cast<std::size_t>(plies) * G::kNumPlayers * size_) {}
 
   // Ply 0 is `s`, encoded from scratch. `s` must outlive the path's use.
   void set(const State& s) {
@@ -42,7 +49,7 @@ class NTupleAccumulator {
     std::uint8_t cells[kMaxCells];
     for (int player = 0; player < G::kNumPlayers; ++player) {
       game_->encode_cells_as(s, player, cells);
-      net_->indices(cells, at(0, player));
+      net_->accumulate(cells, at(0, player));
       current_[player] = 0;
     }
   }
@@ -65,28 +72,31 @@ class NTupleAccumulator {
     const int player = game_->current_player(*states_[end]);
     CellChange changes[kMaxCells];
     for (std::size_t p = current_[player]; p < end; ++p) {
-      const std::uint32_t* parent = at(p, player);
-      std::uint32_t* child = at(p + 1, player);
-      std::copy(parent, parent + tuples_, child);
+      const Accumulation* parent = at(p, player);
+      Accumulation* child = at(p + 1, player);
+      std::copy(parent, parent + size_, child);
       const int n = game_->cell_changes(*states_[p], *states_[p + 1], player, changes);
       for (int i = 0; i < n; ++i)
         net_->change(child, changes[i].cell, changes[i].from, changes[i].to);
     }
     current_[player] = end;
-    return net_->value_at(at(end, player));
+    return net_->accumulated_value(at(end, player));
   }
 
  private:
-  std::uint32_t* at(std::size_t ply, int player) {
-    return indices_.data() + (ply * G::kNumPlayers + player) * tuples_;
+  Accumulation* at(std::size_t ply, int player) {
+    return indices_.data() + (ply * G::kNumPlayers + player) * size_;
   }
 
   const G* game_;
-  const NTupleNetwork* net_;
-  int tuples_;
+  const Net* net_;
+  int size_;
   std::vector<const State*> states_;          // the path: ply 0 the root
-  std::vector<std::uint32_t> indices_;        // [ply][player][tuple]
+  std::vector<Accumulation> indices_;         // [ply][player][accumulation]
   std::size_t current_[G::kNumPlayers] = {};  // per view: the deepest ply its indices are up to
 };
+
+template <HasIncrementalFeatures G>
+using NTupleAccumulator = NetworkAccumulator<G, NTupleNetwork>;
 
 }  // namespace tabula

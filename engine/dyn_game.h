@@ -24,6 +24,7 @@ namespace tabula {
 class Agent;          // engine/agent.h
 struct AgentOptions;  // engine/agent.h
 class LearnedModel;   // engine/model.h
+class Mlp;            // engine/mlp.h
 class OpeningBook;    // engine/opening_book.h
 
 // A state of some game; only the DynGame that made it can read it.
@@ -111,6 +112,13 @@ class DynGame {
   virtual Result<std::unique_ptr<LearnedModel>> make_value_model(
       std::string name, std::shared_ptr<const NTupleNetwork> net,
       std::shared_ptr<const OpeningBook> book, const AgentOptions& options) const = 0;
+  // The same two for a small neural network (engine/mlp.h) as the value
+  // function: the same learner, the same search.
+  virtual Result<std::unique_ptr<DynMlpTrainer>> make_mlp_trainer(
+      const ValueTrainerConfig& config) const = 0;
+  virtual Result<std::unique_ptr<LearnedModel>> make_mlp_model(
+      std::string name, std::shared_ptr<const Mlp> net, std::shared_ptr<const OpeningBook> book,
+      const AgentOptions& options) const = 0;
 };
 
 }  // namespace tabula

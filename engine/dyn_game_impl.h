@@ -11,6 +11,7 @@
 #include "engine/agent.h"
 #include "engine/dyn_game.h"
 #include "engine/game.h"
+#include "engine/mlp.h"
 #include "engine/oracle.h"
 #include "engine/search.h"
 #include "engine/solver.h"
@@ -206,28 +207,61 @@ class DynGameOf final : public DynGame {
 
   Result<std::unique_ptr<DynValueTrainer>> make_value_trainer(
       const ValueTrainerConfig& config) const override {
-    if constexpr (HasFeatures<G>) {
-      return std::unique_ptr<DynValueTrainer>(std::make_unique<ValueTrainerOf<G>>(game_, config));
-    } else {
-      (void)config;
-      return make_error("--learner ntuple: " + std::string(G::kName) +
-                        " has no feature encoding for a value function");
-    }
+    return value_trainer<NTupleNetwork>(config, "ntuple");
   }
   Result<std::unique_ptr<LearnedModel>> make_value_model(
       std::string name, std::shared_ptr<const NTupleNetwork> net,
       std::shared_ptr<const OpeningBook> book, const AgentOptions& options) const override {
+    return value_model(std::move(name), std::move(net), std::move(book), options);
+  }
+  Result<std::unique_ptr<DynMlpTrainer>> make_mlp_trainer(
+      const ValueTrainerConfig& config) const override {
+    return value_trainer<Mlp>(config, "mlp");
+  }
+  Result<std::unique_ptr<LearnedModel>> make_mlp_model(std::string name,
+                                                       std::shared_ptr<const Mlp> net,
+                                                       std::shared_ptr<const OpeningBook> book,
+                                                       const AgentOptions& options) const override {
+    return value_model(std::move(name), std::move(net), std::move(book), options);
+  }
+
+ private:
+  template <class Net>
+  Result<std::unique_ptr<DynValueTrainerFor<Net>>> value_trainer(const ValueTrainerConfig& config,
+                                                                 const char* learner) const {
     if constexpr (HasFeatures<G>) {
-      if (!layout_fits(net->layout(), game_->ntuple_layout())) {
-        return make_error("model '" + name + "': its n-tuple layout is not " +
-                          std::string(G::kName) + "'s (trained by another Tabula version?)");
+      (void)learner;
+      return std::unique_ptr<DynValueTrainerFor<Net>>(
+          std::make_unique<ValueTrainerOf<G, Net>>(game_, config));
+    } else {
+      (void)config;
+      return make_error("--learner " + std::string(learner) + ": " + std::string(G::kName) +
+                        " has no feature encoding for a value function");
+    }
+  }
+
+  // The cells a network reads: an n-tuple network's layout, an MLP's cardinalities.
+  static NTupleLayout cells_of(const NTupleNetwork& net) { return net.layout(); }
+  static NTupleLayout cells_of(const Mlp& net) { return {net.cardinality(), {}}; }
+
+  template <class Net>
+  Result<std::unique_ptr<LearnedModel>> value_model(std::string name,
+                                                    std::shared_ptr<const Net> net,
+                                                    std::shared_ptr<const OpeningBook> book,
+                                                    const AgentOptions& options) const {
+    if constexpr (HasFeatures<G>) {
+      if (!layout_fits(cells_of(*net), game_->ntuple_layout())) {
+        return make_error("model '" + name + "': its " +
+                          (std::same_as<Net, Mlp> ? "MLP's cells are" : "n-tuple layout is") +
+                          " not " + std::string(G::kName) +
+                          "'s (trained by another Tabula version?)");
       }
       auto oracle = open_oracle(options);
       if (!oracle) return make_error(oracle.error());
-      const typename ValueModelOf<G>::Unbox read = &unbox<G>;
-      return std::unique_ptr<LearnedModel>(
-          std::make_unique<ValueModelOf<G>>(std::move(name), game_, read, std::move(net),
-                                            std::move(book), options, std::move(oracle).value()));
+      const typename ValueModelOf<G, Net>::Unbox read = &unbox<G>;
+      return std::unique_ptr<LearnedModel>(std::make_unique<ValueModelOf<G, Net>>(
+          std::move(name), game_, read, std::move(net), std::move(book), options,
+          std::move(oracle).value()));
     } else {
       (void)net;
       (void)book;
@@ -237,7 +271,6 @@ class DynGameOf final : public DynGame {
     }
   }
 
- private:
   // The game's oracle from options.oracle_dir ("" or none: nullptr).
   Result<std::shared_ptr<const Oracle<State>>> open_oracle(const AgentOptions& options) const {
     if constexpr (HasOracle<G>) {

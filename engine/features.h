@@ -1,4 +1,5 @@
-// How a game describes its positions to a learned value function (engine/ntuple.h).
+// How a game describes its positions to a learned value function (engine/ntuple.h,
+// engine/mlp.h).
 #pragma once
 
 #include <concepts>
@@ -41,9 +42,10 @@ concept HasIncrementalFeatures = HasFeatures<G> &&
   { game.cell_changes(state, state, player, changes) } -> std::same_as<int>;
 };
 
-// The network's value of `s` (not terminal) for the player to move.
-template <HasFeatures G>
-double network_value(const G& game, const NTupleNetwork& net, const typename G::State& s) {
+// The network's value of `s` (not terminal) for the player to move: an
+// n-tuple network's (engine/ntuple.h) or an MLP's (engine/mlp.h).
+template <HasFeatures G, class Net>
+double network_value(const G& game, const Net& net, const typename G::State& s) {
   std::uint8_t cells[kMaxCells];
   game.encode_cells(s, cells);
   return net.value(cells);

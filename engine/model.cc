@@ -9,6 +9,7 @@
 #include "engine/model.h"
 
 #include "engine/agent.h"
+#include "engine/mlp.h"
 #include "engine/ntuple.h"
 #include "engine/opening_book.h"
 #include "engine/qtable.h"
@@ -91,8 +92,6 @@ Result<std::unique_ptr<LearnedModel>> load_model(const ModelSource& source,
                                            " games (tabula models --checkpoints " + spec->name + ")"
                                      : std::string("no weights yet")));
     }
-    auto net = NTupleNetwork::deserialize((*checkpoint)->weights);
-    if (!net) return make_error(db + ": model '" + model + "': " + net.error());
     auto book_bytes = source.load_value_book(found->id, (*checkpoint)->games);
     if (!book_bytes) return book_bytes.failure();
     std::shared_ptr<const OpeningBook> book;
@@ -101,8 +100,18 @@ Result<std::unique_ptr<LearnedModel>> load_model(const ModelSource& source,
       if (!read) return make_error(db + ": model '" + model + "': " + read.error());
       book = std::make_shared<const OpeningBook>(std::move(read).value());
     }
+    const AgentOptions& search = options ? *options : AgentOptions{};
+    const std::string& weights = (*checkpoint)->weights;
+    if (Mlp::is_mlp(weights)) {  // --learner mlp
+      auto net = Mlp::deserialize(weights);
+      if (!net) return make_error(db + ": model '" + model + "': " + net.error());
+      return game.make_mlp_model(model, std::make_shared<const Mlp>(std::move(*net)),
+                                 std::move(book), search);
+    }
+    auto net = NTupleNetwork::deserialize(weights);
+    if (!net) return make_error(db + ": model '" + model + "': " + net.error());
     return game.make_value_model(model, std::make_shared<const NTupleNetwork>(std::move(*net)),
-                                 std::move(book), options ? *options : AgentOptions{});
+                                 std::move(book), search);
   }
   if (spec->games) {
     return make_error("model '" + model +

@@ -41,7 +41,9 @@ Result<ModelSpec> parse_model_spec(const std::string& spec) {
 
 bool is_value_model(const ModelInfo& model) {
   const auto json = nlohmann::json::parse(model.hyperparams, nullptr, false);
-  return json.is_object() && json.value("learner", "") == "ntuple";
+  if (!json.is_object()) return false;
+  const std::string learner = json.value("learner", "");
+  return learner == "ntuple" || learner == "mlp";
 }
 
 Result<ModelInfo> require_model(const ModelSource& source, std::string_view name) {

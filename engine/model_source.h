@@ -126,7 +126,7 @@ struct ModelSpec {
 };
 Result<ModelSpec> parse_model_spec(const std::string& spec);
 
-// Whether a model's hyperparams JSON names the n-tuple learner.
+// Whether a model's hyperparams JSON names a value learner (ntuple or mlp).
 bool is_value_model(const ModelInfo& model);
 
 // The model `name`, or an error naming the database and the missing model.

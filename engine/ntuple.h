@@ -86,6 +86,21 @@ class NTupleNetwork {
     for (int t = 0; t < num_tuples(); ++t) weights_[indices[t]] += delta;
   }
 
+  // The face the value learner and the search path see of any value network
+  // (engine/value_learner.h, engine/accumulator.h; engine/mlp.h has the
+  // same): for an n-tuple network both keep a position's indices.
+  using Feature = std::uint32_t;
+  int num_features() const { return num_tuples(); }
+  void features(const std::uint8_t* cells, Feature* out) const { indices(cells, out); }
+  // One TD step at `indices` of value `value`: step = alpha * error, through tanh.
+  void learn(const Feature* indices, double value, double step) {
+    add(indices, static_cast<float>(step * (1 - value * value)));
+  }
+  using Accumulation = std::uint32_t;
+  int accumulation_size() const { return num_tuples(); }
+  void accumulate(const std::uint8_t* cells, Accumulation* out) const { indices(cells, out); }
+  double accumulated_value(const Accumulation* indices) const { return value_at(indices); }
+
   std::span<const float> weights() const { return weights_; }
   std::span<float> weights() { return weights_; }
 

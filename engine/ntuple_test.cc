@@ -13,49 +13,23 @@
 #include <string>
 
 #include "engine/features.h"
-#include "engine/subtraction_game.h"
-#include "engine/value_learner.h"
+#include "engine/subtraction_learning.h"
 
 namespace tabula {
 namespace {
 
-using testing::Pile;
 using testing::Subtraction;
-
-constexpr int kStart = 21;
 
 static_assert(HasFeatures<Subtraction>);
 
 NTupleNetwork train(int games, int threads, std::uint64_t seed = 7) {
-  auto game = std::make_shared<const Subtraction>(kStart);
-  ValueTrainerConfig config;
-  config.params.alpha = 0.1;
-  config.params.epsilon = 0.3;
-  config.params.epsilon_min = 0.05;
-  config.seed = seed;
-  config.threads = threads;
-  config.horizon = games;
-  ValueTrainerOf<Subtraction> trainer(game, config);
-  auto net = NTupleNetwork::create(trainer.layout());
+  auto net = NTupleNetwork::create(Subtraction(testing::kSubtractionStart).ntuple_layout());
   EXPECT_TRUE(net.ok());
-  const std::int64_t round = DynValueTrainer::kRoundGamesPerThread * threads;
-  for (std::int64_t done = 0; done < games; done += round) {
-    EXPECT_EQ(trainer.run_round(*net, done, round).games, round);
-  }
-  return std::move(net).value();
+  return testing::train_on_subtraction(std::move(net).value(), 0.1, games, threads, seed);
 }
 
 TEST(NTupleLearner, LearnsWhichPilesAreLostFromSelfPlayAlone) {
-  const NTupleNetwork net = train(4000, 1);
-  const Subtraction game(kStart);
-  for (int n = 1; n <= kStart; ++n) {
-    const double v = network_value(game, net, Pile{n, 0});
-    if (n % 4 == 0) {
-      EXPECT_LT(v, -0.5) << "pile " << n << " is lost for the mover";
-    } else {
-      EXPECT_GT(v, 0.5) << "pile " << n << " is won for the mover";
-    }
-  }
+  testing::expect_lost_piles_known(train(4000, 1));
 }
 
 TEST(NTupleLearner, SameSeedAndThreadsGiveTheSameWeightsBitForBit) {

@@ -1,6 +1,6 @@
-// Self-play TD(lambda) for an n-tuple value function (engine/ntuple.h), for any
-// two-player Game with a feature encoding (HasFeatures). V(s) is the expected
-// result for the player to move in s.
+// Self-play TD(lambda) for a value network, an n-tuple network (engine/ntuple.h)
+// or an MLP (engine/mlp.h), for any two-player Game with a feature encoding
+// (HasFeatures). V(s) is the expected result for the player to move in s.
 //
 // Play: each move is the greedy one, one ply ahead (a final move's value is its
 // result, any other the network's value of the successor, negated when the
@@ -11,8 +11,10 @@
 // with G_t = r_t at the final move. Where the move from s_t+1 was a random one,
 // G_t stops at the one-step target (lambda = 0 there), and a random move's own
 // position learns the greedy one-step value instead (Watkins' Q(lambda) cut), so
-// exploration does not teach the value of bad moves. Each weight of s_t's tuples
-// then moves by alpha (G_t - V(s_t)) (1 - V(s_t)^2), the gradient through tanh.
+// exploration does not teach the value of bad moves. Each weight then moves by
+// alpha (G_t - V(s_t)) dV(s_t)/dw: for an n-tuple network, each weight of s_t's
+// tuples by alpha (G_t - V(s_t)) (1 - V(s_t)^2), the gradient through tanh; for
+// an MLP, every weight by backpropagation.
 //
 // Self-play is the only teacher: no human games, nothing hand-tuned beyond the
 // board the game's encoding describes (Tesauro, "Temporal difference learning
@@ -38,18 +40,18 @@
 
 namespace tabula {
 
-template <HasFeatures G>
-class ValueTrainerOf final : public DynValueTrainer {
+template <HasFeatures G, class Net = NTupleNetwork>
+class ValueTrainerOf final : public DynValueTrainerFor<Net> {
  public:
   using State = typename G::State;
+  using Feature = typename Net::Feature;
 
   ValueTrainerOf(std::shared_ptr<const G> game, ValueTrainerConfig config)
       : game_(std::move(game)), config_(config) {}
 
   NTupleLayout layout() const override { return game_->ntuple_layout(); }
 
-  ValueRoundStats run_round(NTupleNetwork& net, std::int64_t first_game,
-                            std::int64_t count) override {
+  ValueRoundStats run_round(Net& net, std::int64_t first_game, std::int64_t count) override {
     std::vector<Trajectory> games(static_cast<std::size_t>(count));
     const int threads = std::max(1, std::min<int>(config_.threads, static_cast<int>(count)));
     LearnerParams schedule;
@@ -81,14 +83,13 @@ class ValueTrainerOf final : public DynValueTrainer {
     return stats;
   }
 
-  RecordedGame play_game(const NTupleNetwork& net, std::uint64_t stream,
-                         double epsilon) const override {
+  RecordedGame play_game(const Net& net, std::uint64_t stream, double epsilon) const override {
     RecordedGame record;
     play(net, stream, epsilon, &record);
     return record;
   }
 
-  Result<ValueRoundStats> learn_game(NTupleNetwork& net, const RecordedGame& game) const override {
+  Result<ValueRoundStats> learn_game(Net& net, const RecordedGame& game) const override {
     auto replayed = replay(net, game);
     if (!replayed) return replayed.failure();
     learn(net, *replayed);
@@ -107,19 +108,19 @@ class ValueTrainerOf final : public DynValueTrainer {
     bool same_mover = false;  // the mover of s_t+1 is the mover of s_t
   };
   struct Trajectory {
-    std::vector<std::uint32_t> indices;  // tuples per position, position after position
+    std::vector<Feature> features;  // num_features() per position, position after position
     std::vector<Step> steps;
     bool finished = false;  // ended by the rules, not by max_plies
     double first_player_result = 0;
   };
 
   // The game of stream `stream`; its moves into `record` when given.
-  Trajectory play(const NTupleNetwork& net, std::uint64_t stream, double epsilon,
+  Trajectory play(const Net& net, std::uint64_t stream, double epsilon,
                   RecordedGame* record) const {
     const G& game = *game_;
     const ValueLearnerParams& p = config_.params;
     Rng rng = Rng(config_.seed).fork(stream);
-    const int tuples = net.num_tuples();
+    const int features = net.num_features();
     Trajectory out;
     State s = start_state(game, rng);
     if (record && game.to_text(s) != game.to_text(game.initial_state())) {
@@ -129,8 +130,8 @@ class ValueTrainerOf final : public DynValueTrainer {
     typename G::Moves moves;
     while (!game.is_terminal(s) && static_cast<int>(out.steps.size()) < p.max_plies) {
       game.encode_cells(s, cells);
-      out.indices.resize(out.indices.size() + tuples);
-      net.indices(cells, out.indices.data() + out.indices.size() - tuples);
+      out.features.resize(out.features.size() + features);
+      net.features(cells, out.features.data() + out.features.size() - features);
       game.legal_moves(s, moves);
       const int mover = game.current_player(s);
       double best = -2.0;
@@ -169,7 +170,7 @@ class ValueTrainerOf final : public DynValueTrainer {
 
   // The trajectory of a recorded game, its positions replayed through the
   // rules (see learn_game).
-  Result<Trajectory> replay(const NTupleNetwork& net, const RecordedGame& record) const {
+  Result<Trajectory> replay(const Net& net, const RecordedGame& record) const {
     const G& game = *game_;
     if (record.explored.size() != record.moves.size()) {
       return make_error("a recorded game needs one exploration flag per move");
@@ -179,7 +180,7 @@ class ValueTrainerOf final : public DynValueTrainer {
       return make_error("a recorded game of " + std::to_string(n) + " plies is longer than " +
                         "max_plies " + std::to_string(config_.params.max_plies));
     }
-    const int tuples = net.num_tuples();
+    const int features = net.num_features();
     Rng rng(config_.seed);  // the rules of a replayable game draw nothing
     Trajectory out;
     State s = game.initial_state();
@@ -195,8 +196,8 @@ class ValueTrainerOf final : public DynValueTrainer {
         return make_error("a recorded game goes on past its end at ply " + std::to_string(t));
       }
       game.encode_cells(s, cells);
-      out.indices.resize(out.indices.size() + tuples);
-      net.indices(cells, out.indices.data() + out.indices.size() - tuples);
+      out.features.resize(out.features.size() + features);
+      net.features(cells, out.features.data() + out.features.size() - features);
       game.legal_moves(s, moves);
       const int mover = game.current_player(s);
       int chosen = -1;
@@ -233,18 +234,18 @@ class ValueTrainerOf final : public DynValueTrainer {
     return out;
   }
 
-  double move_value(const NTupleNetwork& net, const State& next, int mover, double reward) const {
+  double move_value(const Net& net, const State& next, int mover, double reward) const {
     if (game_->is_terminal(next)) return reward;
     const double v = network_value(*game_, net, next);
     return reward + (game_->current_player(next) == mover ? v : -v);
   }
 
-  void learn(NTupleNetwork& net, const Trajectory& game) const {
+  void learn(Net& net, const Trajectory& game) const {
     const ValueLearnerParams& p = config_.params;
-    const int tuples = net.num_tuples();
+    const int features = net.num_features();
     const int n = static_cast<int>(game.steps.size());
     std::vector<double> values(n);
-    for (int t = 0; t < n; ++t) values[t] = net.value_at(game.indices.data() + t * tuples);
+    for (int t = 0; t < n; ++t) values[t] = net.value_at(game.features.data() + t * features);
     std::vector<double> targets(n);
     for (int t = n - 1; t >= 0; --t) {
       const Step& step = game.steps[t];
@@ -259,9 +260,7 @@ class ValueTrainerOf final : public DynValueTrainer {
       }
     }
     for (int t = 0; t < n; ++t) {
-      const double v = values[t];
-      const auto delta = static_cast<float>(p.alpha * (targets[t] - v) * (1 - v * v));
-      net.add(game.indices.data() + t * tuples, delta);
+      net.learn(game.features.data() + t * features, values[t], p.alpha * (targets[t] - values[t]));
     }
   }
 

@@ -1,6 +1,7 @@
 // A learned value function as a player: the principal-variation search
 // (engine/pvs.h, with the game's oracle where it has one, e.g. the checkers
-// endgame database) with the n-tuple network's value at the leaves; with
+// endgame database) with a value network's (an n-tuple network's or an MLP's)
+// value at the leaves; with
 // AgentOptions::search "baseline", the baseline's plain alpha-beta
 // (engine/search.h) instead, as the model played before issue 27 (the ladder of
 // docs/benchmarks.md measures against it). One object serves many games at
@@ -27,16 +28,16 @@
 
 namespace tabula {
 
-template <HasFeatures G>
+template <HasFeatures G, class Net = NTupleNetwork>
 struct NetworkEvaluation {
   const G* game;
-  const NTupleNetwork* net;
+  const Net* net;
   double operator()(const typename G::State& s) const { return network_value(*game, *net, s); }
   // Where the game says which cells a move changes, the search keeps the
   // indices along its path instead (PathEvaluation, engine/pvs.h): the same
   // values, bit for bit, without encoding every leaf.
   auto path(int plies) const requires HasIncrementalFeatures<G> {
-    return NTupleAccumulator<G>(*game, *net, plies);
+    return NetworkAccumulator<G, Net>(*game, *net, plies);
   }
 };
 
@@ -46,17 +47,18 @@ inline constexpr int kValueModelDefaultDepth = 6;
 // analyze() searches each move this deep (the overlay wants an answer at once).
 inline constexpr int kAnalyzeDepth = 4;
 
-template <HasFeatures G>
+template <HasFeatures G, class Net = NTupleNetwork>
 class ValueModelOf final : public LearnedModel {
  public:
   using State = typename G::State;
-  static constexpr double kWinScore = AlphaBeta<G, NetworkEvaluation<G>>::kWinScore;
-  static_assert(kWinScore == PvsSearch<G, NetworkEvaluation<G>>::kWinScore);
+  using Evaluation = NetworkEvaluation<G, Net>;
+  static constexpr double kWinScore = AlphaBeta<G, Evaluation>::kWinScore;
+  static_assert(kWinScore == PvsSearch<G, Evaluation>::kWinScore);
 
   // `unbox` reads a DynState of this game (engine/dyn_game_impl.h).
   using Unbox = const State& (*)(const DynState&);
   ValueModelOf(std::string name, std::shared_ptr<const G> game, Unbox unbox,
-               std::shared_ptr<const NTupleNetwork> net, std::shared_ptr<const OpeningBook> book,
+               std::shared_ptr<const Net> net, std::shared_ptr<const OpeningBook> book,
                const AgentOptions& options, std::shared_ptr<const Oracle<State>> oracle)
       : name_(std::move(name)),
         game_(std::move(game)),
@@ -169,15 +171,13 @@ class ValueModelOf final : public LearnedModel {
   };
 
   std::unique_ptr<Search> make_search() const {
-    const NetworkEvaluation<G> evaluation{game_.get(), net_.get()};
+    const Evaluation evaluation{game_.get(), net_.get()};
     if (baseline_) {
-      auto search =
-          std::make_unique<SearchOf<AlphaBeta<G, NetworkEvaluation<G>>>>(*game_, evaluation, 18);
+      auto search = std::make_unique<SearchOf<AlphaBeta<G, Evaluation>>>(*game_, evaluation, 18);
       search->s.set_oracle(oracle_.get());
       return search;
     }
-    auto search =
-        std::make_unique<SearchOf<PvsSearch<G, NetworkEvaluation<G>>>>(*game_, evaluation, config_);
+    auto search = std::make_unique<SearchOf<PvsSearch<G, Evaluation>>>(*game_, evaluation, config_);
     search->s.set_oracle(oracle_.get());
     return search;
   }
@@ -201,7 +201,7 @@ class ValueModelOf final : public LearnedModel {
   std::string name_;
   std::shared_ptr<const G> game_;
   Unbox unbox_;
-  std::shared_ptr<const NTupleNetwork> net_;
+  std::shared_ptr<const Net> net_;
   std::shared_ptr<const OpeningBook> book_;
   std::shared_ptr<const Oracle<State>> oracle_;
   bool baseline_ = false;

@@ -34,6 +34,13 @@ struct ValueLearnerParams {
   int max_plies = 400;  // a game this long stops as a draw (the draw rules end most sooner)
 };
 
+// The MLP's step size (--learner mlp without --alpha): each step moves every
+// weight the position reaches, so it wants a far smaller one than the n-tuple
+// network's. Measured on checkers: 100,000 self-play games at 0.0001, 0.0003,
+// 0.001, 0.003 and 0.01, then matches at depth 4 (docs/benchmarks.md, "The
+// small neural network against the n-tuple network").
+inline constexpr double kMlpDefaultAlpha = 0.0003;
+
 struct ValueTrainerConfig {
   ValueLearnerParams params;
   std::uint64_t seed = 1;
@@ -57,7 +64,12 @@ struct RecordedGame {
   std::vector<bool> explored;  // one per move
 };
 
-class DynValueTrainer {
+class Mlp;  // engine/mlp.h
+
+// The learner of a value network `Net`: an n-tuple network (DynValueTrainer)
+// or an MLP (DynMlpTrainer), the same self-play TD(lambda) either way.
+template <class Net>
+class DynValueTrainerFor {
  public:
   // Games per worker thread per round: the workers play with the weights as
   // they were at the start of the round, and the updates are then applied in
@@ -65,17 +77,15 @@ class DynValueTrainer {
   // count, and resuming at a round boundary equals the uninterrupted run.
   static constexpr std::int64_t kRoundGamesPerThread = 4;
 
-  virtual ~DynValueTrainer() = default;
-  // The game's encoding: a new network has this layout.
+  virtual ~DynValueTrainerFor() = default;
+  // The game's encoding: a new network has this layout (an MLP its cells).
   virtual NTupleLayout layout() const = 0;
   // Plays and learns the games [first_game, first_game + count).
-  virtual ValueRoundStats run_round(NTupleNetwork& net, std::int64_t first_game,
-                                    std::int64_t count) = 0;
+  virtual ValueRoundStats run_round(Net& net, std::int64_t first_game, std::int64_t count) = 0;
   // One self-play game with `net`, exploring with probability `epsilon`, its
   // randomness the stream `stream` of the seed: the game run_round plays as
   // game number `stream` (whose epsilon is epsilon_at(stream, horizon)).
-  virtual RecordedGame play_game(const NTupleNetwork& net, std::uint64_t stream,
-                                 double epsilon) const = 0;
+  virtual RecordedGame play_game(const Net& net, std::uint64_t stream, double epsilon) const = 0;
   // Replays `game` through the rules from the start and learns it into `net`
   // as run_round learns a game it played with `net`: the same update, bit for
   // bit, except that a random move's greedy value is the one of `net` rather
@@ -83,8 +93,9 @@ class DynValueTrainer {
   // move is not legal, the game goes on past its end or stops before it (not
   // at max_plies); `net` is then unchanged. A game whose moves have random
   // effects (a slippery grid world) is not replayed faithfully.
-  virtual Result<ValueRoundStats> learn_game(NTupleNetwork& net,
-                                             const RecordedGame& game) const = 0;
+  virtual Result<ValueRoundStats> learn_game(Net& net, const RecordedGame& game) const = 0;
 };
+using DynValueTrainer = DynValueTrainerFor<NTupleNetwork>;
+using DynMlpTrainer = DynValueTrainerFor<Mlp>;
 
 }  // namespace tabula

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/agent.h"
+#include "engine/mlp.h"
 #include "engine/opening_book.h"
 #include "engine/opening_match.h"
 #include "engine/trainer.h"
@@ -28,7 +29,7 @@ double seconds_since(Clock::time_point start) {
 // What fixes the learned weights: a resumed model must be trained with the same.
 nlohmann::json learner_json(const ValueTrainOptions& o) {
   const ValueLearnerParams& p = o.learner;
-  return {{"learner", "ntuple"},
+  return {{"learner", o.network},
           {"alpha", p.alpha},
           {"lambda", p.lambda},
           {"epsilon", p.epsilon},
@@ -86,6 +87,7 @@ std::optional<std::string> value_parameter_changed(const ModelInfo& model,
 std::optional<std::string> check_value_train_options(const ValueTrainOptions& o) {
   const ValueLearnerParams& p = o.learner;
   if (o.model.empty()) return "--model: a model name is required";
+  if (o.network != "ntuple" && o.network != "mlp") return "--learner must be ntuple or mlp";
   if (o.model.find('@') != std::string::npos) return "--model: '@' names checkpoints (NAME@GAMES)";
   if (o.games < 0) return "--episodes (games) must be >= 0";
   if (o.threads < 1 || o.threads > 64) return "--threads must be in 1..64";
@@ -144,10 +146,37 @@ Result<std::string> evaluate_checkpoint(const DynGame& game,
       .dump();
 }
 
-Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrainOptions& options,
-                                           CheckpointSink& sink,
-                                           const ValueTrainProgressFn& progress) {
-  if (auto problem = check_value_train_options(options)) return make_error(*problem);
+namespace {
+
+// The learner of `Net` for `game`, a fresh network and a stored one, checked
+// against the game's encoding.
+Result<std::unique_ptr<DynValueTrainer>> make_trainer(const DynGame& game,
+                                                      const ValueTrainerConfig& config,
+                                                      NTupleNetwork*) {
+  return game.make_value_trainer(config);
+}
+Result<std::unique_ptr<DynMlpTrainer>> make_trainer(const DynGame& game,
+                                                    const ValueTrainerConfig& config, Mlp*) {
+  return game.make_mlp_trainer(config);
+}
+Result<NTupleNetwork> fresh_network(const NTupleLayout& layout, std::uint64_t, NTupleNetwork*) {
+  return NTupleNetwork::create(layout);
+}
+Result<Mlp> fresh_network(const NTupleLayout& layout, std::uint64_t seed, Mlp*) {
+  return Mlp::create(layout.cardinality, seed);
+}
+std::optional<std::string> not_this_game(const NTupleNetwork& net, const NTupleLayout& layout) {
+  if (net.layout() == layout) return std::nullopt;
+  return "its n-tuple layout is not this game's";
+}
+std::optional<std::string> not_this_game(const Mlp& net, const NTupleLayout& layout) {
+  if (net.cardinality() == layout.cardinality) return std::nullopt;
+  return "its MLP's cells are not this game's";
+}
+
+template <class Net>
+Result<ValueTrainReport> train_network(const DynGame& game, const ValueTrainOptions& options,
+                                       CheckpointSink& sink, const ValueTrainProgressFn& progress) {
   const std::shared_ptr<const ModelSource> models = sink.models();
   const std::string db = sink.where();
 
@@ -156,9 +185,9 @@ Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrain
   config.seed = options.seed;
   config.threads = options.threads;
   config.horizon = options.games;
-  auto trainer_or = game.make_value_trainer(config);
+  auto trainer_or = make_trainer(game, config, static_cast<Net*>(nullptr));
   if (!trainer_or) return make_error(trainer_or.error());
-  DynValueTrainer& trainer = **trainer_or;
+  DynValueTrainerFor<Net>& trainer = **trainer_or;
 
   ValueTrainReport report;
   report.model = options.model;
@@ -166,7 +195,7 @@ Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrain
   auto found = models->find_model(options.model);
   if (!found) return found.failure();
   ModelInfo model;
-  std::optional<NTupleNetwork> net;
+  std::optional<Net> net;
   if (*found) {
     model = **found;
     if (auto same = check_model_game(model, game, db); !same) return same.failure();
@@ -181,11 +210,10 @@ Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrain
     auto checkpoint = models->load_value_checkpoint(model.id, std::nullopt);
     if (!checkpoint) return checkpoint.failure();
     if (*checkpoint) {
-      auto loaded = NTupleNetwork::deserialize((*checkpoint)->weights);
+      auto loaded = Net::deserialize((*checkpoint)->weights);
       if (!loaded) return make_error(db + ": model '" + model.name + "': " + loaded.error());
-      if (!(loaded->layout() == trainer.layout())) {
-        return make_error(db + ": model '" + model.name +
-                          "': its n-tuple layout is not this game's");
+      if (auto other = not_this_game(*loaded, trainer.layout())) {
+        return make_error(db + ": model '" + model.name + "': " + *other);
       }
       net.emplace(std::move(loaded).value());
       report.games_before = (*checkpoint)->games;
@@ -199,7 +227,7 @@ Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrain
     model = *made;
   }
   if (!net) {
-    auto fresh = NTupleNetwork::create(trainer.layout());
+    auto fresh = fresh_network(trainer.layout(), options.seed, static_cast<Net*>(nullptr));
     if (!fresh) return make_error(fresh.error());
     net.emplace(std::move(fresh).value());
   }
@@ -265,7 +293,7 @@ Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrain
     return Unit{};
   };
 
-  const std::int64_t round_size = DynValueTrainer::kRoundGamesPerThread * options.threads;
+  const std::int64_t round_size = DynValueTrainerFor<Net>::kRoundGamesPerThread * options.threads;
   bool interrupted = false;
   if (games == 0 && options.games > 0) {  // the empty network is the curve's first point
     if (auto saved = save(RunStatus::kRunning); !saved) return saved.failure();
@@ -304,6 +332,16 @@ Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrain
   report.total_seconds += report.seconds;
   report.eval_seconds = eval_seconds;
   return report;
+}
+
+}  // namespace
+
+Result<ValueTrainReport> train_value_model(const DynGame& game, const ValueTrainOptions& options,
+                                           CheckpointSink& sink,
+                                           const ValueTrainProgressFn& progress) {
+  if (auto problem = check_value_train_options(options)) return make_error(*problem);
+  if (options.network == "mlp") return train_network<Mlp>(game, options, sink, progress);
+  return train_network<NTupleNetwork>(game, options, sink, progress);
 }
 
 }  // namespace tabula
@@ -384,15 +422,22 @@ Result<bool> install_value_model(const DynGame& game, CheckpointSink& sink,
     std::ifstream in(path, std::ios::binary);
     if (!in) return make_error(path + ": cannot read the model's weights");
     std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    auto net = NTupleNetwork::deserialize(bytes);
-    if (!net) return make_error(path + ": " + net.error());
+    std::size_t weights = 0;
+    if (Mlp::is_mlp(bytes)) {
+      auto net = Mlp::deserialize(bytes);
+      if (!net) return make_error(path + ": " + net.error());
+      weights = net->num_weights();
+    } else {
+      auto net = NTupleNetwork::deserialize(bytes);
+      if (!net) return make_error(path + ": " + net.error());
+      weights = net->num_weights();
+    }
     ValueCheckpoint checkpoint;
     checkpoint.games = shipped_checkpoint.games;
     checkpoint.seconds = shipped_checkpoint.seconds;
     checkpoint.evaluation = shipped_checkpoint.evaluation;
     checkpoint.weights = std::move(bytes);
-    return sink.save_value_checkpoint(progress, checkpoint,
-                                      static_cast<std::int64_t>(net->num_weights()));
+    return sink.save_value_checkpoint(progress, checkpoint, static_cast<std::int64_t>(weights));
   };
   for (const ShippedCheckpoint& checkpoint : **missing) {
     if (auto saved = save(checkpoint); !saved) return saved.failure();

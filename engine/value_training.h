@@ -1,4 +1,4 @@
-// Training a value model: `tabula train --learner ntuple` and the server's
+// Training a value model: `tabula train --learner ntuple` (or mlp) and the server's
 // default checkers model. Like train_model() (engine/training.h) for Q-tables:
 // creates the model through the CheckpointSink or resumes it from its newest
 // checkpoint, runs the self-play learner (engine/value_learner.h) round by round,
@@ -29,7 +29,8 @@ namespace tabula {
 
 struct ValueTrainOptions {
   std::string model;
-  std::int64_t games = 50'000;  // the model's total after the run
+  std::string network = "ntuple";  // the value function: "ntuple" or "mlp" (engine/mlp.h)
+  std::int64_t games = 50'000;     // the model's total after the run
   ValueLearnerParams learner;
   std::uint64_t seed = 1;
   int threads = 1;

@@ -10,6 +10,7 @@
 
 #include "clients/cli/commands.h"
 #include "clients/cli/common.h"
+#include "engine/mlp.h"
 #include "engine/model_io.h"
 #include "engine/registry.h"
 #include "engine/value_training.h"
@@ -62,7 +63,7 @@ void add_import_command(CLI::App& app) {
   };
   auto options = std::make_shared<Options>();
   auto* command = app.add_subcommand(
-      "import", "Add a model from a `tabula export` file or n-tuple weights (.weights)");
+      "import", "Add a model from a `tabula export` file or value weights (.weights)");
   command->add_option("file", options->file, "The exported file (JSON or CSV) or weights file")
       ->required();
   command->add_option("--model", options->model, "Name for the model (default: its own)");
@@ -72,12 +73,15 @@ void add_import_command(CLI::App& app) {
     std::ifstream in(options->file, std::ios::binary);
     if (!in) throw RunError(options->file + ": cannot read the file");
     const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-    if (text.rfind("TBNT", 0) == 0) {  // NTupleNetwork::serialize(): a value model
+    const bool mlp = Mlp::is_mlp(text);       // Mlp::serialize(): a value model of --learner mlp
+    if (text.rfind("TBNT", 0) == 0 || mlp) {  // NTupleNetwork::serialize(): a value model
       if (options->model.empty()) throw UsageError("--model: name the imported weights");
       auto game = make_game(options->game, {});
       if (!game) throw RunError(game.error());
-      const std::string hyperparams =
-          nlohmann::json{{"learner", "ntuple"}, {"imported_from", options->file}}.dump();
+      const std::string hyperparams = nlohmann::json{
+          {"learner", mlp ? "mlp" : "ntuple"},
+          {"imported_from",
+           options->file}}.dump();
       auto sink = store::TrainingStore::open(options->db);
       if (!sink) throw RunError(sink.error());
       auto installed =

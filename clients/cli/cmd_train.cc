@@ -116,8 +116,9 @@ void add_train_command(CLI::App& app) {
   command->add_flag("--json", options->json, "Print the summary as one JSON object");
   command
       ->add_option("--learner", options->learner,
-                   "table (a Q-table), or ntuple (a learned value function, cmd_train_learned.h)")
-      ->check(CLI::IsMember({"table", "ntuple"}))
+                   "table (a Q-table), ntuple (a learned value function, cmd_train_learned.h), "
+                   "or mlp (the same learner with a small neural network, engine/mlp.h)")
+      ->check(CLI::IsMember({"table", "ntuple", "mlp"}))
       ->capture_default_str();
   auto value_flags = add_value_train_flags(*command);
   auto distributed = add_distributed_flags(*command);
@@ -148,7 +149,8 @@ void add_train_command(CLI::App& app) {
                               options->train, options->db, options->json, &g_stop);
       return;
     }
-    if (options->learner == "ntuple") {
+    if (options->learner == "ntuple" || options->learner == "mlp") {
+      value_flags->network = options->learner;
       StopOnSignal stop_on_signal;
       run_value_training(*command, *value_flags, options->game, options->params, options->train,
                          options->db, options->json, &g_stop);

@@ -69,12 +69,17 @@ ValueTrainOptions value_train_options(const CLI::App& command, const ValueTrainF
   const auto given = [&](const char* flag) { return command.get_option(flag)->count() > 0; };
   ValueTrainOptions o;
   o.model = train.model;
+  o.network = flags.network;
   o.games = train.episodes;
   o.seed = train.seed;
   o.threads = train.threads;
   // Checkpoints by games only: each is a point of the learning curve.
   if (given("--checkpoint-every")) o.checkpoint_every = train.checkpoint_every;
-  if (given("--alpha")) o.learner.alpha = train.learner.alpha;
+  if (given("--alpha")) {
+    o.learner.alpha = train.learner.alpha;
+  } else if (o.network == "mlp") {
+    o.learner.alpha = kMlpDefaultAlpha;
+  }
   if (given("--lambda")) o.learner.lambda = train.learner.lambda;
   if (given("--epsilon")) o.learner.epsilon = train.learner.epsilon;
   if (given("--epsilon-min")) o.learner.epsilon_min = train.learner.epsilon_min;
@@ -140,7 +145,7 @@ void run_value_training(const CLI::App& command, const ValueTrainFlags& flags,
   if (json) {
     std::cout << nlohmann::json{{"model", report->model},
                                 {"db", report->db_path},
-                                {"learner", "ntuple"},
+                                {"learner", o.network},
                                 {"resumed", report->resumed},
                                 {"interrupted", report->interrupted},
                                 {"episodes_before", report->games_before},
@@ -153,8 +158,8 @@ void run_value_training(const CLI::App& command, const ValueTrainFlags& flags,
               << "\n";
   } else {
     std::cout << (report->interrupted ? "interrupted: " : "trained ") << "model '" << report->model
-              << "' (" << game->name() << ", ntuple): " << report->games - report->games_before
-              << " self-play games this run"
+              << "' (" << game->name() << ", " << o.network
+              << "): " << report->games - report->games_before << " self-play games this run"
               << (report->resumed ? " (resumed at " + std::to_string(report->games_before) + ")"
                                   : "")
               << ", " << report->games << " in all; " << report->weights << " weights; "

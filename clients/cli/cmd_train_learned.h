@@ -22,6 +22,7 @@ struct ValueTrainFlags {
   int eval_depth = 4;
   std::string openings;  // the CLI: the shipped three-move ballots
   std::string endgame;
+  std::string network = "ntuple";  // --learner: ntuple or mlp
 };
 
 // Adds the flags only the value learner reads (--eval-pairs, ...).

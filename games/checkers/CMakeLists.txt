@@ -41,3 +41,6 @@ target_compile_definitions(checkers_book_test PRIVATE TABULA_DATA_DIR="${PROJECT
 tabula_test(checkers_incremental_eval_test SOURCES incremental_eval_test.cc LIBS tabula_checkers)
 target_compile_definitions(checkers_incremental_eval_test PRIVATE
   TABULA_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+# The MLP's incremental evaluation (issue 27) against the from-scratch one.
+tabula_test(checkers_mlp_eval_test SOURCES mlp_eval_test.cc LIBS tabula_checkers)
+target_compile_definitions(checkers_mlp_eval_test PRIVATE TABULA_DATA_DIR="${PROJECT_SOURCE_DIR}/data")

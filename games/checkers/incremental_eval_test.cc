@@ -17,20 +17,13 @@
 #include "engine/accumulator.h"
 #include "engine/pvs.h"
 #include "engine/value_search.h"
+#include "games/checkers/ballots_fixture.h"
 #include "games/checkers/checkers.h"
 
 namespace tabula::checkers {
 namespace {
 
-std::vector<State> ballots(const Checkers& game) {
-  std::vector<State> out;
-  std::ifstream in(TABULA_DATA_DIR "/three-move-openings.txt");
-  for (std::string line; std::getline(in, line);) {
-    if (line.empty() || line[0] == '#') continue;
-    out.push_back(*game.parse_state(line.substr(line.rfind(' ') + 1)));
-  }
-  return out;
-}
+using testing::ballots;
 
 NTupleNetwork committed_network() {
   std::ifstream in(TABULA_DATA_DIR "/checkers-ntuple.weights", std::ios::binary);
