@@ -50,6 +50,13 @@ inline double alpha_at(const ValueLearnerParams& p, std::int64_t game, std::int6
   return p.alpha + (*p.alpha_min - p.alpha) * progress;
 }
 
+// The MLP's step size (--learner mlp without --alpha): each step moves every
+// weight the position reaches, so it wants a far smaller one than the n-tuple
+// network's. Measured on checkers: 100,000 self-play games at 0.0001, 0.0003,
+// 0.001, 0.003 and 0.01, then matches at depth 4 (docs/benchmarks.md, "The
+// small neural network against the n-tuple network").
+inline constexpr double kMlpDefaultAlpha = 0.0003;
+
 struct ValueTrainerConfig {
   ValueLearnerParams params;
   std::uint64_t seed = 1;
@@ -73,7 +80,12 @@ struct RecordedGame {
   std::vector<bool> explored;  // one per move
 };
 
-class DynValueTrainer {
+class Mlp;  // engine/mlp.h
+
+// The learner of a value network `Net`: an n-tuple network (DynValueTrainer)
+// or an MLP (DynMlpTrainer), the same self-play TD(lambda) either way.
+template <class Net>
+class DynValueTrainerFor {
  public:
   // Games per worker thread per round: the workers play with the weights as
   // they were at the start of the round, and the updates are then applied in
@@ -81,17 +93,15 @@ class DynValueTrainer {
   // count, and resuming at a round boundary equals the uninterrupted run.
   static constexpr std::int64_t kRoundGamesPerThread = 4;
 
-  virtual ~DynValueTrainer() = default;
-  // The game's encoding: a new network has this layout.
+  virtual ~DynValueTrainerFor() = default;
+  // The game's encoding: a new network has this layout (an MLP its cells).
   virtual NTupleLayout layout() const = 0;
   // Plays and learns the games [first_game, first_game + count).
-  virtual ValueRoundStats run_round(NTupleNetwork& net, std::int64_t first_game,
-                                    std::int64_t count) = 0;
+  virtual ValueRoundStats run_round(Net& net, std::int64_t first_game, std::int64_t count) = 0;
   // One self-play game with `net`, exploring with probability `epsilon`, its
   // randomness the stream `stream` of the seed: the game run_round plays as
   // game number `stream` (whose epsilon is epsilon_at(stream, horizon)).
-  virtual RecordedGame play_game(const NTupleNetwork& net, std::uint64_t stream,
-                                 double epsilon) const = 0;
+  virtual RecordedGame play_game(const Net& net, std::uint64_t stream, double epsilon) const = 0;
   // Replays `game` through the rules from the start and learns it into `net`
   // as run_round learns its game number `number` when it played it with `net`
   // (the step size of that number, alpha_at): the same update, bit for bit, except that a random
@@ -99,8 +109,10 @@ class DynValueTrainer {
   // naming the ply when a move is not legal, the game goes on past its end or stops before it (not
   // at max_plies); `net` is then unchanged. A game whose moves have random
   // effects (a slippery grid world) is not replayed faithfully.
-  virtual Result<ValueRoundStats> learn_game(NTupleNetwork& net, const RecordedGame& game,
+  virtual Result<ValueRoundStats> learn_game(Net& net, const RecordedGame& game,
                                              std::int64_t number) const = 0;
 };
+using DynValueTrainer = DynValueTrainerFor<NTupleNetwork>;
+using DynMlpTrainer = DynValueTrainerFor<Mlp>;
 
 }  // namespace tabula
